@@ -1,0 +1,71 @@
+"""The Zenoh key space of a show: every key lives under `swarical/<show>/` (see docs/KEYSPACE.md)."""
+
+from __future__ import annotations
+
+from agent.protocol import Control, Follow, Message, Notify, Pose, Status, World
+
+ROOT = "swarical"
+
+
+def show_prefix(show: str) -> str:
+    """`swarical/<show>`; a show name is one key chunk (no `/`, `*`, `$`, `?` or `#`)."""
+    if not show or any(c in show for c in "/*$?#"):
+        raise ValueError(f"show name {show!r}: expected one key chunk without / * $ ? #")
+    return f"{ROOT}/{show}"
+
+
+def plan_meta(show: str) -> str:
+    return f"{show_prefix(show)}/plan/meta"
+
+
+def plan_fls(show: str, fid: int) -> str:
+    return f"{show_prefix(show)}/plan/fls/{fid}"
+
+
+def control(show: str, cmd: str) -> str:
+    return f"{show_prefix(show)}/control/{cmd}"
+
+
+def swarm_pose(show: str, sid: int, fid: int) -> str:
+    return f"{show_prefix(show)}/swarm/{sid}/pose/{fid}"
+
+
+def swarm_follow(show: str, sid: int) -> str:
+    return f"{show_prefix(show)}/swarm/{sid}/follow"
+
+
+def notify(show: str, fid: int) -> str:
+    return f"{show_prefix(show)}/fls/{fid}/notify"
+
+
+def status(show: str, fid: int) -> str:
+    return f"{show_prefix(show)}/status/{fid}"
+
+
+def world(show: str, fid: int) -> str:
+    return f"{show_prefix(show)}/world/{fid}"
+
+
+def alive(show: str, fid: int) -> str:
+    return f"{show_prefix(show)}/alive/{fid}"
+
+
+def everything(show: str) -> str:
+    return f"{show_prefix(show)}/**"
+
+
+def key_for(show: str, message: Message) -> str:
+    """The key an FLS or the hub publishes `message` on."""
+    if isinstance(message, Pose):
+        return swarm_pose(show, message.sid, message.src)
+    if isinstance(message, Follow):
+        return swarm_follow(show, message.sid)
+    if isinstance(message, Notify):
+        return notify(show, message.dest)
+    if isinstance(message, Status):
+        return status(show, message.src)
+    if isinstance(message, World):
+        return world(show, message.src)
+    if isinstance(message, Control):
+        return control(show, message.cmd)
+    raise ValueError(f"{message.KIND} messages are not published (they are query replies)")

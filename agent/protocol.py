@@ -1,0 +1,242 @@
+"""The messages FLSs, the hub and the recorder exchange, and their msgpack codec.
+
+Every message is a msgpack map with the schema version `v`, its kind `k`, the sender `src` (an FLS id, or -1 for the
+hub) and a per-sender sequence number `seq`. `decode` rejects anything malformed with a `ProtocolError` naming the
+reason; receivers count such payloads and drop them, they never crash on them. Vectors are metres, in the show frame
+(Z up), as plain 3-tuples of floats so that messages stay hashable, comparable and cheap to encode.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any, ClassVar
+
+import msgpack
+
+SCHEMA_VERSION = 1
+HUB_ID = -1
+
+Vec3 = tuple[float, float, float]
+
+
+class ProtocolError(ValueError):
+    """A payload that is not a valid message of this schema (the reason says what is wrong)."""
+
+
+@dataclass(frozen=True)
+class Message:
+    """Fields shared by every message."""
+
+    KIND: ClassVar[str] = ""
+    src: int
+    seq: int
+
+
+@dataclass(frozen=True)
+class Pose(Message):
+    """An FLS's measured pose relative to its FLS-tree parent (vector from the sender to its parent), to its swarm.
+
+    `rel` is None when the sender has no parent (the FLS-tree root) or cannot see it; the message then still tells
+    swarm-mates the sender is alive. `epoch` counts the swarm's inter-swarm moves, so stale poses can be dropped.
+    """
+
+    KIND: ClassVar[str] = "pose"
+    sid: int
+    parent: int
+    rel: Vec3 | None
+    epoch: int
+
+
+@dataclass(frozen=True)
+class Notify(Message):
+    """"Localize against me now": anchor to child-swarm primary (`inter`), or FLS-tree parent to child (`internal`)."""
+
+    KIND: ClassVar[str] = "notify"
+    dest: int
+    scope: str  # "inter" or "internal"
+
+
+@dataclass(frozen=True)
+class Follow(Message):
+    """The vector a whole swarm moves by, sent by the swarm's primary after it localized against its anchor."""
+
+    KIND: ClassVar[str] = "follow"
+    sid: int
+    vector: Vec3
+    stop: bool
+    epoch: int
+
+
+@dataclass(frozen=True)
+class Status(Message):
+    """An FLS's state for the hub's live view and the metrics: what it is doing and what it has flown."""
+
+    KIND: ClassVar[str] = "status"
+    state: str
+    correction_m: float
+    moves: int
+    distance_m: float
+
+
+@dataclass(frozen=True)
+class World(Message):
+    """The true position of an FLS body: emulation only, stands in for physics (cameras measure from it)."""
+
+    KIND: ClassVar[str] = "world"
+    position: Vec3
+    moving: bool
+
+
+@dataclass(frozen=True)
+class Control(Message):
+    """A hub command to every FLS of the show: `deploy`, `start` or `stop`.
+
+    `technique` names the localization technique (hc, isr, rsf); `rate_hz` is the dispatch rate per dispatcher, so an
+    FLS launches `dispatch_index / rate_hz` seconds after it receives `deploy`.
+    """
+
+    KIND: ClassVar[str] = "control"
+    cmd: str
+    technique: str
+    rate_hz: float
+
+
+@dataclass(frozen=True)
+class Assignment(Message):
+    """One FLS's slice of the plan, the hub's answer to the query `plan/fls/<fid>`.
+
+    Holds what the FLS needs and nothing more: its own target, its swarm's FLS-tree (members, their targets and
+    parents, so tree-path sums and ground-truth relative poses need no further messages), its swarm-tree links, its
+    camera type and where and when it is dispatched from.
+    """
+
+    KIND: ClassVar[str] = "assignment"
+    fid: int
+    sid: int
+    target: Vec3
+    dark: bool
+    parent: int
+    children: tuple[int, ...]
+    anchor: int
+    anchor_target: Vec3 | None
+    anchored: tuple[int, ...]
+    camera: str
+    members: tuple[int, ...]
+    member_targets: tuple[Vec3, ...]
+    member_parents: tuple[int, ...]
+    dispatcher: Vec3
+    dispatch_index: int
+
+
+@dataclass(frozen=True)
+class PlanMeta(Message):
+    """The plan summary the hub serves on `plan/meta`."""
+
+    KIND: ClassVar[str] = "plan_meta"
+    show: str
+    fls: int
+    swarms: int
+    digest: str
+    technique: str
+
+
+MESSAGE_TYPES: dict[str, type[Message]] = {
+    cls.KIND: cls for cls in (Pose, Notify, Follow, Status, World, Control, Assignment, PlanMeta)
+}
+NOTIFY_SCOPES = ("inter", "internal")
+CONTROL_COMMANDS = ("deploy", "start", "stop")
+
+
+def encode(message: Message) -> bytes:
+    """Serialise a message to msgpack bytes."""
+    body: dict[str, Any] = {"v": SCHEMA_VERSION, "k": message.KIND}
+    for f in fields(message):
+        body[f.name] = getattr(message, f.name)
+    return msgpack.packb(body, use_bin_type=True)
+
+
+def decode(payload: bytes | bytearray | memoryview) -> Message:
+    """Parse and validate msgpack bytes into a message, or raise `ProtocolError` saying why not."""
+    try:
+        body = msgpack.unpackb(bytes(payload), raw=False, strict_map_key=True)
+    except Exception as exc:  # msgpack raises several unrelated types for bad bytes
+        raise ProtocolError(f"not msgpack: {exc.__class__.__name__}") from None
+    if not isinstance(body, dict):
+        raise ProtocolError("not a map")
+    if body.get("v") != SCHEMA_VERSION:
+        raise ProtocolError(f"schema version {body.get('v')!r}, expected {SCHEMA_VERSION}")
+    cls = MESSAGE_TYPES.get(body.get("k"))  # type: ignore[arg-type]
+    if cls is None:
+        raise ProtocolError(f"unknown kind {body.get('k')!r}")
+    values = {}
+    for f in fields(cls):
+        if f.name not in body:
+            raise ProtocolError(f"{cls.KIND}: missing field {f.name!r}")
+        values[f.name] = _check(cls.KIND, f.name, f.type, body[f.name])
+    message = cls(**values)
+    _check_semantics(message)
+    return message
+
+
+def _check(kind: str, name: str, annotation: Any, value: Any) -> Any:
+    """Validate one field against its annotation (as a string, from `from __future__ import annotations`)."""
+    spec = str(annotation)
+    optional = spec.endswith(" | None")
+    if optional:
+        if value is None:
+            return None
+        spec = spec.removesuffix(" | None")
+    where = f"{kind}.{name}"
+    if spec == "int":
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise ProtocolError(f"{where}: expected an integer")
+        return value
+    if spec == "float":
+        if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+            raise ProtocolError(f"{where}: expected a finite number")
+        return float(value)
+    if spec == "bool":
+        if not isinstance(value, bool):
+            raise ProtocolError(f"{where}: expected a boolean")
+        return value
+    if spec == "str":
+        if not isinstance(value, str):
+            raise ProtocolError(f"{where}: expected a string")
+        return value
+    if spec == "Vec3":
+        return _vec3(where, value)
+    if spec == "tuple[int, ...]":
+        if not isinstance(value, (list, tuple)):
+            raise ProtocolError(f"{where}: expected a list of integers")
+        return tuple(_check(kind, name, "int", v) for v in value)
+    if spec == "tuple[Vec3, ...]":
+        if not isinstance(value, (list, tuple)):
+            raise ProtocolError(f"{where}: expected a list of 3-vectors")
+        return tuple(_vec3(where, v) for v in value)
+    raise TypeError(f"no validator for {where}: {annotation}")  # a programming error in this module
+
+
+def _vec3(where: str, value: Any) -> Vec3:
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise ProtocolError(f"{where}: expected 3 numbers")
+    out = []
+    for v in value:
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+            raise ProtocolError(f"{where}: expected 3 finite numbers")
+        out.append(float(v))
+    return (out[0], out[1], out[2])
+
+
+def _check_semantics(message: Message) -> None:
+    """Rules a well-typed message must still obey."""
+    if isinstance(message, Notify) and message.scope not in NOTIFY_SCOPES:
+        raise ProtocolError(f"notify.scope: {message.scope!r}, expected one of {NOTIFY_SCOPES}")
+    if isinstance(message, Control) and message.cmd not in CONTROL_COMMANDS:
+        raise ProtocolError(f"control.cmd: {message.cmd!r}, expected one of {CONTROL_COMMANDS}")
+    if isinstance(message, Assignment):
+        n = len(message.members)
+        if len(message.member_targets) != n or len(message.member_parents) != n:
+            raise ProtocolError("assignment: members, member_targets and member_parents differ in length")
+        if message.fid not in message.members:
+            raise ProtocolError("assignment: fid is not among its swarm's members")

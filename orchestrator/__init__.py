@@ -1,0 +1,1 @@
+"""The hub and its tools: plan, serve, dispatch, record, replay, simulate, metrics, report."""

@@ -1,0 +1,134 @@
+"""The one MCAP layout every swarical log uses, written by the simulator and the recorder, read by metrics and replay.
+
+Layout: one channel per Zenoh key (topic = the full key, e.g. `swarical/demo/swarm/3/pose/17`), message encoding
+`msgpack` (the raw payload as it crossed the bus, schema-less); `log_time` is when the message was received and
+`publish_time` when it was sent, both nanoseconds (virtual time from 0 in the simulator, Unix time in a recording).
+The plan file rides along as the attachment `plan` and the run's manifest (plan digest, configuration, seeds,
+versions) as the metadata record `manifest`. Liveliness changes are messages on `<prefix>/alive/<fid>` with the
+payload `b"put"` or `b"delete"`.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import BinaryIO
+
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, Writer
+
+from swarical import __version__
+from swarical.errors import UserError
+from swarical.files import atomic_output
+
+PROFILE = "swarical"
+ENCODING = "msgpack"
+PLAN_ATTACHMENT = "plan"
+PLAN_MEDIA_TYPE = "application/x-swarical-plan"
+MANIFEST = "manifest"
+
+
+@dataclass(frozen=True)
+class LoggedMessage:
+    key: str
+    payload: bytes
+    log_ns: int
+    publish_ns: int
+
+
+class McapLog:
+    """Write a swarical MCAP file atomically: it appears under its name only once `close()` succeeded.
+
+    Not thread-safe (nor is the mcap writer): give it one writer thread.
+    """
+
+    def __init__(self, path: str | os.PathLike[str]) -> None:
+        self._output = atomic_output(path)
+        self._tmp = self._output.__enter__()
+        self._stream: BinaryIO = open(self._tmp, "wb")  # noqa: SIM115 (closed in close/abort)
+        self._writer = Writer(self._stream, compression=CompressionType.ZSTD)
+        self._writer.start(profile=PROFILE, library=f"swarical/{__version__}")
+        self._channels: dict[str, int] = {}
+        self._sequence = 0
+        self.messages = 0
+
+    def write(self, key: str, payload: bytes, log_ns: int, publish_ns: int) -> None:
+        channel = self._channels.get(key)
+        if channel is None:
+            channel = self._writer.register_channel(topic=key, message_encoding=ENCODING, schema_id=0)
+            self._channels[key] = channel
+        self._sequence += 1
+        self._writer.add_message(channel_id=channel, log_time=log_ns, data=payload, publish_time=publish_ns,
+                                 sequence=self._sequence)
+        self.messages += 1
+
+    def attach_plan(self, plan_bytes: bytes, at_ns: int = 0) -> None:
+        self._writer.add_attachment(create_time=at_ns, log_time=at_ns, name=PLAN_ATTACHMENT,
+                                    media_type=PLAN_MEDIA_TYPE, data=plan_bytes)
+
+    def add_manifest(self, manifest: dict[str, str]) -> None:
+        self._writer.add_metadata(MANIFEST, {str(k): str(v) for k, v in manifest.items()})
+
+    def close(self) -> None:
+        self._writer.finish()
+        self._stream.close()
+        self._output.__exit__(None, None, None)
+
+    def abort(self) -> None:
+        """Drop the partial file (used when the run fails)."""
+        self._stream.close()
+        error = RuntimeError("aborted")
+        self._output.__exit__(RuntimeError, error, None)
+
+    def __enter__(self) -> McapLog:
+        return self
+
+    def __exit__(self, exc_type: object, exc: object, tb: object) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
+
+
+def _open(path: str | os.PathLike[str]) -> BinaryIO:
+    p = Path(path)
+    if not p.is_file():
+        raise UserError(f"{p}: no such MCAP file")
+    return open(p, "rb")
+
+
+def read_messages(path: str | os.PathLike[str]) -> Iterator[LoggedMessage]:
+    """Every message of a swarical MCAP file, in log-time order."""
+    with _open(path) as stream:
+        try:
+            for _schema, channel, message in make_reader(stream).iter_messages(log_time_order=True):
+                yield LoggedMessage(channel.topic, message.data, message.log_time, message.publish_time)
+        except UserError:
+            raise
+        except Exception as exc:
+            raise UserError(f"{path}: not a readable MCAP file ({exc.__class__.__name__}: {exc})") from None
+
+
+def read_plan_bytes(path: str | os.PathLike[str]) -> bytes:
+    """The plan attached to a log, as file bytes (load them with the planner's plan-file reader)."""
+    with _open(path) as stream:
+        try:
+            for attachment in make_reader(stream).iter_attachments():
+                if attachment.name == PLAN_ATTACHMENT:
+                    return attachment.data
+        except Exception as exc:
+            raise UserError(f"{path}: not a readable MCAP file ({exc.__class__.__name__}: {exc})") from None
+    raise UserError(f"{path}: no '{PLAN_ATTACHMENT}' attachment (not a swarical log?)")
+
+
+def read_manifest(path: str | os.PathLike[str]) -> dict[str, str]:
+    with _open(path) as stream:
+        try:
+            for record in make_reader(stream).iter_metadata():
+                if record.name == MANIFEST:
+                    return dict(record.metadata)
+        except Exception as exc:
+            raise UserError(f"{path}: not a readable MCAP file ({exc.__class__.__name__}: {exc})") from None
+    return {}

@@ -1,0 +1,25 @@
+"""What every swarical command line does the same way: one-line errors with exit code 2, Ctrl-C without a traceback."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+
+from swarical.errors import UserError
+
+EXIT_USAGE = 2
+
+
+def run_main(prog: str, parser: argparse.ArgumentParser, handler: Callable[[argparse.Namespace], int],
+             argv: Sequence[str] | None = None) -> int:
+    """Parse `argv`, call `handler`, and turn user errors into `prog: error: message` plus exit code 2."""
+    args = parser.parse_args(argv)
+    try:
+        return handler(args)
+    except UserError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
