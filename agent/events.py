@@ -50,7 +50,17 @@ class MoveFinished:
     now: float
 
 
-Event = Started | MessageReceived | Measured | TimerFired | MoveFinished
+@dataclass(frozen=True)
+class MeasuredBatch:
+    """Answer to `MeasureBatch(targets)`: one camera frame. `vectors` is (n, 3) metres, row k the measured vector
+    from this FLS to `targets[k]`, NaN where that FLS was not visible."""
+
+    now: float
+    targets: tuple[int, ...]
+    vectors: np.ndarray
+
+
+Event = Started | MessageReceived | Measured | MeasuredBatch | TimerFired | MoveFinished
 
 
 # ---- actions ------------------------------------------------------------------------------------------------------
@@ -64,6 +74,14 @@ class Measure:
     """Point the camera at FLS `target` and measure it; the answer comes back as a `Measured` event."""
 
     target: int
+
+
+@dataclass(frozen=True)
+class MeasureBatch:
+    """Measure several FLSs in one camera frame; the answer is one `MeasuredBatch` event (what the core uses: one
+    frame sees many markers, and a runtime answers the whole batch with one vectorised sensor call)."""
+
+    targets: tuple[int, ...]
 
 
 @dataclass(frozen=True)
@@ -81,4 +99,4 @@ class StartTimer:
     delay: float
 
 
-Action = Publish | Measure | Move | StartTimer
+Action = Publish | Measure | MeasureBatch | Move | StartTimer

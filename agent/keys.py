@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from agent.protocol import Control, Follow, Message, Notify, Pose, Status, World
+from agent.protocol import HUB_ID, Control, Follow, Message, Notify, Pose, Status, World
 
 ROOT = "swarical"
 
@@ -20,6 +20,11 @@ def plan_meta(show: str) -> str:
 
 def plan_fls(show: str, fid: int) -> str:
     return f"{show_prefix(show)}/plan/fls/{fid}"
+
+
+def plan_file(show: str) -> str:
+    """The whole plan file's bytes (queryable; for recorders and viewers, never needed by an FLS)."""
+    return f"{show_prefix(show)}/plan/file"
 
 
 def control(show: str, cmd: str) -> str:
@@ -69,3 +74,14 @@ def key_for(show: str, message: Message) -> str:
     if isinstance(message, Control):
         return control(show, message.cmd)
     raise ValueError(f"{message.KIND} messages are not published (they are query replies)")
+
+
+def is_published_on(show: str, key: str, message: Message) -> bool:
+    """Does `message` belong on `key` (sender, swarm, destination agree; control comes from the hub)? Receivers drop
+    messages that fail this, so a forged or misrouted payload cannot pass for another FLS's."""
+    if isinstance(message, Control) and message.src != HUB_ID:
+        return False
+    try:
+        return key == key_for(show, message)
+    except ValueError:  # assignments and plan summaries are query replies, never published
+        return False

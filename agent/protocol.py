@@ -39,6 +39,10 @@ class Pose(Message):
 
     `rel` is None when the sender has no parent (the FLS-tree root) or cannot see it; the message then still tells
     swarm-mates the sender is alive. `epoch` counts the swarm's inter-swarm moves, so stale poses can be dropped.
+    `correction_m` is the length of the sender's last intra-swarm correction (-1 when it had nothing to localize
+    against), so a primary can tell when its whole swarm is below the threshold (the paper's inter-swarm trigger).
+    `motion` is the move the sender starts right after measuring `rel` (None: it stays): receivers dead-reckon the
+    tree with it (the sender's edge shortens by it, its children's lengthen) instead of using stale edges.
     """
 
     KIND: ClassVar[str] = "pose"
@@ -46,6 +50,8 @@ class Pose(Message):
     parent: int
     rel: Vec3 | None
     epoch: int
+    correction_m: float = 0.0
+    motion: Vec3 | None = None
 
 
 @dataclass(frozen=True)
@@ -148,11 +154,15 @@ NOTIFY_SCOPES = ("inter", "internal")
 CONTROL_COMMANDS = ("deploy", "start", "stop")
 
 
+_FIELD_NAMES: dict[type[Message], tuple[str, ...]] = {cls: tuple(f.name for f in fields(cls))
+                                                     for cls in MESSAGE_TYPES.values()}
+
+
 def encode(message: Message) -> bytes:
     """Serialise a message to msgpack bytes."""
     body: dict[str, Any] = {"v": SCHEMA_VERSION, "k": message.KIND}
-    for f in fields(message):
-        body[f.name] = getattr(message, f.name)
+    for name in _FIELD_NAMES[type(message)]:
+        body[name] = getattr(message, name)
     return msgpack.packb(body, use_bin_type=True)
 
 

@@ -17,6 +17,9 @@ from swarical.cli import run_main
 COMMANDS = (
     "plan",
     "inspect",
+    "serve",
+    "record",
+    "replay",
 )
 
 

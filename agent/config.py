@@ -1,0 +1,119 @@
+"""What a run is configured with: the core's options (`CoreConfig`) and the emulated world's (`WorldConfig`).
+
+Defaults follow the paper; every place where the public reference implementation departs from it (SPEC.md 3.14 and
+section 7, ARCHITECTURE "Reference mode") is one named option here, and `reference()` presets set them all.
+The core reads only `CoreConfig`; the runtimes (simulator, Zenoh node) read `WorldConfig` for bodies and cameras.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from agent.body import DEAD_RECKONING_DEG, DR_RNG_POLICIES
+
+TECHNIQUES = ("hc", "isr", "rsf")
+INTRA_RULES = ("tree_path", "visible_neighbours")
+CONVERGENCE_TESTS = ("length", "count")
+SENSORS = ("none", "reference", "model")
+
+REFERENCE_LENGTH_THRESHOLD_M = 1e-8  # the reference's 1e-6 cm, used without sensor error
+REFERENCE_VISIBILITY_M = 0.08  # SWEET_RANGE[1]: the reference sees a swarm-mate iff its true distance is ≤ 8 cm
+CAMERA_RANGE_M = 0.20  # wide lens, 4.7 mm marker: still ≥ 97 % detected at 200 mm (SENSING.md)
+
+
+@dataclass(frozen=True)
+class CoreConfig:
+    """Options of the FLS core (all lengths metres, times seconds).
+
+    technique                 hc, isr or rsf (paper section 4)
+    intra_rule                tree_path (paper: sums of broadcast relative poses along the FLS-tree) or
+                              visible_neighbours (reference: average of direct measurements of every swarm-mate heard)
+    convergence               length (a correction shorter than threshold_m is "converged") or count (reference with
+                              sensor error: converged after converge_moves moves, whatever their length)
+    stop_intra_when_converged reference "waiting mode": a converged FLS stops localizing (and broadcasting) until its
+                              primary's FOLLOW with stop; the paper keeps localizing continuously
+    swarm_wide_convergence    paper: a primary localizes against its anchor once every member's correction is below
+                              the threshold; reference: once the primary itself is converged
+    hc_inter_rounds           consecutive inter-swarm localizations of an HC primary (reference: 3)
+    tick_s                    the re-localization period
+    periodic_tick             reference: an unconditional tick; paper: localize when tick_s passed without doing so
+    relocalize_on_pose        paper: a received pose triggers a localization (after debounce_s, not on every message)
+    min_move_m                corrections shorter than this are not flown (a move costs a dead-reckoning error)
+    pose_change_m             re-broadcast one's pose only when it changed this much (or heartbeat_s passed)
+    fallback_mates            paper mode: how many nearest swarm-mates an FLS that cannot see its parent measures
+    lens                      the lens whose field of view the core assumes when it picks those swarm-mates
+    ping_invisible_anchor     reference ISR: a waiting primary that cannot see its anchor NOTIFYs it
+    """
+
+    technique: str = "isr"
+    intra_rule: str = "tree_path"
+    convergence: str = "length"
+    threshold_m: float = 5e-4
+    converge_moves: int = 5
+    stop_intra_when_converged: bool = False
+    swarm_wide_convergence: bool = True
+    hc_inter_rounds: int = 1
+    tick_s: float = 0.5
+    periodic_tick: bool = False
+    relocalize_on_pose: bool = True
+    debounce_s: float = 0.05
+    min_move_m: float = 1e-5
+    pose_change_m: float = 1e-5
+    heartbeat_s: float = 2.0
+    fallback_mates: int = 4
+    lens: str = "wide"
+    ping_invisible_anchor: bool = False
+
+    def __post_init__(self) -> None:
+        _one_of("technique", self.technique, TECHNIQUES)
+        _one_of("intra_rule", self.intra_rule, INTRA_RULES)
+        _one_of("convergence", self.convergence, CONVERGENCE_TESTS)
+        if self.tick_s <= 0 or self.debounce_s < 0 or self.hc_inter_rounds < 1 or self.converge_moves < 1:
+            raise ValueError("tick_s must be > 0, debounce_s ≥ 0, hc_inter_rounds and converge_moves ≥ 1")
+
+    @classmethod
+    def reference(cls, technique: str, sensor_error: bool) -> CoreConfig:
+        """The reference implementation's behaviour (SPEC.md 3.7–3.11) for `technique`.
+
+        With sensor error the reference counts 5 moves instead of testing a length (SS_ERROR_MODEL = 1).
+        """
+        return cls(technique=technique, intra_rule="visible_neighbours",
+                   convergence="count" if sensor_error else "length", threshold_m=REFERENCE_LENGTH_THRESHOLD_M,
+                   converge_moves=5, stop_intra_when_converged=True, swarm_wide_convergence=False,
+                   hc_inter_rounds=3, tick_s=0.5, periodic_tick=True, relocalize_on_pose=False, min_move_m=0.0,
+                   pose_change_m=0.0, fallback_mates=0, ping_invisible_anchor=True)
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """The emulated physics a runtime gives its bodies and cameras.
+
+    sensor          none (exact), reference (every vector lengthened by e(7 cm) = 1.13537 %) or model (distance-
+                    dependent error and the camera's own visibility, SENSING.md)
+    visibility_m    nothing farther than this is seen, on top of the sensor's own visibility (None: no cap);
+                    the reference sees within 8 cm, our default is the wide camera's usable range, 20 cm
+    camera_fov      seen only what the observer's camera can see (its field of view for its mount, marker size
+                    and focus: `sensing.visibility`); the reference ignores orientation (sees all around)
+    dr_rng          independent (each FLS its own stream) or shared_per_move_index (the reference on Linux)
+    dr_angle_deg    the dead-reckoning angle α
+    """
+
+    sensor: str = "none"
+    visibility_m: float | None = CAMERA_RANGE_M
+    camera_fov: bool = True
+    dr_rng: str = "independent"
+    dr_angle_deg: float = DEAD_RECKONING_DEG
+
+    def __post_init__(self) -> None:
+        _one_of("sensor", self.sensor, SENSORS)
+        _one_of("dr_rng", self.dr_rng, DR_RNG_POLICIES)
+
+    @classmethod
+    def reference(cls, sensor: str) -> WorldConfig:
+        return cls(sensor=sensor, visibility_m=REFERENCE_VISIBILITY_M, camera_fov=False,
+                   dr_rng="shared_per_move_index")
+
+
+def _one_of(name: str, value: str, allowed: tuple[str, ...]) -> None:
+    if value not in allowed:
+        raise ValueError(f"{name} {value!r}: expected one of {', '.join(allowed)}")

@@ -1,0 +1,517 @@
+"""The FLS core: one FLS's localization state machine, sans-IO (events in, actions out; ARCHITECTURE.md).
+
+It knows its assignment (its target, its swarm's FLS-tree and targets, its anchor or the primaries it anchors) and
+what its camera measures and its swarm-mates send. It never sees a clock, a socket or a true position, so the
+simulator, the Zenoh node and replay host the very same object.
+
+One localization: measure (one camera frame, `MeasureBatch`), compute a correction (`agent.tree_poses`), publish the
+pose, move. The technique (HC, ISR, RSF) decides when a primary localizes against its anchor and moves its swarm
+(`Follow`), and who notifies whom; `CoreConfig` (in `agent.config`) holds every reference-mode departure.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from agent.body import flight_time
+from agent.config import CoreConfig, WorldConfig
+from agent.events import (
+    Action,
+    Event,
+    MeasureBatch,
+    Measured,
+    MeasuredBatch,
+    MessageReceived,
+    Move,
+    MoveFinished,
+    Publish,
+    Started,
+    StartTimer,
+    TimerFired,
+)
+from agent.protocol import Assignment, Follow, Message, Notify, Pose, Status
+from agent.tree_poses import SwarmTree, neighbour_correction, tree_path_correction
+from sensing.visibility import camera_sees
+
+__all__ = ["CoreConfig", "FlsCore", "WorldConfig"]
+
+ROOT_SWARM = 0
+TICK, DEBOUNCE = "tick", "debounce"
+UNKNOWN_CORRECTION = -1.0
+LANDING_MARGIN_S = 0.02
+
+
+class FlsCore:
+    """One FLS. `handle(event)` returns the actions the runtime must carry out, in order."""
+
+    def __init__(self, assignment: Assignment, config: CoreConfig) -> None:
+        a = assignment
+        self.assignment = a
+        self.config = config
+        self.fid, self.sid = a.fid, a.sid
+        self.tree = SwarmTree(a.members, a.member_parents, np.array(a.member_targets, dtype=float))
+        self.me = self.tree.index[a.fid]
+        self.target = np.array(a.target, dtype=float)
+        self.is_primary = a.parent < 0
+        self.in_root_swarm = a.sid == ROOT_SWARM
+        self.has_anchor = a.anchor >= 0
+        self.anchor_offset = (np.array(a.anchor_target, dtype=float) - self.target
+                              if a.anchor_target is not None else None)
+        self.parent_offset = (self.tree.targets[self.tree.index[a.parent]] - self.target if a.parent >= 0 else None)
+        self.fallbacks = self._fallback_mates(config.fallback_mates)
+        n = self.tree.size
+        # Swarm-mates' latest poses in this epoch (paper) / the swarm-mates heard since the last clear (reference).
+        self.rel = np.zeros((n, 3))
+        self.known = np.zeros(n, dtype=bool)
+        self.heard = np.zeros(n, dtype=bool)
+        self.heard[self.me] = True
+        self.corrections = np.zeros(n)
+        self.arrived = np.zeros(n, dtype=bool)  # swarm-mates heard from since they reached the show
+        self.arrived[self.me] = True
+        self.landing = np.zeros(n)  # when a swarm-mate that announced a move should have landed (virtual seconds)
+        self.announce_landing = False
+        self.epoch = 0
+        self.seq = 0
+        self.state = "idle"
+        self.moves = 0
+        self.distance_m = 0.0
+        self.last_correction = UNKNOWN_CORRECTION
+        self.moving = False
+        self.measuring: str | None = None
+        self.measured_targets: tuple[int, ...] = ()
+        self.pending_localize = False
+        self.pending_follow: list[np.ndarray] = []
+        self.after_move_notify = False
+        self.parent_round_pending = False
+        self.need_fallback = True
+        self.debounce_armed = False
+        self.last_pose: tuple[float, float, float] | None = None
+        self.last_pose_time = -math.inf
+        self.last_notify_time = -math.inf
+        self.last_inter_time = -math.inf
+        # Technique state.
+        self.notified = False
+        self.notify_pending = False
+        self.waiting = False
+        self.intra_moves = 0
+        self.hc_count = 0
+
+    # ---- dispatch ---------------------------------------------------------------------------------------------
+    def handle(self, event: Event) -> list[Action]:
+        kind = type(event)
+        if kind is MessageReceived:
+            return self._on_message(event.now, event.message)
+        if kind is MeasuredBatch:
+            return self._on_measured(event.now, event.vectors)
+        if kind is TimerFired:
+            return self._on_timer(event.now, event.name)
+        if kind is MoveFinished:
+            return self._on_move_finished(event.now)
+        if kind is Started:
+            return self._on_started(event.now)
+        if kind is Measured:
+            vectors = np.full((1, 3), np.nan) if event.vector is None else np.asarray(event.vector).reshape(1, 3)
+            return self._on_measured(event.now, vectors)
+        raise TypeError(f"not an FLS core event: {event!r}")
+
+    # ---- lifecycle --------------------------------------------------------------------------------------------
+    def _on_started(self, now: float) -> list[Action]:
+        if self.state != "idle":
+            return []
+        self.state = "deploying"
+        out: list[Action] = [self._status()]
+        out += self._move(self.target - np.array(self.assignment.dispatcher, dtype=float))
+        return out
+
+    def _on_move_finished(self, now: float) -> list[Action]:
+        self.moving = False
+        out: list[Action] = []
+        if self.state == "deploying":
+            self.state = "localizing"
+            out.append(self._status())
+            out.append(StartTimer(TICK, self.config.tick_s))
+            self.pending_localize = True
+        if self.pending_follow:
+            v = np.sum(self.pending_follow, axis=0)
+            self.pending_follow.clear()
+            self.pending_localize = True
+            return out + self._move(v)
+        if self.after_move_notify:
+            self.after_move_notify = False
+            out += self._notify_down(now, internal=True, force=True)
+        if self.pending_localize:
+            self.pending_localize = False
+            out += self._localize(now)
+        return out
+
+    def _on_timer(self, now: float, name: str) -> list[Action]:
+        if name == DEBOUNCE:
+            self.debounce_armed = False
+            return self._localize(now)
+        if name != TICK:
+            return []
+        out: list[Action] = []
+        if self.config.periodic_tick:
+            out.append(StartTimer(TICK, self.config.tick_s))
+        return out + self._localize(now)
+
+    # ---- messages ---------------------------------------------------------------------------------------------
+    def _on_message(self, now: float, msg: Message) -> list[Action]:
+        kind = type(msg)
+        if kind is Pose:
+            return self._on_pose(now, msg)
+        if kind is Follow:
+            if msg.sid == self.sid and msg.src != self.fid:
+                return self._on_follow(now, msg)
+            return []
+        if kind is Notify and msg.dest == self.fid:
+            if msg.scope == "internal":
+                return self._on_internal_notify(now, msg)
+            self.notified = True
+            return self._localize(now)
+        return []
+
+    def _on_pose(self, now: float, msg: Pose) -> list[Action]:
+        k = self.tree.index.get(msg.src)
+        if k is None or msg.sid != self.sid or k == self.me or msg.epoch < self.epoch:
+            return []
+        if msg.epoch > self.epoch:  # we missed our primary's FOLLOW; start this epoch's tree afresh
+            self._clear_tree(msg.epoch)
+        self.heard[k] = True
+        self.arrived[k] = True
+        self.corrections[k] = msg.correction_m
+        if msg.rel is None:
+            self.known[k] = False
+            return []
+        self.rel[k] = msg.rel
+        self.known[k] = True
+        if msg.motion is not None:
+            self._dead_reckon(k, msg.motion)
+            mx, my, mz = msg.motion
+            self.landing[k] = now + flight_time(math.sqrt(mx * mx + my * my + mz * mz)) + LANDING_MARGIN_S
+        else:
+            self.landing[k] = 0.0
+        if self.config.relocalize_on_pose and not self.debounce_armed and self.state == "localizing":
+            self.debounce_armed = True
+            return [StartTimer(DEBOUNCE, self.config.debounce_s)]
+        return []
+
+    def _on_follow(self, now: float, msg: Follow) -> list[Action]:
+        if msg.epoch <= self.epoch:
+            self.notify_pending = True  # a round passed without a move (the paper's ISR cascade goes on)
+            return []
+        self._clear_tree(msg.epoch)
+        out: list[Action] = []
+        if self.config.technique != "rsf":
+            self.notify_pending = True
+            if self.config.stop_intra_when_converged and msg.stop:
+                self.waiting = False
+                self.intra_moves = 0
+                out += self._notify_down(now, internal=False, force=True)
+        v = np.array(msg.vector, dtype=float)
+        if self.moving or self.state != "localizing":
+            self.pending_follow.append(v)
+            return out
+        self.pending_localize = self.config.technique != "rsf"
+        return out + self._move(v)
+
+    def _on_internal_notify(self, now: float, msg: Notify) -> list[Action]:
+        """RSF: my FLS-tree parent finished its localization; localize relative to it."""
+        if msg.src != self.assignment.parent:
+            return []
+        if self.moving or self.measuring is not None or self.state != "localizing":
+            self.parent_round_pending = True
+            self.pending_localize = True
+            return []
+        return self._measure("rsf_parent", (self.assignment.parent,))
+
+    # ---- localization -----------------------------------------------------------------------------------------
+    def _localize(self, now: float) -> list[Action]:
+        if self.state != "localizing" or self.moving:
+            self.pending_localize = self.state in ("localizing", "deploying")
+            return []
+        if self.measuring is not None:
+            return []
+        c = self.config
+        out: list[Action] = [] if c.periodic_tick else [StartTimer(TICK, c.tick_s)]
+        if c.technique == "rsf":
+            return out + self._rsf_round(now)
+        if c.stop_intra_when_converged and self.waiting:
+            return out + self._reference_inter(now)
+        if c.intra_rule == "visible_neighbours":
+            heard = np.flatnonzero(self.heard)
+            targets = tuple(self.tree.members[k] for k in heard if k != self.me)
+            if not targets:
+                return out + self._pose(now, None, force=True)
+            return out + self._measure("intra_ref", targets)
+        # Never measure a swarm-mate still on its way to the show or in flight: its edge would mix where it was
+        # with where it is going.
+        targets: tuple[int, ...] = ()
+        if not self.is_primary:
+            up = self.tree.parent[self.me]
+            wait = self.landing[up] - now
+            if wait > 0:
+                self.debounce_armed = True
+                return out + [StartTimer(DEBOUNCE, wait)]
+            if self.arrived[up]:
+                targets = (self.assignment.parent,)
+            else:
+                self.known[self.me] = False
+        if self.need_fallback:
+            index = self.tree.index
+            targets += tuple(f for f in self.fallbacks if self.arrived[index[f]] and self.landing[index[f]] <= now)
+        if not targets:
+            self.measured_targets = ()
+            return out + self._intra_tree(now, np.empty((0, 3)))
+        return out + self._measure("intra_tree", targets)
+
+    def _measure(self, purpose: str, targets: tuple[int, ...]) -> list[Action]:
+        self.measuring = purpose
+        self.measured_targets = targets
+        return [MeasureBatch(targets)]
+
+    def _on_measured(self, now: float, vectors: np.ndarray) -> list[Action]:
+        purpose, self.measuring = self.measuring, None
+        if purpose is None or self.state != "localizing":
+            return []
+        if self.moving:  # a FOLLOW started a move meanwhile: this frame is stale
+            self.pending_localize = True
+            return []
+        if purpose == "intra_tree":
+            return self._intra_tree(now, vectors)
+        if purpose == "intra_ref":
+            return self._intra_reference(now, vectors)
+        if purpose == "inter":
+            return self._inter(now, vectors[0])
+        if purpose == "rsf_parent":
+            return self._rsf_parent(now, vectors[0])
+        raise AssertionError(purpose)
+
+    def _intra_tree(self, now: float, vectors: np.ndarray) -> list[Action]:
+        """Paper: tree-path sums, then (primaries, anchors) the technique's inter-swarm step."""
+        c = self.config
+        me = self.me
+        parent = self.assignment.parent
+        rel_out: tuple[float, float, float] | None = None
+        mates = []
+        for target, m in zip(self.measured_targets, vectors, strict=True):
+            seen = not math.isnan(m[0])
+            if target == parent:
+                self.known[me] = seen
+                if seen:
+                    self.rel[me] = m
+            elif seen:
+                mates.append((self.tree.index[target], m))
+        v, own_part = tree_path_correction(self.tree, me, self.rel, self.known, mates)
+        self.need_fallback = own_part < self.tree.size
+        length = float(np.linalg.norm(v)) if v is not None else UNKNOWN_CORRECTION
+        self.last_correction = length
+        settled = 0.0 <= length < c.threshold_m or v is None
+        if settled and self._inter_due(now):
+            return self._pose(now, None) + self._measure("inter", (self.assignment.anchor,))
+        move = v is not None and length > c.min_move_m
+        if not self.is_primary and self.known[me]:
+            edge = self.rel[me]  # as measured: a swarm-mate's path sums use measurements, never predictions
+            rel_out = (float(edge[0]), float(edge[1]), float(edge[2]))
+        motion = (float(v[0]), float(v[1]), float(v[2])) if move else None
+        out = self._pose(now, rel_out, force=self.announce_landing, motion=motion)
+        self.announce_landing = move
+        if settled and c.technique == "isr":
+            out += self._notify_down(now, internal=False)
+        if move:
+            self._dead_reckon(me, v)
+            self.pending_localize = True  # measure again once landed, and tell the swarm the fresh edge
+            out += self._move(v)
+        return out
+
+    def _dead_reckon(self, k: int, motion) -> None:
+        """Member k starts moving by `motion`: its edge to its parent shortens by it, its children's edges lengthen."""
+        m = np.asarray(motion, dtype=float)
+        self.rel[k] -= m
+        self.rel[self.tree.children[k]] += m
+
+    def _inter_due(self, now: float) -> bool:
+        """Paper HC/ISR: may this primary localize against its anchor now?"""
+        c = self.config
+        if not (self.is_primary and self.has_anchor):
+            return False
+        if c.technique == "isr" and not self.notified:
+            return False
+        if c.technique == "hc" and now - self.last_inter_time < c.tick_s:
+            return False
+        if not c.swarm_wide_convergence:
+            return True
+        others = self.corrections[self.heard]
+        return bool(self.heard.all() and (others < c.threshold_m).all())
+
+    def _inter(self, now: float, m: np.ndarray) -> list[Action]:
+        """A primary measured its anchor: move the whole swarm by the correction (paper HC/ISR, reference HC/ISR)."""
+        c = self.config
+        if math.isnan(m[0]):
+            if c.ping_invisible_anchor and c.technique == "isr":
+                return [self._publish(Notify(self.fid, self._next_seq(), self.assignment.anchor, "inter"))]
+            return []
+        v = m - self.anchor_offset
+        self.last_inter_time = now
+        out: list[Action] = []
+        stop = True
+        if c.stop_intra_when_converged and c.technique == "hc":
+            self.hc_count += 1
+            stop = self.hc_count >= c.hc_inter_rounds
+            if stop:
+                self.hc_count = 0
+                self.waiting = False
+        if c.technique in ("isr", "rsf"):
+            self.notified = False
+            if c.stop_intra_when_converged:
+                self.waiting = False
+        moving = float(np.linalg.norm(v)) > c.min_move_m
+        epoch = self.epoch + 1 if moving else self.epoch
+        vec = (float(v[0]), float(v[1]), float(v[2])) if moving else (0.0, 0.0, 0.0)
+        out.append(self._publish(Follow(self.fid, self._next_seq(), self.sid, vec, stop, epoch)))
+        self.notify_pending = True
+        if c.technique == "rsf":
+            if not moving:
+                return out + self._notify_down(now, internal=True, force=True)
+            self.after_move_notify = True
+        if moving:
+            self._clear_tree(epoch)
+            self.pending_localize = c.technique != "rsf"
+            out += self._move(v)
+        return out
+
+    # ---- reference mode (visible-neighbour averaging, waiting mode) -------------------------------------------------
+    def _intra_reference(self, now: float, vectors: np.ndarray) -> list[Action]:
+        c = self.config
+        mates = np.array([self.tree.index[k] for k in self.measured_targets], dtype=np.int64)
+        v = neighbour_correction(self.tree, self.me, mates, vectors)
+        out: list[Action] = []
+        if v is not None:
+            length = float(np.linalg.norm(v))
+            self.last_correction = length
+            converged = (self.intra_moves >= c.converge_moves if c.convergence == "count"
+                         else length <= c.threshold_m)
+            if converged:
+                self.waiting = True
+                self.intra_moves = 0
+                out.append(self._status())
+            else:
+                self.intra_moves += 1
+                out += self._move(v)
+        return self._pose(now, None, force=True) + out
+
+    def _reference_inter(self, now: float) -> list[Action]:
+        c = self.config
+        if c.technique == "hc":
+            return self._measure("inter", (self.assignment.anchor,)) if self.has_anchor else []
+        if not (self.notified or self.in_root_swarm):
+            return []
+        if self.has_anchor:
+            return self._measure("inter", (self.assignment.anchor,)) + self._notify_down(now, False, force=True)
+        return self._notify_down(now, internal=False, force=True)
+
+    # ---- RSF ------------------------------------------------------------------------------------------------------
+    def _rsf_round(self, now: float) -> list[Action]:
+        """RSF: a notified primary localizes against its anchor; an FLS-tree root starts a round down its tree (and
+        notifies the primaries it anchors); an FLS whose parent's round came while it was busy takes part now."""
+        if self.is_primary:
+            if self.notified and self.has_anchor:
+                return self._measure("inter", (self.assignment.anchor,))
+            return self._notify_down(now, internal=True, force=True)
+        if self.parent_round_pending:
+            self.parent_round_pending = False
+            return self._measure("rsf_parent", (self.assignment.parent,))
+        return []
+
+    def _rsf_parent(self, now: float, m: np.ndarray) -> list[Action]:
+        if math.isnan(m[0]):
+            return []
+        v = m - self.parent_offset
+        self.last_correction = float(np.linalg.norm(v))
+        self.after_move_notify = True
+        return self._move(v)
+
+    # ---- helpers --------------------------------------------------------------------------------------------------
+    def _notify_down(self, now: float, internal: bool, force: bool = False) -> list[Action]:
+        """Notify the primaries I anchor (inter) and, for RSF rounds, my FLS-tree children (internal)."""
+        a = self.assignment
+        out: list[Action] = []
+        if internal:
+            out += [self._publish(Notify(self.fid, self._next_seq(), child, "internal")) for child in a.children]
+        if not a.anchored:
+            return out
+        if not force and not internal:
+            # Paper ISR: the root swarm's anchors notify whenever converged (at most once a tick), the others once
+            # per round of their own swarm.
+            if self.in_root_swarm:
+                if now - self.last_notify_time < self.config.tick_s:
+                    return out
+            elif not self.notify_pending:
+                return out
+        self.notify_pending = False
+        self.last_notify_time = now
+        return out + [self._publish(Notify(self.fid, self._next_seq(), p, "inter")) for p in a.anchored]
+
+    def _pose(self, now: float, rel: tuple[float, float, float] | None, force: bool = False,
+              motion: tuple[float, float, float] | None = None) -> list[Action]:
+        """Broadcast my pose to my swarm, unless it says nothing new (unchanged, not moving, heartbeat not due)."""
+        c = self.config
+        if (not force and motion is None and now - self.last_pose_time < c.heartbeat_s
+                and _close(rel, self.last_pose, c.pose_change_m)):
+            return []
+        self.last_pose, self.last_pose_time = rel, now
+        return [self._publish(Pose(self.fid, self._next_seq(), self.sid, self.assignment.parent, rel, self.epoch,
+                                   self.last_correction, motion))]
+
+    def _move(self, v: np.ndarray) -> list[Action]:
+        self.moving = True
+        self.moves += 1
+        self.distance_m += float(np.linalg.norm(v))
+        return [Move(np.asarray(v, dtype=float))]
+
+    def _clear_tree(self, epoch: int) -> None:
+        self.epoch = epoch
+        self.known[:] = False
+        self.heard[:] = False
+        self.heard[self.me] = True
+        self.corrections[:] = 0.0
+        self.need_fallback = True
+        self.last_pose = None
+        self.last_pose_time = -math.inf
+
+    def _status(self) -> Publish:
+        state = "waiting" if self.waiting else self.state
+        return self._publish(Status(self.fid, self._next_seq(), state, max(self.last_correction, 0.0), self.moves,
+                                    self.distance_m))
+
+    def _publish(self, message: Message) -> Publish:
+        return Publish(message)
+
+    def _next_seq(self) -> int:
+        self.seq += 1
+        return self.seq
+
+    def _fallback_mates(self, count: int) -> tuple[int, ...]:
+        """Whom I measure when I cannot relate myself to my whole swarm through my parent: the swarm-mates nearest in
+        the ground truth that my camera would see there, outside my subtree and other than my parent."""
+        if count <= 0:
+            return ()
+        t = self.tree
+        excluded = np.zeros(t.size, dtype=bool)
+        excluded[t.subtree(self.me)] = True
+        if t.parent[self.me] >= 0:
+            excluded[t.parent[self.me]] = True
+        offsets = t.targets - t.targets[self.me]
+        excluded |= ~camera_sees(self.assignment.camera, offsets, self.config.lens)
+        d = np.linalg.norm(offsets, axis=1)
+        d[excluded] = np.inf
+        order = [k for k in np.argsort(d, kind="stable")[:count] if np.isfinite(d[k])]
+        return tuple(t.members[k] for k in order)
+
+
+def _close(a: tuple[float, float, float] | None, b: tuple[float, float, float] | None, tol: float) -> bool:
+    if a is None or b is None:
+        return a is b
+    return abs(a[0] - b[0]) <= tol and abs(a[1] - b[1]) <= tol and abs(a[2] - b[2]) <= tol

@@ -1,0 +1,101 @@
+"""Intra-swarm corrections: the paper's tree-path sums and the reference's visible-neighbour averaging.
+
+Both return the vector an FLS moves by: the mean, over the FLSs it can relate itself to (itself included, with a zero
+correction), of v_ij = ρ̂_ij − ρ_ij, the estimated minus the ground-truth vector from FLS i to FLS j.
+
+Tree-path sums (paper section 4). Every member u broadcasts ρ̂_u, its measured vector to its FLS-tree parent. With
+p_j the estimated position of j relative to the root of the part of the tree that known edges connect it to
+(p_j = p_parent(j) − ρ̂_j), the sum of edge vectors along the tree path from i to j is p_j − p_i, so every
+correction of a connected part is one row of p − G (G: ground-truth targets) and the mean is a few array operations
+instead of one path walk per pair. An FLS that measured a swarm-mate k outside its own part (because it cannot see its
+parent) relates itself to k's whole part the same way: ρ̂_ij = m_ik + p_j − p_k.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class SwarmTree:
+    """A swarm's FLS-tree in local indices 0..n-1 (the order of the assignment's `members`)."""
+
+    def __init__(self, members: tuple[int, ...], parents: tuple[int, ...], targets: np.ndarray) -> None:
+        self.members = members
+        self.index = {fid: k for k, fid in enumerate(members)}
+        n = len(members)
+        self.size = n
+        self.targets = np.asarray(targets, dtype=float).reshape(n, 3)
+        self.parent = np.array([self.index.get(p, -1) for p in parents], dtype=np.int64)
+        self.children = [np.flatnonzero(self.parent == k) for k in range(n)]
+        self.depth = np.zeros(n, dtype=np.int64)
+        # ancestor[j, m]: m is j or an ancestor of j.
+        self.ancestor = np.eye(n, dtype=bool)
+        for j in range(n):
+            m, steps = int(self.parent[j]), 0
+            while m >= 0:
+                if steps > n:
+                    raise ValueError("FLS-tree parents contain a cycle")
+                self.ancestor[j, m] = True
+                m, steps = int(self.parent[m]), steps + 1
+            self.depth[j] = steps
+
+    def subtree(self, k: int) -> np.ndarray:
+        """Local indices of k and its descendants."""
+        return np.flatnonzero(self.ancestor[:, k])
+
+    def parts(self, rel: np.ndarray, known: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Connected parts of the tree given the known edges, and positions within each part.
+
+        rel:   (n, 3) the measured vector from each member to its parent (rows with known False are ignored)
+        known: (n,) bool, whether member j's edge to its parent is known
+        Returns (part, p): part[j] = local index of the root of j's part; p[j] = estimated position of j relative
+        to that root (metres).
+        """
+        cut_depth = np.where(known & (self.parent >= 0), -1, self.depth)
+        part = np.where(self.ancestor, cut_depth[None, :], -1).argmax(axis=1)
+        inside = self.ancestor & (self.depth[None, :] > self.depth[part][:, None])
+        p = -(inside.astype(float) @ np.where(known[:, None], rel, 0.0))
+        return part, p
+
+
+def tree_path_correction(tree: SwarmTree, me: int, rel: np.ndarray, known: np.ndarray,
+                         mates: list[tuple[int, np.ndarray]]) -> tuple[np.ndarray | None, int]:
+    """The paper's mean correction of member `me`, from the known edges and `me`'s own measurements of swarm-mates.
+
+    `rel`/`known` must already hold `me`'s fresh edge to its parent (or not, if it cannot see it). `mates` are extra
+    measurements (k, m_me→k) of swarm-mates outside `me`'s part. Returns (v, size of `me`'s own part); v is None
+    when `me` relates itself to nobody else.
+    """
+    part, p = tree.parts(rel, known)
+    d = p - tree.targets
+    mine = part == part[me]
+    count = int(mine.sum())
+    own_part = count
+    total = d[mine].sum(axis=0) - count * d[me]
+    used = {int(part[me])}
+    for k, m in mates:
+        root = int(part[k])
+        if root in used:
+            continue
+        used.add(root)
+        theirs = part == root
+        c = int(theirs.sum())
+        total = total + d[theirs].sum(axis=0) + c * (m - p[k] + tree.targets[me])
+        count += c
+    if count <= 1:
+        return None, own_part
+    return total / count, own_part
+
+
+def neighbour_correction(tree: SwarmTree, me: int, mates: np.ndarray, measured: np.ndarray) -> np.ndarray | None:
+    """The reference's rule (SPEC.md 3.7): mean of (g_me − g_j) + m_me→j over visible mates j, plus a zero for me.
+
+    mates: (k,) local indices; measured: (k, 3) vectors, NaN rows for mates not visible. None if none is visible.
+    """
+    seen = ~np.isnan(measured[:, 0])
+    n = int(seen.sum())
+    if n == 0:
+        return None
+    g = tree.targets
+    corrections = measured[seen] + g[me] - g[mates[seen]]
+    return corrections.sum(axis=0) / (n + 1)

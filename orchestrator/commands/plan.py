@@ -1,0 +1,59 @@
+"""`hub plan INPUT -o PLAN`: make a plan from a mesh, point cloud, reference plan or built-in shape."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "plan a shape (mesh, point cloud, reference .txt or builtin:NAME) into a plan file"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("input", metavar="INPUT", help="mesh (.obj .stl .ply .off .glb), point cloud (.xyz .csv .ply), "
+                        "reference plan (.txt with its two JSONs) or builtin:chess|sphere|torus|grid")
+    parser.add_argument("-o", "--output", metavar="PLAN", required=True, help="plan file to write")
+    parser.add_argument("--group", "-G", metavar="G", type=int, default=50, help="target swarm size (default 50)")
+    parser.add_argument("--size", metavar="METRES", type=float, help="longest side of the shape (meshes 1.5 m, "
+                        "built-ins 1 m by default)")
+    parser.add_argument("--scale", metavar="FACTOR", type=float, help="metres per input unit (reference .txt: per "
+                        "planner unit, default 0.034)")
+    parser.add_argument("--axes", metavar="PERM", help="axis permutation applied first, e.g. zxy: (x,y,z) := (z,x,y)")
+    parser.add_argument("--range", metavar=("TMIN", "TMAX"), type=float, nargs=2, default=(0.06, 0.08),
+                        help="tracking sensor range in metres (default 0.06 0.08)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed, recorded in the plan (default 0)")
+    parser.add_argument("--dark", choices=("chain", "reference", "none"), default="chain",
+                        help="dark standby FLSs on links longer than TMAX (default chain)")
+    parser.add_argument("--cameras", choices=("fov", "reference"), default="fov",
+                        help="camera-type rule (default fov)")
+    parser.add_argument("--lens", default="wide", help="lens preset for the fov rule (default wide)")
+    parser.add_argument("--report", metavar="DIR", help="also write statistics (JSON) and PNG plots here")
+    parser.add_argument("--export-reference", metavar="TXT", help="also write the plan in the reference's format "
+                        "(TXT plus two JSON companions, planner units = metres / 0.034)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from dataclasses import asdict
+
+    from planner.pipeline import PlanRequest, plan_from_input
+    from planner.plan_file import save_plan
+    from planner.stats import plan_statistics, summary_line
+
+    outcome = plan_from_input(PlanRequest(
+        input=args.input, group=args.group, size_m=args.size, scale=args.scale, axes=args.axes,
+        tmin_m=args.range[0], tmax_m=args.range[1], seed=args.seed, dark=args.dark, cameras=args.cameras,
+        lens=args.lens))
+    stats = plan_statistics(outcome.plan)
+    if outcome.sampling is not None:
+        stats["sampling"] = asdict(outcome.sampling)
+    stats["dark_chains_crowded"] = outcome.dark_crowded
+    save_plan(outcome.plan, args.output)
+    if args.export_reference:
+        from planner.pipeline import REFERENCE_PU_M
+        from planner.reference_io import write_reference_plan
+
+        write_reference_plan(outcome.plan, args.export_reference, REFERENCE_PU_M)
+    if args.report:
+        from planner.plots import write_report
+
+        write_report(outcome.plan, stats, args.report)
+    print(f"{args.output}: {summary_line(stats)}")
+    return 0

@@ -1,0 +1,107 @@
+"""hub record: record every message of a running show (and its liveliness) to an MCAP file."""
+
+from __future__ import annotations
+
+import argparse
+
+from agent.zenoh_config import add_zenoh_arguments
+
+HELP = "record every message of a show over Zenoh to an MCAP file (ends at the show's stop, --duration or a signal)"
+PLAN_WAIT_S = 10.0
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("-o", "--output", required=True, metavar="RUN.mcap", help="MCAP file to write")
+    parser.add_argument("--show", required=True, help="show name: the key prefix swarical/<show>/")
+    parser.add_argument("--duration", type=float, help="stop recording after this many seconds")
+    parser.add_argument("--keep-going", action="store_true",
+                        help="do not end when the show stops (record until --duration or a signal)")
+    add_zenoh_arguments(parser, default_mode="client")
+
+
+def run(args: argparse.Namespace) -> int:
+    import signal
+    import sys
+    import threading
+    import time
+
+    from agent import keys
+    from agent.zenoh_config import flags_from_args, open_session
+    from orchestrator.presence import Presence
+    from orchestrator.recorder import Recorder
+    from orchestrator.serve import LEAVE_TIMEOUT_S
+    from orchestrator.tap import Tap, TapSample
+    from swarical.errors import UserError
+
+    try:
+        prefix = keys.show_prefix(args.show)
+    except ValueError as exc:
+        raise UserError(f"--show: {exc}") from None
+    stop = threading.Event()
+    stop_seen = threading.Event()
+    for signum in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(signum, lambda *_: stop.set())
+
+    class StopWatcher:
+        def on_sample(self, sample: TapSample) -> None:
+            if sample.key == keys.control(args.show, "stop"):
+                stop_seen.set()
+
+    session = open_session(flags_from_args(args))
+    try:
+        plan_bytes, meta = _fetch_plan(session, args.show, stop)
+        if plan_bytes is None:
+            print(f"hub: warning: no hub answered {keys.plan_file(args.show)} within {PLAN_WAIT_S:g} s; "
+                  "recording without the plan attachment", file=sys.stderr)
+        manifest = {"show": args.show, "recorder": "hub record", "started_unix_ns": str(time.time_ns())}
+        if meta is not None:
+            manifest.update(plan_digest=meta.digest, technique=meta.technique, fls=str(meta.fls))
+        presence = Presence(f"{prefix}/alive")
+        recorder = Recorder(args.output, plan_bytes, manifest)
+        tap = Tap(session, args.show, [recorder, presence, StopWatcher()])
+        recorder.start()
+        tap.start()
+        print(f"hub: recording {keys.everything(args.show)} to {args.output}", file=sys.stderr, flush=True)
+        end = None if args.duration is None else time.monotonic() + args.duration
+        try:
+            while not stop.wait(0.1):
+                if end is not None and time.monotonic() >= end:
+                    break
+                if stop_seen.is_set() and not args.keep_going:
+                    presence.wait_until(lambda alive: not alive or stop.is_set(), LEAVE_TIMEOUT_S)
+                    break
+        finally:
+            tap.stop()
+            counts = recorder.stop()
+    finally:
+        session.close()
+    print(f"hub: recorded {counts['written']} of {counts['seen']} messages to {args.output} "
+          f"({counts['unwritable']} unwritable)", file=sys.stderr)
+    return 0
+
+
+def _fetch_plan(session, show: str, stop):
+    """The plan file's bytes and the plan summary from the hub (None, None if no hub answers in time)."""
+    import time
+
+    from agent import keys
+    from agent.protocol import PlanMeta, ProtocolError, decode
+
+    deadline = time.monotonic() + PLAN_WAIT_S
+    plan_bytes = meta = None
+    while plan_bytes is None and time.monotonic() < deadline and not stop.is_set():
+        for reply in session.get(keys.plan_file(show), timeout=2.0):
+            if reply.ok is not None:
+                plan_bytes = reply.ok.payload.to_bytes()
+        if plan_bytes is None:
+            time.sleep(0.2)
+    if plan_bytes is not None:
+        for reply in session.get(keys.plan_meta(show), timeout=2.0):
+            if reply.ok is not None:
+                try:
+                    message = decode(reply.ok.payload.to_bytes())
+                except ProtocolError:
+                    continue
+                if isinstance(message, PlanMeta):
+                    meta = message
+    return plan_bytes, meta

@@ -1,0 +1,59 @@
+"""hub replay: recompute a recorded show's metrics and plots, or play its messages back onto Zenoh."""
+
+from __future__ import annotations
+
+import argparse
+
+from agent.zenoh_config import add_zenoh_arguments
+
+HELP = "recompute a recording's metrics and plots; --republish plays it back onto Zenoh at its original timing"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("log", metavar="RUN.mcap", help="a recording (hub serve --record, hub record) or simulation")
+    parser.add_argument("-o", "--output", help="directory for the metrics and plots (default: RUN.replay/)")
+    parser.add_argument("--republish", action="store_true", help="publish the recorded messages onto Zenoh instead")
+    parser.add_argument("--speed", type=float, default=1.0, help="playback speed factor for --republish (default 1)")
+    add_zenoh_arguments(parser, default_mode="client")
+
+
+def run(args: argparse.Namespace) -> int:
+    import sys
+
+    from swarical.errors import UserError
+
+    if not args.speed > 0:
+        raise UserError(f"--speed {args.speed}: expected a positive factor")
+    if args.republish:
+        return _republish(args)
+    from orchestrator.replay import default_output_dir, recompute
+
+    out = args.output or default_output_dir(args.log)
+    written = recompute(args.log, out)
+    for path in written:
+        print(path)
+    print(f"hub: replayed {args.log}: {len(written)} file(s) in {out}", file=sys.stderr)
+    return 0
+
+
+def _republish(args: argparse.Namespace) -> int:
+    import signal
+    import sys
+    import threading
+
+    from agent.zenoh_config import flags_from_args, open_session
+    from orchestrator.mcap_log import read_messages
+    from orchestrator.replay import republish
+
+    stop = threading.Event()
+    for signum in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(signum, lambda *_: stop.set())
+    messages = read_messages(args.log)
+    session = open_session(flags_from_args(args))
+    try:
+        counts = republish(session, messages, args.speed, stop)
+    finally:
+        session.close()
+    print(f"hub: republished {counts.messages} messages and {counts.liveliness} liveliness changes from {args.log} "
+          f"in {counts.duration_s:.1f} s", file=sys.stderr)
+    return 0

@@ -1,0 +1,76 @@
+"""hub serve: serve a plan over Zenoh and run the show with agents (optionally recording it to MCAP)."""
+
+from __future__ import annotations
+
+import argparse
+
+from agent.zenoh_config import add_zenoh_arguments
+
+HELP = "serve a plan over Zenoh and run the show with `agent` processes (router on tcp/127.0.0.1:7447 by default)"
+
+TECHNIQUES = ("hc", "isr", "rsf")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("plan", metavar="PLAN",
+                        help="plan file (.npz from `hub plan`) or a built-in such as builtin:grid")
+    parser.add_argument("--show", required=True, help="show name: the key prefix swarical/<show>/")
+    parser.add_argument("--record", metavar="RUN.mcap", help="record every message of the show to this MCAP file")
+    parser.add_argument("--duration", type=float, default=30.0, help="seconds from deploy to stop (default 30)")
+    parser.add_argument("--expect", type=int, help="FLSs to wait for before deploying (default: all of the plan)")
+    parser.add_argument("--join-timeout", type=float, default=60.0,
+                        help="seconds to wait for them; then say who is missing and deploy those present (default 60)")
+    parser.add_argument("--technique", choices=TECHNIQUES, default="isr", help="localization technique (default isr)")
+    parser.add_argument("--dispatchers", default="0,0,0",
+                        help="dispatcher positions in metres, 'x,y,z;x,y,z;...' (default: one at the origin)")
+    parser.add_argument("--dispatch-rate", type=float, default=0.0,
+                        help="FLSs each dispatcher launches per second (default 0: all at once, as the simulator)")
+    parser.add_argument("--progress", type=float, default=1.0, help="seconds between progress lines (default 1)")
+    add_zenoh_arguments(parser, default_mode="router")
+
+
+def run(args: argparse.Namespace) -> int:
+    import signal
+    import sys
+    import threading
+    from pathlib import Path
+
+    from agent.zenoh_config import flags_from_args
+    from orchestrator.dispatch import parse_dispatchers
+    from orchestrator.plan_source import load_plan_source
+    from orchestrator.serve import ShowSettings, serve
+    from swarical.errors import UserError
+
+    if args.duration < 0 or args.join_timeout < 0 or args.dispatch_rate < 0 or args.progress <= 0:
+        raise UserError("--duration, --join-timeout and --dispatch-rate must be >= 0 and --progress > 0")
+    source = load_plan_source(args.plan)
+    plan = source.plan
+    expect = plan.fls_count if args.expect is None else args.expect
+    if not 0 <= expect <= plan.fls_count:
+        raise UserError(f"--expect {args.expect}: the plan has {plan.fls_count} FLSs")
+    settings = ShowSettings(
+        show=args.show, plan=plan, plan_bytes=source.plan_bytes, plan_digest=source.digest,
+        flags=flags_from_args(args), technique=args.technique, dispatchers=parse_dispatchers(args.dispatchers),
+        rate_hz=args.dispatch_rate,
+        duration_s=args.duration, expect=expect, join_timeout_s=args.join_timeout,
+        record=Path(args.record) if args.record else None, progress_period_s=args.progress,
+        manifest={"plan": args.plan, "dispatchers": args.dispatchers})
+    stop = threading.Event()
+    for signum in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(signum, lambda *_: stop.set())
+    try:
+        from agent.keys import show_prefix
+
+        show_prefix(args.show)
+    except ValueError as exc:
+        raise UserError(f"--show: {exc}") from None
+    result = serve(settings, stop)
+    print(f"hub: show {args.show!r}: {result.joined} FLS(s) joined"
+          + (f", missing {len(result.missing)}" if result.missing else "")
+          + (f", {result.rejoins} re-join(s)" if result.rejoins else "")
+          + ("; ended by signal (agents left running)" if result.interrupted else "; stopped"), file=sys.stderr)
+    if result.recorder_counts is not None:
+        c = result.recorder_counts
+        print(f"hub: recorded {c['written']} of {c['seen']} messages to {args.record} ({c['unwritable']} unwritable)",
+              file=sys.stderr)
+    return 0

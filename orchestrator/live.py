@@ -1,0 +1,134 @@
+"""The hub's live view: how far the show has got, from what crosses the bus (a tap sink, plus a printer).
+
+From `world/` it keeps every FLS's latest true position (emulation only), from `status/` its state; it counts all
+messages, and those malformed or on a key that disagrees with their content (dropped). A snapshot says how many FLSs
+joined, launched (seen flying at least once), what states they report, the current Hausdorff and Chamfer distance of
+the illuminating FLSs to their targets, and messages per second.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from collections import Counter
+from dataclasses import dataclass
+from typing import TextIO
+
+import numpy as np
+
+from agent import keys
+from agent.protocol import ProtocolError, Status, World, decode
+from orchestrator.tap import TapSample
+
+
+@dataclass(frozen=True)
+class LiveSnapshot:
+    elapsed_s: float
+    joined: int
+    launched: int
+    states: dict[str, int]
+    hd_m: float | None   # Hausdorff distance of the illuminating FLSs' positions to their targets, metres
+    cd_m: float | None   # mean (non-squared) Chamfer distance, metres
+    messages_per_s: float
+    malformed: int
+
+    def line(self) -> str:
+        states = ", ".join(f"{name} {count}" for name, count in sorted(self.states.items())) or "-"
+        hd = "-" if self.hd_m is None else f"{self.hd_m * 1000:.1f} mm"
+        cd = "-" if self.cd_m is None else f"{self.cd_m * 1000:.2f} mm"
+        return (f"[{self.elapsed_s:6.1f} s] joined {self.joined}, launched {self.launched}, states: {states}; "
+                f"HD {hd}, CD {cd}; {self.messages_per_s:,.0f} msg/s; malformed {self.malformed}")
+
+
+class LiveView:
+    """Tap sink keeping the show's latest truth and states; `snapshot()` may be called from any thread."""
+
+    def __init__(self, show: str, targets: np.ndarray, dark: np.ndarray) -> None:
+        self._show = show
+        self._alive_prefix = keys.alive(show, "")
+        self._targets = np.asarray(targets, dtype=float)
+        self._lit = ~np.asarray(dark, dtype=bool)
+        self._positions = np.full_like(self._targets, np.nan)
+        self._states: dict[int, str] = {}
+        self._launched: set[int] = set()
+        self._lock = threading.Lock()
+        self._messages = 0
+        self.malformed = 0
+        self._t0 = time.monotonic()
+        self._last = (self._t0, 0)
+
+    def on_sample(self, sample: TapSample) -> None:
+        with self._lock:
+            self._messages += 1
+        if sample.key.startswith(self._alive_prefix):
+            return
+        try:
+            message = decode(sample.payload)
+        except ProtocolError:
+            message = None
+        if message is None or not keys.is_published_on(self._show, sample.key, message):
+            with self._lock:
+                self.malformed += 1
+            return
+        with self._lock:
+            if isinstance(message, World) and 0 <= message.src < len(self._targets):
+                self._positions[message.src] = message.position
+                if message.moving:
+                    self._launched.add(message.src)
+            elif isinstance(message, Status):
+                self._states[message.src] = message.state
+
+    def positions(self) -> np.ndarray:
+        """(N, 3) latest true positions, NaN where none was heard yet."""
+        with self._lock:
+            return self._positions.copy()
+
+    def snapshot(self, joined: int) -> LiveSnapshot:
+        now = time.monotonic()
+        with self._lock:
+            positions = self._positions[self._lit]
+            states = Counter(self._states.values())
+            launched = len(self._launched)
+            count = self._messages
+        known = ~np.isnan(positions).any(axis=1)
+        hd = cd = None
+        if known.any():
+            hd, cd = shape_distances(positions[known], self._targets[self._lit])
+        last_t, last_count = self._last
+        self._last = (now, count)
+        rate = (count - last_count) / (now - last_t) if now > last_t else 0.0
+        return LiveSnapshot(now - self._t0, joined, launched, dict(states), hd, cd, rate, self.malformed)
+
+
+def shape_distances(points: np.ndarray, targets: np.ndarray) -> tuple[float, float]:
+    """(Hausdorff, mean non-squared Chamfer) distance between two point sets (n, 3) and (m, 3), metres."""
+    from scipy.spatial import cKDTree
+
+    to_targets = cKDTree(targets).query(points)[0]
+    to_points = cKDTree(points).query(targets)[0]
+    return float(max(to_targets.max(), to_points.max())), float((to_targets.mean() + to_points.mean()) / 2)
+
+
+class ProgressPrinter:
+    """Prints a snapshot line every `period_s`: rewritten in place on a terminal, one line each otherwise."""
+
+    def __init__(self, period_s: float, out: TextIO = sys.stderr) -> None:
+        self._period_s = period_s
+        self._out = out
+        self._tty = out.isatty()
+        self._next = 0.0
+
+    def say(self, text: str) -> None:
+        """A message of its own line (it does not overwrite the progress line)."""
+        print(("\n" if self._tty else "") + text, file=self._out, flush=True)
+
+    def maybe_print(self, view: LiveView, joined: int, force: bool = False) -> LiveSnapshot | None:
+        now = time.monotonic()
+        if not force and now < self._next:
+            return None
+        self._next = now + self._period_s
+        snap = view.snapshot(joined)
+        end = "" if self._tty and not force else "\n"
+        print(("\r" if self._tty else "") + snap.line(), end=end, file=self._out, flush=True)
+        return snap

@@ -1,0 +1,64 @@
+"""The recorder: every sample of a show into one MCAP file (the layout of orchestrator.mcap_log), off Zenoh's threads.
+
+Samples arrive on Zenoh's threads and go into an unbounded queue; one writer thread (the mcap writer is not
+thread-safe) drains it. On close the recorder writes the manifest with what it saw and what it could not write, so a
+reader can tell a complete log from a lossy one.
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import threading
+
+from orchestrator.mcap_log import McapLog
+from orchestrator.tap import TapSample
+
+_CLOSE = None
+
+
+class Recorder:
+    """A tap sink with a start/stop lifecycle writing `path`; the file appears only once `stop()` succeeded."""
+
+    def __init__(self, path: str | os.PathLike[str], plan_bytes: bytes | None, manifest: dict[str, str]) -> None:
+        self.path = path
+        self._plan_bytes = plan_bytes
+        self._manifest = dict(manifest)
+        self._queue: queue.SimpleQueue[TapSample | None] = queue.SimpleQueue()
+        self._thread: threading.Thread | None = None
+        self._log: McapLog | None = None
+        self.written = 0
+        self.unwritable = 0
+
+    def start(self) -> None:
+        self._log = McapLog(self.path)
+        if self._plan_bytes is not None:
+            self._log.attach_plan(self._plan_bytes)
+        self._thread = threading.Thread(target=self._write_loop, name="recorder", daemon=True)
+        self._thread.start()
+
+    def on_sample(self, sample: TapSample) -> None:
+        self._queue.put(sample)  # counted by the writer thread, the only one that touches the counts
+
+    def _write_loop(self) -> None:
+        assert self._log is not None
+        while (sample := self._queue.get()) is not _CLOSE:
+            try:
+                self._log.write(sample.key, sample.payload, sample.log_ns, sample.publish_ns)
+                self.written += 1
+            except Exception:  # e.g. disk full: count it, keep the rest of the show
+                self.unwritable += 1
+
+    def stop(self) -> dict[str, int]:
+        """Flush, write the manifest (with the counts) and close the file; returns the counts.
+
+        Stop the tap first: what arrives after this call is not recorded.
+        """
+        assert self._log is not None and self._thread is not None
+        self._queue.put(_CLOSE)
+        self._thread.join()
+        counts = {"seen": self.written + self.unwritable, "written": self.written, "unwritable": self.unwritable}
+        self._log.add_manifest({**self._manifest, **{f"recorder_{k}": str(v) for k, v in counts.items()}})
+        self._log.close()
+        self._log = None
+        return counts

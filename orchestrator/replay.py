@@ -1,0 +1,66 @@
+"""Playing a recorded show back onto Zenoh at its original timing (or `speed` times faster), liveliness included.
+
+Every message goes out on its original key with its original payload and publish-time attachment, paced by its log
+time; `alive/<fid>` entries become liveliness tokens again (declared on `put`, dropped on `delete`), so a live viewer
+or a new recorder sees the show as it happened.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+from agent.wire import publish_time_attachment
+from orchestrator.mcap_log import LoggedMessage
+from orchestrator.tap import ALIVE_DELETE, ALIVE_PUT
+
+
+@dataclass(frozen=True)
+class RepublishCounts:
+    messages: int
+    liveliness: int
+    duration_s: float
+
+
+def republish(session, messages: Iterable[LoggedMessage], speed: float, stop: threading.Event) -> RepublishCounts:
+    """Publish `messages` (in log-time order) on `session`; `stop` ends it early."""
+    import zenoh
+
+    if speed <= 0:
+        raise ValueError("speed must be positive")
+    tokens: dict[str, object] = {}
+    liveliness = session.liveliness()
+    sent = changes = 0
+    start = time.monotonic()
+    first_ns = None
+    try:
+        for m in messages:
+            if first_ns is None:
+                first_ns = m.log_ns
+            due = start + (m.log_ns - first_ns) / 1e9 / speed
+            if stop.wait(max(0.0, due - time.monotonic())):
+                break
+            if "/alive/" in m.key and m.payload in (ALIVE_PUT, ALIVE_DELETE):
+                token = tokens.pop(m.key, None)
+                if token is not None:
+                    token.undeclare()
+                if m.payload == ALIVE_PUT:
+                    tokens[m.key] = liveliness.declare_token(m.key)
+                changes += 1
+                continue
+            session.put(m.key, m.payload, congestion_control=zenoh.CongestionControl.BLOCK,
+                        attachment=publish_time_attachment(m.publish_ns))
+            sent += 1
+    finally:
+        for token in tokens.values():
+            token.undeclare()
+    return RepublishCounts(sent, changes, time.monotonic() - start)
+
+
+def default_output_dir(path: str | os.PathLike[str]) -> str:
+    """`runs/x.mcap` -> `runs/x.replay`: where the recomputed metrics and plots go unless told otherwise."""
+    root, _ = os.path.splitext(os.fspath(path))
+    return root + ".replay"

@@ -1,0 +1,126 @@
+"""`hub serve`: one show over Zenoh, from the plan to the stop command, as small components with start/stop.
+
+The hub's session (a router by default: nothing else to install on one machine) carries: the tap (one data and one
+liveliness subscriber, fanned out to presence, the live view and the recorder), the plan service (queryable), and the
+show control (deploy, stop). The show: wait until the expected FLSs joined (or the join timeout, then say who is
+missing), deploy, run for the duration with live progress, stop, wait (bounded) for the agents to leave so the
+recording holds their last words, close the recording. A signal ends the hub early without stopping the agents: a
+restarted hub picks the show up again (agents keep their assignments and re-register by themselves).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from agent import keys
+from agent.id_ranges import format_ids
+from agent.protocol import Assignment, PlanMeta, Vec3
+from agent.zenoh_config import ZenohFlags, open_session
+from orchestrator.dispatch import ShowControl
+from orchestrator.dissemination import Dissemination
+from orchestrator.live import LiveSnapshot, LiveView, ProgressPrinter
+from orchestrator.presence import Presence
+from orchestrator.recorder import Recorder
+from orchestrator.tap import Tap
+from planner.plan import Plan
+
+LEAVE_TIMEOUT_S = 10.0
+
+
+@dataclass(frozen=True)
+class ShowSettings:
+    show: str
+    plan: Plan
+    plan_bytes: bytes
+    plan_digest: str
+    flags: ZenohFlags
+    technique: str
+    dispatchers: tuple[Vec3, ...]
+    rate_hz: float
+    duration_s: float
+    expect: int
+    join_timeout_s: float
+    record: Path | None = None
+    progress_period_s: float = 1.0
+    manifest: dict[str, str] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ShowResult:
+    joined: int
+    missing: tuple[int, ...]
+    interrupted: bool
+    last: LiveSnapshot | None
+    recorder_counts: dict[str, int] | None
+    rejoins: int
+
+
+def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
+    """Run one show; `stop` (set by a signal handler) ends it early without stopping the agents."""
+    from orchestrator.assignments import assignment_for
+
+    plan = settings.plan
+    prefix = keys.show_prefix(settings.show)
+    meta = PlanMeta(src=-1, seq=0, show=settings.show, fls=plan.fls_count, swarms=plan.swarm_count,
+                    digest=settings.plan_digest, technique=settings.technique)
+
+    def assignment_of(fid: int) -> Assignment:
+        return assignment_for(plan, fid, settings.dispatchers)
+
+    presence = Presence(f"{prefix}/alive")
+    live = LiveView(settings.show, plan.positions, plan.dark)
+    recorder = None
+    if settings.record is not None:
+        recorder = Recorder(settings.record, settings.plan_bytes, {
+            "show": settings.show, "plan_digest": settings.plan_digest, "technique": settings.technique,
+            "rate_hz": str(settings.rate_hz), "duration_s": str(settings.duration_s),
+            "plan_seed": str(plan.seed), "started_unix_ns": str(time.time_ns()), **settings.manifest})
+    printer = ProgressPrinter(settings.progress_period_s)
+    session = open_session(settings.flags)
+    tap = Tap(session, settings.show, [s for s in (presence, live, recorder) if s is not None])
+    service = Dissemination(session, settings.show, meta, settings.plan_bytes, plan.fls_count, assignment_of)
+    control = ShowControl(session, settings.show, settings.technique, settings.rate_hz)
+    counts = None
+    snap = None
+    try:
+        if recorder is not None:
+            recorder.start()
+        tap.start()
+        service.start()
+        expect = settings.expect
+
+        def joined_or_stopped(alive: frozenset[int]) -> bool:
+            printer.maybe_print(live, len(alive))
+            return len(alive) >= expect or stop.is_set()
+
+        presence.wait_until(joined_or_stopped, settings.join_timeout_s)
+        alive = presence.alive()
+        missing = tuple(sorted(set(range(plan.fls_count)) - alive)) if len(alive) < expect else ()
+        if missing:
+            printer.say(f"join timeout after {settings.join_timeout_s:g} s: {len(alive)} of {expect} FLSs joined; "
+                        f"missing {format_ids(missing)}")
+        if not stop.is_set():
+            control.send("deploy")
+            end = time.monotonic() + settings.duration_s
+            while not stop.wait(min(0.2, max(0.0, end - time.monotonic()))) and time.monotonic() < end:
+                printer.maybe_print(live, len(presence.alive()))
+            snap = printer.maybe_print(live, len(presence.alive()), force=True)
+        if not stop.is_set():
+            control.send("stop")
+            if not presence.wait_until(lambda a: not a, LEAVE_TIMEOUT_S):
+                printer.say(f"{len(presence.alive())} FLS(s) did not leave within {LEAVE_TIMEOUT_S:g} s: "
+                            f"{format_ids(presence.alive())}")
+        tap.stop()
+        if recorder is not None:
+            counts = recorder.stop()
+            recorder = None
+    finally:
+        if recorder is not None:
+            tap.stop()
+            recorder.stop()  # keep what was recorded (an interrupted show is still a show worth reading)
+        service.stop()
+        session.close()
+    return ShowResult(len(alive), missing, stop.is_set(), snap, counts, presence.rejoins)

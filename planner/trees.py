@@ -1,0 +1,118 @@
+"""Paper step 2b: the swarm-tree over swarm centroids and one FLS-tree per swarm, both minimum spanning trees walked
+breadth first (SPEC 2.4–2.5), with FLS ids renumbered so a swarm's members are contiguous in BFS order.
+
+Scales to 100k FLSs: MSTs come from scipy's sparse-graph routines on complete graphs up to `DENSE_LIMIT` points (exact)
+and on a k-nearest-neighbour graph joined by Borůvka steps above that; closest cross-swarm pairs come from KD-trees.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import breadth_first_order, connected_components, minimum_spanning_tree
+from scipy.spatial import cKDTree
+from scipy.spatial.distance import pdist, squareform
+
+from planner.layout import Layout, layout_in_fid_order
+from planner.plan import NO_FLS
+from planner.swarms import Partition
+
+DENSE_LIMIT = 2048
+NEIGHBOURS = 16
+_TINY = 1e-300  # scipy's MST reads a zero weight as "no edge": coincident points get this instead
+
+
+def euclidean_mst(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Edges (i, j) of a minimum spanning tree of `points` under Euclidean distance (n − 1 edges)."""
+    n = len(points)
+    if n < 2:
+        return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
+    if n <= DENSE_LIMIT:
+        weights = squareform(np.maximum(pdist(points), _TINY))
+        tree = minimum_spanning_tree(weights).tocoo()
+        return tree.row.astype(np.int64), tree.col.astype(np.int64)
+    kd = cKDTree(points)
+    dist, nbr = kd.query(points, k=min(n, NEIGHBOURS + 1))
+    rows = np.repeat(np.arange(n), dist.shape[1] - 1)
+    cols, weights = nbr[:, 1:].ravel(), np.maximum(dist[:, 1:].ravel(), _TINY)
+    while True:
+        graph = coo_matrix((weights, (rows, cols)), shape=(n, n)).tocsr()
+        tree = minimum_spanning_tree(graph).tocoo()
+        count, component = connected_components(tree, directed=False)
+        if count == 1:
+            return tree.row.astype(np.int64), tree.col.astype(np.int64)
+        # Borůvka: the shortest edge leaving each component belongs to the Euclidean MST.
+        extra = [_shortest_edge_out(points, component == c) for c in range(count)]
+        rows = np.concatenate([tree.row, [e[0] for e in extra]])
+        cols = np.concatenate([tree.col, [e[1] for e in extra]])
+        weights = np.concatenate([tree.data, [max(e[2], _TINY) for e in extra]])
+
+
+def _shortest_edge_out(points: np.ndarray, inside: np.ndarray) -> tuple[int, int, float]:
+    outside_ids = np.flatnonzero(~inside)
+    dist, nearest = cKDTree(points[outside_ids]).query(points[inside])
+    best = int(np.argmin(dist))
+    return int(np.flatnonzero(inside)[best]), int(outside_ids[nearest[best]]), float(dist[best])
+
+
+def bfs_tree(n: int, rows: np.ndarray, cols: np.ndarray, root: int) -> tuple[np.ndarray, np.ndarray]:
+    """(visit order, predecessor per node with NO_FLS for the root) of the undirected tree (rows, cols)."""
+    if n == 1:
+        return np.zeros(1, dtype=np.int64), np.full(1, NO_FLS, dtype=np.int64)
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)).tocsr()
+    order, predecessors = breadth_first_order(graph, root, directed=False, return_predecessors=True)
+    predecessors = np.where(predecessors < 0, NO_FLS, predecessors)
+    return order.astype(np.int64), predecessors.astype(np.int64)
+
+
+def closest_pair(a: np.ndarray, b: np.ndarray) -> tuple[int, int]:
+    """Indices (i into a, j into b) of the closest pair of points between two sets."""
+    dist, nearest = cKDTree(b).query(a)
+    i = int(np.argmin(dist))
+    return i, int(nearest[i])
+
+
+def build_layout(points: np.ndarray, partition: Partition) -> Layout:
+    """Swarm-tree, primaries/anchors and FLS-trees for a partition of `points` (metres)."""
+    used, labels = np.unique(partition.labels, return_inverse=True)  # k-means may leave a label empty
+    centres = partition.centres[used]
+    s = len(used)
+    members = [np.flatnonzero(labels == k) for k in range(s)]
+
+    rows, cols = euclidean_mst(centres)
+    degree = np.bincount(np.concatenate([rows, cols]), minlength=s)
+    swarm_order, swarm_pred = bfs_tree(s, rows, cols, int(np.argmax(degree)))
+    new_sid = np.empty(s, dtype=np.int64)
+    new_sid[swarm_order] = np.arange(s)
+
+    primary = np.full(s, NO_FLS, dtype=np.int64)  # point index, per k-means label
+    anchor_of = np.full(len(points), NO_FLS, dtype=np.int64)
+    root = int(swarm_order[0])
+    root_members = members[root]
+    primary[root] = root_members[int(np.argmin(np.linalg.norm(points[root_members] - centres[root], axis=1)))]
+    for child in swarm_order[1:]:
+        parent = int(swarm_pred[child])
+        i, j = closest_pair(points[members[child]], points[members[parent]])
+        primary[child] = members[child][i]
+        anchor_of[primary[child]] = members[parent][j]
+
+    order_parts, parent_of = [], np.full(len(points), NO_FLS, dtype=np.int64)
+    for k in swarm_order:
+        ids = members[k]
+        r, c = euclidean_mst(points[ids])
+        visit, pred = bfs_tree(len(ids), r, c, int(np.flatnonzero(ids == primary[k])[0]))
+        has = pred != NO_FLS
+        parent_of[ids[has]] = ids[pred[has]]
+        order_parts.append(ids[visit])
+    order = np.concatenate(order_parts)  # new fid -> point index
+    fid_of = np.empty(len(points), dtype=np.int64)
+    fid_of[order] = np.arange(len(points))
+
+    def renumber(refs: np.ndarray) -> np.ndarray:
+        return np.where(refs == NO_FLS, NO_FLS, fid_of[np.maximum(refs, 0)])
+
+    swarm_parent = np.full(s, NO_FLS, dtype=np.int64)
+    has_parent = swarm_pred != NO_FLS
+    swarm_parent[new_sid[has_parent]] = new_sid[swarm_pred[has_parent]]
+    return layout_in_fid_order(points[order], new_sid[labels[order]], renumber(parent_of[order]),
+                               renumber(anchor_of[order]), swarm_parent)

@@ -1,0 +1,32 @@
+"""Fixtures of the network tests: small plans made once per session with `hub plan`, and a free port per test."""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import pytest
+from net_helpers import HUB, REPO, free_port
+
+
+def _plan(tmp_path_factory: pytest.TempPathFactory, name: str, *args: str) -> Path:
+    path = tmp_path_factory.mktemp("plans") / f"{name}.npz"
+    subprocess.run([*HUB, "plan", *args, "-o", str(path)], cwd=REPO, check=True, capture_output=True, timeout=120)
+    return path
+
+
+@pytest.fixture(scope="session")
+def grid121(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A flat 11 x 11 grid, 121 FLSs in 3 swarms (the end-to-end shape: at least 100 FLSs)."""
+    return _plan(tmp_path_factory, "grid121", "builtin:grid", "--size", "0.7")
+
+
+@pytest.fixture(scope="session")
+def grid25(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A 5 x 5 grid, 25 FLSs in one swarm (for quick shows)."""
+    return _plan(tmp_path_factory, "grid25", "builtin:grid", "--size", "0.3")
+
+
+@pytest.fixture
+def port() -> int:
+    return free_port()

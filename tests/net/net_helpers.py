@@ -1,0 +1,82 @@
+"""Shared by the network tests: free loopback ports, our commands as subprocesses, and cleaning them up."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+HUB = [sys.executable, "-m", "orchestrator.cli"]
+AGENT = [sys.executable, "-m", "agent.cli"]
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 nobody listens on right now (so parallel tests never share a router)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def endpoint(port: int) -> str:
+    return f"tcp/127.0.0.1:{port}"
+
+
+def spawn(cmd: list[str], log: Path, netns: str | None = None) -> subprocess.Popen:
+    """Start one of our commands with its output in `log`, in its own process group (so teardown gets it all)."""
+    full = (["ip", "netns", "exec", netns] if netns else []) + cmd
+    env = {**os.environ, "PYTHONPATH": str(REPO), "PYTHONUNBUFFERED": "1"}
+    out = open(log, "w")  # noqa: SIM115 (closed with the process by the caller's reaper)
+    return subprocess.Popen(full, stdout=out, stderr=subprocess.STDOUT, cwd=REPO, env=env, start_new_session=True)
+
+
+def finish(proc: subprocess.Popen, timeout_s: float) -> int:
+    """Wait for `proc`; kill its whole group if it overruns, and say so by raising."""
+    try:
+        return proc.wait(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        kill(proc)
+        raise
+
+
+def kill(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+
+
+@contextlib.contextmanager
+def reaped() -> Iterator[list[subprocess.Popen]]:
+    """A list to put processes in; whatever still runs at the end is killed (no process left behind)."""
+    procs: list[subprocess.Popen] = []
+    try:
+        yield procs
+    finally:
+        for proc in procs:
+            kill(proc)
+
+
+def read_report(path: Path) -> dict:
+    return json.loads(path.read_text())
+
+
+def wait_for_text(path: Path, text: str, timeout_s: float) -> None:
+    """Wait until `text` shows up in a process's log (bounded; fails the test with the log's name otherwise)."""
+    deadline = time.monotonic() + timeout_s
+    while text not in path.read_text():
+        assert time.monotonic() < deadline, f"{text!r} never appeared in {path.name}"
+        time.sleep(0.1)
+
+
+def spawn_agents(tmp_path: Path, port: int, show: str, ranges: tuple[str, ...], *extra: str) -> list[subprocess.Popen]:
+    """One agent process per id range, connected to the hub on `port`, each reporting to `<tmp>/<range>.json`."""
+    return [spawn([*AGENT, "--ids", ids, "--show", show, "--connect", endpoint(port), "--report",
+                   str(tmp_path / f"{ids}.json"), *extra], tmp_path / f"{ids}.log") for ids in ranges]

@@ -1,0 +1,82 @@
+"""Random and truncated payloads on every key of a running show: every process lives on and counts them as dropped."""
+
+from __future__ import annotations
+
+import re
+import time
+
+import msgpack
+import numpy as np
+from net_helpers import HUB, endpoint, finish, read_report, reaped, spawn, spawn_agents, wait_for_text
+
+from agent import keys
+from agent.protocol import HUB_ID, Control, Follow, Notify, Pose, Status, World, encode
+from agent.zenoh_config import ZenohFlags, open_session
+
+SHOW = "fuzz"
+RANGES = ("0-12", "13-24")
+PER_KEY = 25
+
+
+def _valid_messages() -> dict[str, bytes]:
+    """A valid message for every key of the show (the fuzzer truncates and corrupts them)."""
+    def control(cmd: str) -> Control:
+        return Control(src=HUB_ID, seq=1, cmd=cmd, technique="isr", rate_hz=0.0)
+
+    status = Status(src=3, seq=1, state="localizing", correction_m=0.0, moves=1, distance_m=1.0)
+    messages = [Pose(src=3, seq=1, sid=0, parent=0, rel=(0.01, 0.0, 0.0), epoch=0),
+                Follow(src=0, seq=1, sid=0, vector=(0.0, 0.0, 0.01), stop=False, epoch=1),
+                Notify(src=0, seq=1, dest=4, scope="inter"), status,
+                World(src=3, seq=1, position=(0.0, 0.0, 0.0), moving=False), control("deploy"), control("stop")]
+    out = {keys.key_for(SHOW, m): encode(m) for m in messages}
+    for key in (keys.plan_meta(SHOW), keys.plan_fls(SHOW, 3), keys.plan_file(SHOW), f"{keys.show_prefix(SHOW)}/zz"):
+        out[key] = encode(status)
+    return out
+
+
+def _garbage(valid: bytes, rng: np.random.Generator) -> bytes:
+    """One of: random bytes, a truncated valid message, a well-formed map missing fields, a wrong schema version."""
+    kind = rng.integers(4)
+    if kind == 0:
+        return rng.bytes(int(rng.integers(0, 200)))
+    if kind == 1:
+        return valid[: int(rng.integers(0, len(valid)))]
+    body = msgpack.unpackb(valid)
+    if kind == 2:
+        body.pop(sorted(k for k in body if k not in ("v", "k"))[int(rng.integers(len(body) - 2))])
+    else:
+        body["v"] = 99
+    return msgpack.packb(body)
+
+
+def test_garbage_on_every_key_is_counted_and_dropped_by_every_process(tmp_path, port, grid25):
+    rng = np.random.default_rng(2024)
+    valid = _valid_messages()
+    with reaped() as procs:
+        hub = spawn([*HUB, "serve", str(grid25), "--show", SHOW, "--listen", endpoint(port), "--duration", "10",
+                     "--join-timeout", "30", "--record", str(tmp_path / "fuzz.mcap")], tmp_path / "hub.log")
+        agents = spawn_agents(tmp_path, port, SHOW, RANGES)
+        procs += [hub, *agents]
+        wait_for_text(tmp_path / "hub.log", "launched 25", 30)
+        session = open_session(ZenohFlags(mode="client", connect=(endpoint(port),)))
+        sent = 0
+        try:
+            for key, payload in valid.items():
+                for _ in range(PER_KEY):
+                    session.put(key, _garbage(payload, rng))
+                    sent += 1
+            # a valid message on a key that disagrees with it: a forged pose from FLS 3 on FLS 4's key
+            session.put(keys.swarm_pose(SHOW, 0, 4), valid[keys.swarm_pose(SHOW, 0, 3)])
+            sent += 1
+        finally:
+            session.close()
+        time.sleep(1.0)
+        assert all(p.poll() is None for p in procs), "a process died under fuzzing"
+        assert [finish(p, 40) for p in (hub, *agents)] == [0, 0, 0]
+    reports = [read_report(tmp_path / f"{ids}.json") for ids in RANGES]
+    for report in reports:
+        assert report["ended"] == "stopped by the hub"
+        assert report["dropped"] == sent
+    hub_text = (tmp_path / "hub.log").read_text()
+    assert int(re.findall(r"malformed (\d+)", hub_text)[-1]) == sent
+    assert "Traceback" not in hub_text

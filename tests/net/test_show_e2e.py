@@ -1,0 +1,77 @@
+"""The whole show over real Zenoh on loopback: hub (recording), a second recorder and 3 agent processes, 121 FLSs.
+
+Claims: every message the agents say they sent is in both recordings; the Hausdorff distance 30 s after deploy is
+within 20 % of the simulator's on the same plan and seed (the agents' dead-reckoning draws come from the simulator's
+per-FLS streams for that seed; timing, and so everything after the first moves, differs).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+from net_helpers import HUB, endpoint, finish, read_report, reaped, spawn, spawn_agents, wait_for_text
+
+from agent.config import CoreConfig, WorldConfig
+from agent.id_ranges import parse_ids
+from agent.protocol import World, decode
+from orchestrator.live import shape_distances
+from orchestrator.mcap_log import read_manifest, read_messages, read_plan_bytes
+from orchestrator.simulate import SimConfig, Simulation
+from planner.plan_file import load_plan, plan_from_bytes
+
+SHOW = "e2e"
+RANGES = ("0-40", "41-80", "81-120")
+AT_S = 30.0
+SEED = 0
+
+
+def _hd_at(path, plan, at_s: float) -> float:
+    """HD of the illuminating FLSs' true positions `at_s` seconds after the deploy command, from a recording."""
+    messages = list(read_messages(path))
+    deploy_ns = next(m.log_ns for m in messages if m.key.endswith("/control/deploy"))
+    positions = np.full((plan.fls_count, 3), np.nan)
+    for m in messages:
+        if "/world/" in m.key and m.log_ns <= deploy_ns + at_s * 1e9:
+            w = decode(m.payload)
+            assert isinstance(w, World)
+            positions[w.src] = w.position
+    lit = ~plan.dark
+    return shape_distances(positions[lit], plan.positions[lit])[0]
+
+
+def _sent_by_sender(path) -> Counter[int]:
+    return Counter(decode(m.payload).src for m in read_messages(path) if "/alive/" not in m.key)
+
+
+def test_networked_show_records_every_message_and_matches_the_simulator(tmp_path, port, grid121):
+    served, recorded = tmp_path / "serve.mcap", tmp_path / "record.mcap"
+    with reaped() as procs:
+        hub = spawn([*HUB, "serve", str(grid121), "--show", SHOW, "--listen", endpoint(port), "--duration", str(AT_S),
+                     "--expect", "121", "--join-timeout", "30", "--record", str(served)], tmp_path / "hub.log")
+        procs.append(hub)
+        wait_for_text(tmp_path / "hub.log", "joined 0", 20)
+        recorder = spawn([*HUB, "record", "-o", str(recorded), "--show", SHOW, "--connect", endpoint(port)],
+                         tmp_path / "recorder.log")
+        procs.append(recorder)
+        wait_for_text(tmp_path / "recorder.log", "hub: recording", 20)
+        agents = spawn_agents(tmp_path, port, SHOW, RANGES, "--seed", str(SEED))
+        procs += agents
+        assert [finish(p, 120) for p in (hub, *agents, recorder)] == [0] * 5
+    plan = load_plan(grid121)
+    for log in (served, recorded):
+        assert plan_from_bytes(read_plan_bytes(log), str(log)).fls_count == 121
+        by_sender = _sent_by_sender(log)
+        for ids in RANGES:
+            report = read_report(tmp_path / f"{ids}.json")
+            assert report["ended"] == "stopped by the hub" and report["dropped"] == 0
+            assert sum(by_sender[f] for f in parse_ids(ids)) == report["sent"], (log.name, ids)
+        assert by_sender[-1] == 2  # the hub's deploy and stop
+        manifest = read_manifest(log)
+        assert manifest["recorder_unwritable"] == "0" and manifest["recorder_seen"] == manifest["recorder_written"]
+    hd_net = _hd_at(served, plan, AT_S)
+    sim = Simulation(plan, CoreConfig(technique="isr"), WorldConfig(), SimConfig(duration_s=AT_S, seed=SEED), None)
+    sim.run()
+    hd_sim = shape_distances(sim.positions[~plan.dark], plan.positions[~plan.dark])[0]
+    print(f"HD at {AT_S:g} s: network {hd_net * 1000:.1f} mm, simulator {hd_sim * 1000:.1f} mm")
+    assert abs(hd_net - hd_sim) <= 0.2 * hd_sim
