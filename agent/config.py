@@ -40,8 +40,8 @@ class CoreConfig:
     relocalize_on_pose        paper: a received pose triggers a localization (after debounce_s, not on every message)
     min_move_m                corrections shorter than this are not flown (a move costs a dead-reckoning error)
     pose_change_m             re-broadcast one's pose only when it changed this much (or heartbeat_s passed)
-    fallback_mates            paper mode: how many nearest swarm-mates an FLS that cannot see its parent measures
-    lens                      the lens whose field of view the core assumes when it picks those swarm-mates
+    fallback_mates            paper mode: an FLS that cannot relate itself to its whole swarm through its parent
+                              looks for up to this many other swarm-mates (nearest in the ground truth first)
     ping_invisible_anchor     reference ISR: a waiting primary that cannot see its anchor NOTIFYs it
     """
 
@@ -60,8 +60,7 @@ class CoreConfig:
     min_move_m: float = 1e-5
     pose_change_m: float = 1e-5
     heartbeat_s: float = 2.0
-    fallback_mates: int = 4
-    lens: str = "wide"
+    fallback_mates: int = 64
     ping_invisible_anchor: bool = False
 
     def __post_init__(self) -> None:

@@ -33,7 +33,6 @@ from agent.events import (
 )
 from agent.protocol import Assignment, Follow, Message, Notify, Pose, Status
 from agent.tree_poses import SwarmTree, neighbour_correction, tree_path_correction
-from sensing.visibility import camera_sees
 
 __all__ = ["CoreConfig", "FlsCore", "WorldConfig"]
 
@@ -71,7 +70,6 @@ class FlsCore:
         self.arrived = np.zeros(n, dtype=bool)  # swarm-mates heard from since they reached the show
         self.arrived[self.me] = True
         self.landing = np.zeros(n)  # when a swarm-mate that announced a move should have landed (virtual seconds)
-        self.announce_landing = False
         self.epoch = 0
         self.seq = 0
         self.state = "idle"
@@ -184,9 +182,9 @@ class FlsCore:
         self.corrections[k] = msg.correction_m
         if msg.rel is None:
             self.known[k] = False
-            return []
-        self.rel[k] = msg.rel
-        self.known[k] = True
+        else:
+            self.rel[k] = msg.rel
+            self.known[k] = True
         if msg.motion is not None:
             self._dead_reckon(k, msg.motion)
             mx, my, mz = msg.motion
@@ -304,25 +302,26 @@ class FlsCore:
                     self.rel[me] = m
             elif seen:
                 mates.append((self.tree.index[target], m))
-        v, own_part = tree_path_correction(self.tree, me, self.rel, self.known, mates)
+        mates.sort(key=lambda km: float(km[1] @ km[1]))  # the nearest first: shortest, most accurate sight line
+        v, own_part, related = tree_path_correction(self.tree, me, self.rel, self.known, mates)
         self.need_fallback = own_part < self.tree.size
+        whole = related == self.tree.size
         length = float(np.linalg.norm(v)) if v is not None else UNKNOWN_CORRECTION
         self.last_correction = length
         settled = 0.0 <= length < c.threshold_m or v is None
-        if settled and self._inter_due(now):
+        # A primary that relates itself to only part of its swarm must not move the swarm: that part may be astray.
+        if settled and whole and self._inter_due(now):
             return self._pose(now, None) + self._measure("inter", (self.assignment.anchor,))
         move = v is not None and length > c.min_move_m
         if not self.is_primary and self.known[me]:
             edge = self.rel[me]  # as measured: a swarm-mate's path sums use measurements, never predictions
             rel_out = (float(edge[0]), float(edge[1]), float(edge[2]))
         motion = (float(v[0]), float(v[1]), float(v[2])) if move else None
-        out = self._pose(now, rel_out, force=self.announce_landing, motion=motion)
-        self.announce_landing = move
+        out = self._pose(now, rel_out, motion=motion)
         if settled and c.technique == "isr":
             out += self._notify_down(now, internal=False)
         if move:
             self._dead_reckon(me, v)
-            self.pending_localize = True  # measure again once landed, and tell the swarm the fresh edge
             out += self._move(v)
         return out
 
@@ -343,8 +342,8 @@ class FlsCore:
             return False
         if not c.swarm_wide_convergence:
             return True
-        others = self.corrections[self.heard]
-        return bool(self.heard.all() and (others < c.threshold_m).all())
+        others = self.corrections
+        return bool(self.heard.all() and ((others >= 0.0) & (others < c.threshold_m)).all())
 
     def _inter(self, now: float, m: np.ndarray) -> list[Action]:
         """A primary measured its anchor: move the whole swarm by the correction (paper HC/ISR, reference HC/ISR)."""
@@ -494,8 +493,9 @@ class FlsCore:
         return self.seq
 
     def _fallback_mates(self, count: int) -> tuple[int, ...]:
-        """Whom I measure when I cannot relate myself to my whole swarm through my parent: the swarm-mates nearest in
-        the ground truth that my camera would see there, outside my subtree and other than my parent."""
+        """Whom I look for when I cannot relate myself to my whole swarm through my parent: up to `count` swarm-mates
+        outside my subtree (and other than my parent), nearest in the ground truth first. Markers carry ids, so
+        whoever the camera frame shows is known by name."""
         if count <= 0:
             return ()
         t = self.tree
@@ -503,9 +503,7 @@ class FlsCore:
         excluded[t.subtree(self.me)] = True
         if t.parent[self.me] >= 0:
             excluded[t.parent[self.me]] = True
-        offsets = t.targets - t.targets[self.me]
-        excluded |= ~camera_sees(self.assignment.camera, offsets, self.config.lens)
-        d = np.linalg.norm(offsets, axis=1)
+        d = np.linalg.norm(t.targets - t.targets[self.me], axis=1)
         d[excluded] = np.inf
         order = [k for k in np.argsort(d, kind="stable")[:count] if np.isfinite(d[k])]
         return tuple(t.members[k] for k in order)

@@ -1,7 +1,8 @@
 """The Zenoh host of one or many FLS cores in one process, over one shared session.
 
-One wildcard subscriber on `swarical/<show>/**` hands every sample to a queue (Zenoh's thread does nothing else); one
-loop thread decodes, routes by key to the local cores, fires timers and carries out the cores' actions: publishing,
+One wildcard subscriber on `swarical/<show>/**` puts every sample into a FIFO channel (no Python callback thread: a
+callback thread fighting the loop for the GIL made every `put` cost ~100 µs); one loop thread drains it, decodes, routes
+by key to the local cores, fires timers and carries out the cores' actions: publishing,
 measuring a neighbour with the emulated camera, flying the real-time body. Every message the node sends goes out with
 congestion control BLOCK (loss here would be silent) and its publish time as an 8-byte attachment, so the recorder can
 log when it was sent. Everything that cannot be decoded, or whose key disagrees with its content, is counted by
@@ -12,10 +13,9 @@ from __future__ import annotations
 
 import heapq
 import itertools
-import queue
 import threading
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -55,7 +55,10 @@ from agent.protocol import (
 from agent.realtime_body import WORLD_PERIOD_S, RealtimeBody
 from agent.wire import publish_time_attachment
 
-IDLE_POLL_S = 0.05
+IDLE_POLL_S = 0.001  # the longest a sample waits in the channel while the node is idle
+DRAIN_BATCH = 1000  # samples handled before due timers get their turn
+INBOX_CAPACITY = 1 << 16  # a full channel blocks the session's delivery (never drops), so keep it large
+LATENESS_SAMPLES = 100_000  # the most recent timer firings kept for the lateness figures
 
 
 class Core(Protocol):
@@ -69,16 +72,22 @@ CoreFactory = Callable[[Assignment, str], Core]  # (assignment, technique) -> co
 
 @dataclass
 class NodeCounts:
-    """What a node did, reported at exit so tests can compare it with the recording."""
+    """What a node did, reported at exit so tests can compare it with the recording and benchmarks can tell whether
+    it kept real time (how late its timers fired: a node that cannot keep up falls ever further behind)."""
 
     sent: Counter[str] = field(default_factory=Counter)      # by message kind
     received: Counter[str] = field(default_factory=Counter)  # by message kind, valid samples only
     dropped: Counter[str] = field(default_factory=Counter)   # by reason
+    lateness_s: deque[float] = field(default_factory=lambda: deque(maxlen=LATENESS_SAMPLES))
 
     def as_dict(self) -> dict[str, object]:
+        late = np.array(self.lateness_s) if self.lateness_s else np.zeros(1)
         return {"sent": sum(self.sent.values()), "sent_by_kind": dict(self.sent),
                 "received": sum(self.received.values()), "dropped": sum(self.dropped.values()),
-                "dropped_by_reason": dict(self.dropped)}
+                "dropped_by_reason": dict(self.dropped),
+                "timer_lateness_ms": {"p50": round(float(np.percentile(late, 50)) * 1e3, 2),
+                                      "p99": round(float(np.percentile(late, 99)) * 1e3, 2),
+                                      "max": round(float(late.max()) * 1e3, 2)}}
 
 
 @dataclass
@@ -116,7 +125,6 @@ class FlsNode:
         for fid, f in self._fls.items():
             self._swarm_members.setdefault(f.assignment.sid, []).append(fid)
         self.counts = NodeCounts()
-        self._inbox: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
         self._timers: list[tuple[float, int, int, str, int]] = []  # (due, tiebreak, fid, name, generation)
         self._tiebreak = itertools.count()
         self._deployed = False
@@ -127,7 +135,8 @@ class FlsNode:
     # ---- lifecycle --------------------------------------------------------------------------------------------
     def start(self) -> None:
         """Subscribe, announce every hosted FLS (liveliness) and publish where each body stands."""
-        self._subscriber = self._session.declare_subscriber(keys.everything(self._show), self._on_sample)
+        self._subscriber = self._session.declare_subscriber(keys.everything(self._show),
+                                                            self._zenoh.handlers.FifoChannel(INBOX_CAPACITY))
         liveliness = self._session.liveliness()
         self._tokens = [liveliness.declare_token(keys.alive(self._show, fid)) for fid in self._fls]
         for fid in self._fls:
@@ -135,27 +144,20 @@ class FlsNode:
 
     def run(self, duration_s: float | None = None) -> None:
         """Loop until stopped (by the hub, `stop()`, or after `duration_s` seconds if given)."""
-        end = None if duration_s is None else self._clock() + duration_s
+        end = None if duration_s is None else self.now() + duration_s
+        subscriber = self._subscriber
         while not self._stop.is_set():
-            now = self._clock()
-            if end is not None and now >= end:
+            if end is not None and self.now() >= end:
                 break
-            wait = IDLE_POLL_S
-            if self._timers:
-                wait = min(wait, max(0.0, self._timers[0][0] - now))
-            try:
-                key, payload = self._inbox.get(timeout=wait)
-            except queue.Empty:
-                pass
-            else:
-                self._on_payload(key, payload)
-                for _ in range(1000):  # drain what is already there before looking at timers again
-                    try:
-                        key, payload = self._inbox.get_nowait()
-                    except queue.Empty:
-                        break
-                    self._on_payload(key, payload)
+            handled = 0
+            while handled < DRAIN_BATCH and (sample := subscriber.try_recv()) is not None:
+                self._on_payload(str(sample.key_expr), sample.payload.to_bytes())
+                handled += 1
             self._fire_due_timers()
+            if handled == 0:
+                idle = IDLE_POLL_S if not self._timers else min(IDLE_POLL_S, self._timers[0][0] - self.now())
+                if idle > 0:
+                    time.sleep(idle)
 
     def stop(self) -> None:
         self._stop.set()
@@ -178,10 +180,6 @@ class FlsNode:
         return self._clock() - self._t0
 
     # ---- receiving --------------------------------------------------------------------------------------------
-    def _on_sample(self, sample) -> None:
-        """Zenoh's thread: hand the sample over and return at once."""
-        self._inbox.put((str(sample.key_expr), sample.payload.to_bytes()))
-
     def _on_payload(self, key: str, payload: bytes) -> None:
         try:
             message = decode(payload)
@@ -289,10 +287,11 @@ class FlsNode:
     def _fire_due_timers(self) -> None:
         now = self.now()
         while self._timers and self._timers[0][0] <= now and not self._stop.is_set():
-            _due, _tb, fid, name, generation = heapq.heappop(self._timers)
+            due, _tb, fid, name, generation = heapq.heappop(self._timers)
             f = self._fls[fid]
             if f.timer_generation.get(name) != generation:
                 continue  # replaced by a later StartTimer of the same name
+            self.counts.lateness_s.append(self.now() - due)
             if name == "\0started":
                 self._deliver(fid, Started(self.now()))
             elif name == "\0moved":

@@ -59,12 +59,12 @@ class SwarmTree:
 
 
 def tree_path_correction(tree: SwarmTree, me: int, rel: np.ndarray, known: np.ndarray,
-                         mates: list[tuple[int, np.ndarray]]) -> tuple[np.ndarray | None, int]:
+                         mates: list[tuple[int, np.ndarray]]) -> tuple[np.ndarray | None, int, int]:
     """The paper's mean correction of member `me`, from the known edges and `me`'s own measurements of swarm-mates.
 
     `rel`/`known` must already hold `me`'s fresh edge to its parent (or not, if it cannot see it). `mates` are extra
-    measurements (k, m_me→k) of swarm-mates outside `me`'s part. Returns (v, size of `me`'s own part); v is None
-    when `me` relates itself to nobody else.
+    measurements (k, m_me→k) of swarm-mates outside `me`'s part. Returns (v, size of `me`'s own part, number of
+    members `me` relates itself to, itself included); v is None when `me` relates itself to nobody else.
     """
     part, p = tree.parts(rel, known)
     d = p - tree.targets
@@ -83,8 +83,8 @@ def tree_path_correction(tree: SwarmTree, me: int, rel: np.ndarray, known: np.nd
         total = total + d[theirs].sum(axis=0) + c * (m - p[k] + tree.targets[me])
         count += c
     if count <= 1:
-        return None, own_part
-    return total / count, own_part
+        return None, own_part, count
+    return total / count, own_part, count
 
 
 def neighbour_correction(tree: SwarmTree, me: int, mates: np.ndarray, measured: np.ndarray) -> np.ndarray | None:

@@ -20,6 +20,8 @@ COMMANDS = (
     "serve",
     "record",
     "replay",
+    "sense",
+    "calibrate",
 )
 
 

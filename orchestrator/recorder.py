@@ -32,10 +32,16 @@ class Recorder:
 
     def start(self) -> None:
         self._log = McapLog(self.path)
-        if self._plan_bytes is not None:
-            self._log.attach_plan(self._plan_bytes)
         self._thread = threading.Thread(target=self._write_loop, name="recorder", daemon=True)
         self._thread.start()
+
+    def set_plan(self, plan_bytes: bytes) -> None:
+        """The plan to attach (written at `stop()`, so it may be learnt after recording began)."""
+        self._plan_bytes = plan_bytes
+
+    def add_manifest(self, **entries: str) -> None:
+        """More manifest entries (written at `stop()`)."""
+        self._manifest.update(entries)
 
     def on_sample(self, sample: TapSample) -> None:
         self._queue.put(sample)  # counted by the writer thread, the only one that touches the counts
@@ -58,6 +64,8 @@ class Recorder:
         self._queue.put(_CLOSE)
         self._thread.join()
         counts = {"seen": self.written + self.unwritable, "written": self.written, "unwritable": self.unwritable}
+        if self._plan_bytes is not None:
+            self._log.attach_plan(self._plan_bytes)
         self._log.add_manifest({**self._manifest, **{f"recorder_{k}": str(v) for k, v in counts.items()}})
         self._log.close()
         self._log = None

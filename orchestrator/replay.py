@@ -1,8 +1,8 @@
 """Playing a recorded show back onto Zenoh at its original timing (or `speed` times faster), liveliness included.
 
 Every message goes out on its original key with its original payload and publish-time attachment, paced by its log
-time; `alive/<fid>` entries become liveliness tokens again (declared on `put`, dropped on `delete`), so a live viewer
-or a new recorder sees the show as it happened.
+time; `alive/<fid>` entries become liveliness tokens again (declared on `put`, dropped on `delete`), and the plan is
+served on `plan/file` as the hub would, so a live viewer or a new recorder sees the show as it happened.
 """
 
 from __future__ import annotations
@@ -25,12 +25,20 @@ class RepublishCounts:
     duration_s: float
 
 
-def republish(session, messages: Iterable[LoggedMessage], speed: float, stop: threading.Event) -> RepublishCounts:
-    """Publish `messages` (in log-time order) on `session`; `stop` ends it early."""
+def republish(session, messages: Iterable[LoggedMessage], speed: float, stop: threading.Event,
+              plan: tuple[str, bytes] | None = None) -> RepublishCounts:
+    """Publish `messages` (in log-time order) on `session`; `stop` ends it early.
+
+    `plan` (key, plan file bytes): answered meanwhile, as the hub would, so a new recorder attaches the plan too.
+    """
     import zenoh
 
     if speed <= 0:
         raise ValueError("speed must be positive")
+    queryable = None
+    if plan is not None:
+        plan_key, plan_bytes = plan
+        queryable = session.declare_queryable(plan_key, lambda query: query.reply(plan_key, plan_bytes))
     tokens: dict[str, object] = {}
     liveliness = session.liveliness()
     sent = changes = 0
@@ -57,6 +65,8 @@ def republish(session, messages: Iterable[LoggedMessage], speed: float, stop: th
     finally:
         for token in tokens.values():
             token.undeclare()
+        if queryable is not None:
+            queryable.undeclare()
     return RepublishCounts(sent, changes, time.monotonic() - start)
 
 

@@ -104,6 +104,8 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
                         f"missing {format_ids(missing)}")
         if not stop.is_set():
             control.send("deploy")
+            printer.say(f"deployed: {len(presence.alive())} FLS(s), technique {settings.technique}, "
+                        f"{settings.duration_s:g} s")
             end = time.monotonic() + settings.duration_s
             while not stop.wait(min(0.2, max(0.0, end - time.monotonic()))) and time.monotonic() < end:
                 printer.maybe_print(live, len(presence.alive()))

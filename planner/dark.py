@@ -26,8 +26,8 @@ DARK_RULES = ("chain", "reference", "none")
 REFERENCE_LEG_SLACK_PU = 0.1  # the reference adds 0.1 planner units to Tmin + Tmax before halving
 _BOW_DIRECTIONS = 12
 
-# (start, end, positions already placed) -> (k, 3) chain points from start toward end
-ChainMaker = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+# (start, end) -> (k, 3) chain points from start toward end
+ChainMaker = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -45,14 +45,14 @@ def insert_dark(layout: Layout, rule: str, tmin_m: float, tmax_m: float,
         return layout, DarkReport(0, 0)
     crowded = 0
     if rule == "reference":
-        def make_chain(a: np.ndarray, b: np.ndarray, _added: np.ndarray) -> np.ndarray:
+        def make_chain(a: np.ndarray, b: np.ndarray) -> np.ndarray:
             return _reference_apex(a, b, tmin_m, tmax_m, leg_slack_m)
     elif rule == "chain":
-        illuminated = cKDTree(layout.positions)
+        illuminated, placed = cKDTree(layout.positions), _Placed()
 
-        def make_chain(a: np.ndarray, b: np.ndarray, added: np.ndarray) -> np.ndarray:
+        def make_chain(a: np.ndarray, b: np.ndarray) -> np.ndarray:
             nonlocal crowded
-            points, clear = _clear_arc(a, b, illuminated, added, tmin_m, tmax_m)
+            points, clear = _clear_arc(a, b, illuminated, placed, tmin_m, tmax_m)
             crowded += int(not clear)
             return points
     else:
@@ -73,8 +73,7 @@ def _insert(layout: Layout, tmax_m: float, make_chain: ChainMaker) -> Layout:
 
     def add_chain(start: int, end: int, sid: int) -> int:
         """Dark FLSs from `start` toward `end` in swarm `sid`, linked end-ward; returns the id `start` now uses."""
-        added = np.array(added_points).reshape(-1, 3)
-        points = make_chain(position(start), position(end), added)
+        points = make_chain(position(start), position(end))
         ids = list(range(n + len(added_points), n + len(added_points) + len(points)))
         added_points.extend(points)
         new_swarm.extend([sid] * len(points))
@@ -139,7 +138,31 @@ def arc_points(start: np.ndarray, end: np.ndarray, legs: int, leg_m: float, bow:
     return centre + radius * (np.outer(np.sin(angles), u) + np.outer(np.cos(angles), bow))
 
 
-def _clear_arc(start: np.ndarray, end: np.ndarray, illuminated: cKDTree, added: np.ndarray, tmin_m: float,
+class _Placed:
+    """Dark FLSs placed so far, for clearance queries: a KD-tree rebuilt every `batch` additions plus a short list."""
+
+    def __init__(self, batch: int = 256) -> None:
+        self.batch = batch
+        self.indexed = np.empty((0, 3))
+        self.tree: cKDTree | None = None
+        self.recent: list[np.ndarray] = []
+
+    def add(self, points: np.ndarray) -> None:
+        self.recent.extend(points)
+        if len(self.recent) >= self.batch:
+            self.indexed = np.vstack([self.indexed, np.array(self.recent)])
+            self.tree, self.recent = cKDTree(self.indexed), []
+
+    def distance(self, points: np.ndarray) -> float:
+        """Smallest distance from `points` to any placed dark FLS (inf if none)."""
+        best = float(self.tree.query(points)[0].min()) if self.tree is not None else np.inf
+        if self.recent:
+            gaps = np.linalg.norm(points[:, None, :] - np.array(self.recent)[None, :, :], axis=2)
+            best = min(best, float(gaps.min()))
+        return best
+
+
+def _clear_arc(start: np.ndarray, end: np.ndarray, illuminated: cKDTree, placed: _Placed, tmin_m: float,
                tmax_m: float) -> tuple[np.ndarray, bool]:
     chord = float(np.linalg.norm(end - start))
     legs = int(np.ceil(chord / tmax_m))
@@ -151,10 +174,8 @@ def _clear_arc(start: np.ndarray, end: np.ndarray, illuminated: cKDTree, added: 
     best, best_clearance = None, -1.0
     for angle in np.arange(_BOW_DIRECTIONS) * (2 * np.pi / _BOW_DIRECTIONS):
         points = arc_points(start, end, legs, leg, np.cos(angle) * e1 + np.sin(angle) * e2)
-        clearance = float(illuminated.query(points)[0].min())
-        if len(added):
-            gaps = np.linalg.norm(points[:, None, :] - added[None, :, :], axis=2)
-            clearance = min(clearance, float(gaps.min()))
+        clearance = min(float(illuminated.query(points)[0].min()), placed.distance(points))
         if clearance > best_clearance + 1e-12:
             best, best_clearance = points, clearance
+    placed.add(best)
     return best, best_clearance >= tmin_m * (1 - 1e-9)

@@ -46,6 +46,9 @@ class PlanRequest:
     cameras: str = "fov"
     lens: str = DEFAULT_LENS
     fls_radius_m: float = DEFAULT_FLS_RADIUS_M
+    # ours: swarms made Tmax-connected and the swarm-tree built over adjacent swarms (swarms.connect_swarms,
+    # trees.swarm_tree_edges); False gives the paper's plain k-means cells and centre MST
+    connect_swarms: bool = True
 
 
 @dataclass(frozen=True)
@@ -104,8 +107,10 @@ def plan_from_input(request: PlanRequest) -> PlanOutcome:
         else:
             points = shape.points
         partition = swarms.kmeans_swarms(points, request.group, request.seed)
-        clock.step("kmeans")
-        layout = trees.build_layout(points, partition)
+        if request.connect_swarms:
+            partition = swarms.connect_swarms(points, partition, request.tmax_m)
+        clock.step("swarms")
+        layout = trees.build_layout(points, partition, request.tmax_m if request.connect_swarms else None)
         clock.step("trees")
         source_kind = shape.kind
     layout, dark_report = dark.insert_dark(layout, request.dark, request.tmin_m, request.tmax_m,
@@ -134,7 +139,8 @@ class _StepClock:
 
 
 def _plan(layout: Layout, camera: np.ndarray, sensor: TrackingSensor, request: PlanRequest, kind: str) -> Plan:
-    options = {"dark": request.dark, "cameras": request.cameras, "input_kind": kind}
+    options = {"dark": request.dark, "cameras": request.cameras, "input_kind": kind,
+               "connect_swarms": str(request.connect_swarms and kind != "reference-plan").lower()}
     for key, value in (("size_m", request.size_m), ("scale", request.scale), ("axes", request.axes)):
         if value is not None:
             options[key] = str(value)

@@ -89,6 +89,15 @@ def save_plan(plan: Plan, path: str | os.PathLike[str]) -> None:
         tmp.write_bytes(data)
 
 
+def is_plan_file(path: str | os.PathLike[str]) -> bool:
+    """True if `path` is a zip holding a swarical `meta.json` (any suffix: `.plan` and `.npz` are both used)."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            return META_MEMBER in archive.namelist() and FORMAT_NAME.encode() in archive.read(META_MEMBER)
+    except (OSError, zipfile.BadZipFile, zlib.error, ValueError):
+        return False
+
+
 def load_plan(path: str | os.PathLike[str]) -> Plan:
     """Read and check a plan file; any problem is a `UserError` naming the file and what is wrong."""
     p = Path(path)

@@ -126,25 +126,38 @@ def _nn_spacing(plan: Plan):
 
 
 def _plan_3d(plan: Plan):
+    """Left: 3D view; right: seen from above. FLS-tree links in the swarm's colour, the swarm-tree as thick black lines
+    between swarm centres (its primary–anchor links are a few cm, too short to see at this scale), dark FLSs as x."""
     import matplotlib.pyplot as plt
     from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
-    fig, ax = _figure(f"{Path(plan.source).name}: {plan.swarm_count} swarms, {int(plan.dark.sum())} dark", True)
     p = plan.positions
     colours = plt.get_cmap("tab20")(plan.swarm % 20)
     child = np.flatnonzero(plan.parent != NO_FLS)
-    ax.add_collection3d(Line3DCollection(np.stack([p[child], p[plan.parent[child]]], axis=1),
-                                         colors=colours[child], linewidths=0.5))
-    primary = np.flatnonzero(plan.anchor != NO_FLS)
-    ax.add_collection3d(Line3DCollection(np.stack([p[primary], p[plan.anchor[primary]]], axis=1),
-                                         colors="red", linewidths=2.0))
-    lit = ~plan.dark
-    ax.scatter(*p[lit].T, c=colours[lit], s=4, depthshade=False)
-    ax.scatter(*p[plan.dark].T, c="black", s=10, marker="x", depthshade=False)
+    fls_links = np.stack([p[child], p[plan.parent[child]]], axis=1)
+    centres = np.array([p[plan.members(s)].mean(axis=0) for s in range(plan.swarm_count)])
+    swarm_links = np.stack([centres[1:], centres[plan.swarm_parent[1:]]], axis=1)
+    fig = plt.figure(figsize=(13, 6))
+    fig.suptitle(f"{Path(plan.source).name}: {plan.fls_count} FLSs in {plan.swarm_count} swarms, "
+                 f"{int(plan.dark.sum())} dark (x)", fontsize=10)
+    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    ax3.add_collection3d(Line3DCollection(fls_links, colors=colours[child], linewidths=0.6))
+    ax3.add_collection3d(Line3DCollection(swarm_links, colors="black", linewidths=2.0))
+    ax3.scatter(*p[plan.dark].T, c="black", s=14, marker="x", depthshade=False)
     span = (p.max(axis=0) - p.min(axis=0)).max() / 2
     centre = (p.max(axis=0) + p.min(axis=0)) / 2
-    ax.set_xlim(centre[0] - span, centre[0] + span)
-    ax.set_ylim(centre[1] - span, centre[1] + span)
-    ax.set_zlim(centre[2] - span, centre[2] + span)
-    ax.set_zlabel("z (m)")
-    return _finish(fig, ax, "x (m)", "y (m)")
+    for setter, c in zip((ax3.set_xlim, ax3.set_ylim, ax3.set_zlim), centre, strict=True):
+        setter(c - span, c + span)
+    ax3.set_zlabel("z (m)")
+    _finish(fig, ax3, "x (m)", "y (m)")
+    from matplotlib.collections import LineCollection
+
+    top = fig.add_subplot(1, 2, 2)
+    top.add_collection(LineCollection(fls_links[:, :, :2], colors=colours[child], linewidths=0.6))
+    top.add_collection(LineCollection(swarm_links[:, :, :2], colors="black", linewidths=2.0))
+    top.scatter(*centres[:, :2].T, c="black", s=12)
+    top.scatter(*p[plan.dark][:, :2].T, c="black", s=14, marker="x")
+    top.set_aspect("equal")
+    top.autoscale()
+    top.set_title("seen from above (+z)", fontsize=9)
+    return _finish(fig, top, "x (m)", "y (m)")

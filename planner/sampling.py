@@ -6,9 +6,10 @@
    two FLSs are closer than r = max(Tmin, 2R)·(1 + margin): a dense area-weighted random oversample thinned to a
    maximal independent set of the "closer than r" graph (Luby's rounds, vectorised). On real surfaces the constraint
    binds first (about 70 % of the budget fits), so the count is what fits; the report gives both.
-3. Relaxation: pairs closer than the band's low end are pushed apart, points whose nearest neighbour is beyond the high
-   end are pulled toward it, and every point is projected back onto the surface; repeated until ≥ 99.9 % of
-   nearest-neighbour spacings are inside [Tmin, Tmax] or the iteration budget is spent.
+3. Relaxation: pairs closer than the band's low end are pushed apart, the ends of every link of the cloud's Euclidean
+   MST longer than the band's high end are pulled together (so gaps close and fewer dark FLSs are needed), and every
+   point is projected back onto the surface; repeated until ≥ 99.9 % of nearest-neighbour spacings are inside
+   [Tmin, Tmax] and no MST link is longer than Tmax, or the iteration budget is spent.
 All randomness comes from the generator passed in, so a seed gives the same cloud.
 """
 
@@ -21,6 +22,7 @@ import trimesh
 from scipy.spatial import cKDTree
 
 from planner.plan import TrackingSensor
+from planner.trees import euclidean_mst
 
 RADIUS_MARGIN = 0.02
 BAND_MARGIN = 0.01  # relaxation aims inside [Tmin·(1+m), Tmax·(1−m)] so float noise stays in [Tmin, Tmax]
@@ -40,6 +42,7 @@ class SamplingReport:
     count_max: float  # area · D_max
     iterations: int
     nn_in_range: float  # fraction of points whose nearest-neighbour distance lies in [Tmin, Tmax]
+    mst_links_over_tmax: int  # links of the whole cloud's Euclidean MST longer than Tmax (each would need dark FLSs)
     nn_min_m: float
     nn_median_m: float
     nn_max_m: float
@@ -69,19 +72,17 @@ def sample_mesh(mesh: trimesh.Trimesh, sensor: TrackingSensor,
     points = _poisson_disk(surface, radius, int(np.ceil(area * d_min)), rng)
     lo, hi = tmin * (1 + BAND_MARGIN), tmax * (1 - BAND_MARGIN)
     iterations = 0
-    while iterations < MAX_ITERATIONS and _in_band(points, tmin, tmax) < GOAL_FRACTION:
-        points = surface.project(_relax(points, lo, hi))
+    while True:
+        moved, in_band, long_links = _relax(points, lo, hi, tmin, tmax)
+        if (in_band >= GOAL_FRACTION and long_links == 0) or iterations == MAX_ITERATIONS:
+            break
+        points = surface.project(moved)
         iterations += 1
     spacing = nearest_spacing(points)
     return points, SamplingReport(
         count=len(points), area_m2=area, count_min=area * d_min, count_max=area * d_max, iterations=iterations,
-        nn_in_range=_in_band(points, tmin, tmax), nn_min_m=float(spacing.min()),
+        nn_in_range=in_band, mst_links_over_tmax=long_links, nn_min_m=float(spacing.min()),
         nn_median_m=float(np.median(spacing)), nn_max_m=float(spacing.max()))
-
-
-def _in_band(points: np.ndarray, lo: float, hi: float) -> float:
-    spacing = nearest_spacing(points)
-    return float(np.mean((spacing >= lo) & (spacing <= hi)))
 
 
 class _Surface:
@@ -136,20 +137,29 @@ def _poisson_disk(surface: _Surface, radius: float, target: int, rng: np.random.
     return chosen
 
 
-def _relax(points: np.ndarray, lo: float, hi: float) -> np.ndarray:
-    """One relaxation step: push pairs closer than `lo` apart, pull isolated points (nearest beyond `hi`) in."""
-    kd = cKDTree(points)
+def _relax(points: np.ndarray, lo: float, hi: float, tmin: float,
+           tmax: float) -> tuple[np.ndarray, float, int]:
+    """One relaxation step: push pairs closer than `lo` apart and pull together the ends of every link of the cloud's
+    Euclidean MST longer than `hi` (this closes gaps the swarm-tree and FLS-trees would otherwise bridge with dark
+    FLSs). Returns the moved points, and for the input points the fraction of nearest-neighbour spacings in
+    [tmin, tmax] and the number of MST links longer than tmax."""
     moved = points.copy()
-    pairs = kd.query_pairs(lo, output_type="ndarray")
+    pairs = cKDTree(points).query_pairs(lo, output_type="ndarray")
     if len(pairs):
-        delta = points[pairs[:, 0]] - points[pairs[:, 1]]
-        dist = np.maximum(np.linalg.norm(delta, axis=1), 1e-12)
-        push = (delta / dist[:, None]) * ((lo - dist) / 2)[:, None]
-        np.add.at(moved, pairs[:, 0], push)
-        np.add.at(moved, pairs[:, 1], -push)
-    dist, nearest = kd.query(points, k=2)
-    far = np.flatnonzero(dist[:, 1] > hi)
-    if far.size:
-        toward = points[nearest[far, 1]] - points[far]
-        moved[far] += toward * ((dist[far, 1] - hi) / dist[far, 1])[:, None]
-    return moved
+        _spring(points, moved, pairs[:, 0], pairs[:, 1], lo)
+    rows, cols = euclidean_mst(points)
+    length = np.linalg.norm(points[rows] - points[cols], axis=1)
+    far = length > hi
+    _spring(points, moved, rows[far], cols[far], hi)
+    spacing = nearest_spacing(points)
+    in_band = float(np.mean((spacing >= tmin) & (spacing <= tmax)))
+    return moved, in_band, int((length > tmax).sum())
+
+
+def _spring(points: np.ndarray, moved: np.ndarray, a: np.ndarray, b: np.ndarray, rest: float) -> None:
+    """Move both ends of each pair (a, b) half-way toward distance `rest` (accumulated into `moved`)."""
+    delta = points[a] - points[b]
+    dist = np.maximum(np.linalg.norm(delta, axis=1), 1e-12)
+    step = delta * ((rest - dist) / (2 * dist))[:, None]
+    np.add.at(moved, a, step)
+    np.add.at(moved, b, -step)

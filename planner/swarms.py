@@ -1,4 +1,9 @@
-"""Paper step 2a: split the FLS cloud into nG = ⌈F/G⌉ swarms with k-means (scikit-learn, seeded)."""
+"""Paper step 2a: split the FLS cloud into nG = ⌈F/G⌉ swarms with k-means (scikit-learn, seeded).
+
+k-means++ seeding (the reference's) costs about F·k·(2 + ln k) distance evaluations, over a minute for 100k FLSs in
+2000 swarms on two cores; above `KMEANS_PP_LIMIT` = F·k we seed with k random FLSs instead (Lloyd's iterations then
+take a few seconds and reach a lower inertia on our clouds than MiniBatchKMeans or BisectingKMeans, measured).
+"""
 
 from __future__ import annotations
 
@@ -6,7 +11,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
 from sklearn.cluster import KMeans
+
+KMEANS_PP_LIMIT = 20_000_000
+MAX_REPAIR_ROUNDS = 50
 
 
 @dataclass(frozen=True)
@@ -23,9 +34,57 @@ def swarm_count(fls: int, group: int) -> int:
 
 
 def kmeans_swarms(points: np.ndarray, group: int, seed: int) -> Partition:
-    """k-means (k-means++ init, one run, seed `seed`) into ⌈F/G⌉ swarms; the reference used seed 10 (SPEC 2.3)."""
+    """k-means (one run, seed `seed`) into ⌈F/G⌉ swarms; the reference used k-means++ with seed 10 (SPEC 2.3)."""
     k = swarm_count(len(points), group)
     if k == 1:
         return Partition(np.zeros(len(points), dtype=np.int64), points.mean(axis=0, keepdims=True))
-    model = KMeans(n_clusters=k, random_state=seed, n_init=1).fit(points)
+    model = KMeans(n_clusters=k, random_state=seed, n_init=1,
+                   init="k-means++" if len(points) * k <= KMEANS_PP_LIMIT else "random").fit(points)
     return Partition(model.labels_.astype(np.int64), model.cluster_centers_)
+
+
+def connect_swarms(points: np.ndarray, partition: Partition, tmax_m: float) -> Partition:
+    """Move FLSs so every swarm is connected by links ≤ Tmax wherever the whole cloud is (our rule, not the paper's).
+
+    A k-means cell boundary can cut an FLS off from every swarm-mate within Tmax although its neighbours across the
+    boundary are close; its FLS-tree link then needs dark FLSs. Each swarm keeps its largest Tmax-connected piece;
+    every other piece joins the swarm whose main piece it has the shortest link ≤ Tmax to, repeated until nothing
+    moves (each round strictly shrinks the stray pieces, so it ends).
+    Centres become the members' means.
+    """
+    labels = partition.labels.copy()
+    pairs = cKDTree(points).query_pairs(tmax_m, output_type="ndarray")
+    length = np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1)
+    n = len(points)
+    for _ in range(MAX_REPAIR_ROUNDS):
+        same = labels[pairs[:, 0]] == labels[pairs[:, 1]]
+        inside = pairs[same]
+        _count, piece = connected_components(coo_matrix((np.ones(len(inside)), (inside[:, 0], inside[:, 1])),
+                                                        shape=(n, n)), directed=False)
+        piece_size = np.bincount(piece)
+        # the main piece of a swarm is its largest (ties: lowest piece id)
+        order = np.lexsort((piece, -piece_size[piece], labels))
+        first = np.ones(n, dtype=bool)
+        first[1:] = labels[order[1:]] != labels[order[:-1]]
+        main = np.zeros(len(piece_size), dtype=bool)
+        main[piece[order[first]]] = True
+        stray = ~main[piece]
+        # links from a stray piece to the main piece of another swarm (joining it makes the piece part of that main)
+        a, b = pairs[:, 0], pairs[:, 1]
+        forward, backward = stray[a] & ~stray[b] & ~same, stray[b] & ~stray[a] & ~same
+        if not (forward.any() or backward.any()):
+            break
+        src = np.concatenate([a[forward], b[backward]])
+        dst = np.concatenate([b[forward], a[backward]])
+        w = np.concatenate([length[forward], length[backward]])
+        pick = np.lexsort((w, piece[src]))
+        keep = np.ones(len(pick), dtype=bool)
+        keep[1:] = piece[src[pick[1:]]] != piece[src[pick[:-1]]]
+        moving_piece, new_label = piece[src[pick[keep]]], labels[dst[pick[keep]]]
+        relabel = np.full(len(piece_size), -1)
+        relabel[moving_piece] = new_label
+        moves = relabel[piece] >= 0
+        labels[moves] = relabel[piece][moves]
+    used, labels = np.unique(labels, return_inverse=True)
+    centres = np.array([points[labels == k].mean(axis=0) for k in range(len(used))])
+    return Partition(labels.astype(np.int64), centres)

@@ -17,7 +17,7 @@ from planner.layout import Layout, layout_in_fid_order
 from planner.plan import NO_FLS
 from planner.swarms import Partition
 
-DENSE_LIMIT = 2048
+DENSE_LIMIT = 512
 NEIGHBOURS = 16
 _TINY = 1e-300  # scipy's MST reads a zero weight as "no edge": coincident points get this instead
 
@@ -72,14 +72,41 @@ def closest_pair(a: np.ndarray, b: np.ndarray) -> tuple[int, int]:
     return i, int(nearest[i])
 
 
-def build_layout(points: np.ndarray, partition: Partition) -> Layout:
-    """Swarm-tree, primaries/anchors and FLS-trees for a partition of `points` (metres)."""
+def swarm_tree_edges(points: np.ndarray, labels: np.ndarray, centres: np.ndarray,
+                     adjacency_m: float | None) -> tuple[np.ndarray, np.ndarray]:
+    """Swarm-tree edges: the MST over swarm centres (paper), or with `adjacency_m` the MST over centres of swarms
+    that have two FLSs within `adjacency_m` of each other, so each primary-anchor link can be that short (ours).
+    Swarms that are not adjacent are joined by penalised centre-MST edges, so the tree always spans."""
+    rows, cols = euclidean_mst(centres)
+    if adjacency_m is None or len(centres) < 2:
+        return rows, cols
+    pairs = cKDTree(points).query_pairs(adjacency_m, output_type="ndarray")
+    cross = labels[pairs[:, 0]] != labels[pairs[:, 1]]
+    a, b = labels[pairs[cross, 0]], labels[pairs[cross, 1]]
+    a, b = np.minimum(a, b), np.maximum(a, b)
+    span = float(np.linalg.norm(centres.max(axis=0) - centres.min(axis=0))) + 1.0
+    all_a, all_b = np.concatenate([a, rows]), np.concatenate([b, cols])
+    weights = np.linalg.norm(centres[all_a] - centres[all_b], axis=1)
+    weights[len(a):] += 10 * span  # fall-back edges only where no adjacent swarm connects
+    s = len(centres)
+    graph = coo_matrix((np.maximum(weights, _TINY), (all_a, all_b)), shape=(s, s))
+    order = np.lexsort((graph.data, graph.col, graph.row))  # keep the lightest of duplicate (row, col) entries
+    row, col, data = graph.row[order], graph.col[order], graph.data[order]
+    first = np.ones(len(row), dtype=bool)
+    first[1:] = (row[1:] != row[:-1]) | (col[1:] != col[:-1])
+    tree = minimum_spanning_tree(coo_matrix((data[first], (row[first], col[first])), shape=(s, s)).tocsr()).tocoo()
+    return tree.row.astype(np.int64), tree.col.astype(np.int64)
+
+
+def build_layout(points: np.ndarray, partition: Partition, adjacency_m: float | None = None) -> Layout:
+    """Swarm-tree, primaries/anchors and FLS-trees for a partition of `points` (metres); `adjacency_m`: see
+    `swarm_tree_edges`."""
     used, labels = np.unique(partition.labels, return_inverse=True)  # k-means may leave a label empty
     centres = partition.centres[used]
     s = len(used)
     members = [np.flatnonzero(labels == k) for k in range(s)]
 
-    rows, cols = euclidean_mst(centres)
+    rows, cols = swarm_tree_edges(points, labels, centres, adjacency_m)
     degree = np.bincount(np.concatenate([rows, cols]), minlength=s)
     swarm_order, swarm_pred = bfs_tree(s, rows, cols, int(np.argmax(degree)))
     new_sid = np.empty(s, dtype=np.int64)

@@ -231,18 +231,27 @@ class CameraVisibility:
 class MarkerSensor:
     """The distance-dependent model: detection drawn with the camera's detection probability, range error along the
     line of sight, lateral error across it. With `mean=True` it is deterministic: seen iff the detection probability
-    is at least 1/2, and every vector lengthened by the mean range error."""
+    is at least 1/2, and every vector lengthened by the mean range error. With `fov=False` the field of view is
+    ignored (the camera is taken to point straight at every target, depth = distance); `max_range_m` caps the range
+    on top of the model's own detection."""
 
     visibility: CameraVisibility
     mean: bool = False
     name: str = "model"
+    fov: bool = True
+    max_range_m: float | None = None
 
     def measure(self, true_vectors: np.ndarray, cameras: np.ndarray,
                 rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         true = np.asarray(true_vectors, dtype=float).reshape(-1, 3)
         n = true.shape[0]
-        fov = camera_sees(cameras, true, self.visibility.camera)
-        err = self.visibility.errors(depth_along_axis(cameras, true))
+        fov = _within(true, self.max_range_m)
+        if self.fov:
+            fov &= camera_sees(cameras, true, self.visibility.camera)
+            depth = depth_along_axis(cameras, true)
+        else:
+            depth = np.sqrt(np.einsum("ij,ij->i", true, true))
+        err = self.visibility.errors(depth)
         if self.mean:
             visible = fov & (err.detection >= 0.5)
             scale = 1.0 + err.range_mean_pct / 100.0
@@ -299,8 +308,9 @@ def make_sensor(name: str, *, camera: str | Camera | None = None, marker_mm: flo
     fitted:X    the distance-dependent model with parameters fitted by `hub calibrate` (file X, or name X in
                 sensing/models/); its camera is the one it was fitted for unless `camera` is given
     Options: camera (preset name, calibration file or Camera; default "wide"), marker_mm (default 4.7),
-    visibility "camera" (the camera's own) or "unlimited" (everything within max_range_m; the default of
-    "reference"), max_range_m, mean (deterministic mean errors of the distance-dependent models).
+    visibility "camera" (the camera's own, the default but for "reference") or "unlimited" (for none and reference:
+    everything within max_range_m; for the distance-dependent models: no field of view, detection by distance only),
+    max_range_m, mean (deterministic mean errors of the distance-dependent models).
     """
     kind, _, arg = name.partition(":")
     if visibility not in (None, "camera", "unlimited"):
@@ -321,6 +331,4 @@ def make_sensor(name: str, *, camera: str | Camera | None = None, marker_mm: flo
         limit = max_range_m if max_range_m is not None or kind == "none" else 0.08
         sensor_cls = ExactSensor if kind == "none" else ReferenceBiasSensor
         return sensor_cls(max_range_m=limit, camera=seen if own else None)
-    if visibility == "unlimited":
-        raise UserError(f"sensor {name!r}: visibility 'unlimited' applies to 'none' and 'reference' only")
-    return MarkerSensor(seen, mean=mean, name=name)
+    return MarkerSensor(seen, mean=mean, name=name, fov=visibility != "unlimited", max_range_m=max_range_m)

@@ -119,15 +119,20 @@ class PoseEstimator:
             if self.refinement == "authors":
                 quad = cv2.cornerSubPix(view, quad, _AUTHORS_WINDOW, (-1, -1), _AUTHORS_CRITERIA)
             quad = quad.reshape(4, 2) + np.array([x0, y0], dtype=np.float32)
-            poses.append(self.pose_from_corners(int(marker_id), quad))
+            pose = self.pose_from_corners(int(marker_id), quad)
+            if pose is not None:
+                poses.append(pose)
         return sorted(poses, key=lambda p: p.marker_id)
 
-    def pose_from_corners(self, marker_id: int, corners_px: np.ndarray) -> MarkerPose:
-        """Both IPPE_SQUARE solutions for four image corners (ArUco order)."""
+    def pose_from_corners(self, marker_id: int, corners_px: np.ndarray) -> MarkerPose | None:
+        """Both IPPE_SQUARE solutions for four image corners (ArUco order); None if the corners are degenerate (a
+        refinement can collapse a tiny marker's corners) and PnP finds no solution."""
         corners = np.asarray(corners_px, dtype=np.float32).reshape(4, 1, 2)
         _, rvecs, tvecs, errors = cv2.solvePnPGeneric(self._object, corners, self._matrix, self._dist,
                                                       flags=cv2.SOLVEPNP_IPPE_SQUARE)
         errors = np.asarray(errors, dtype=float).ravel()
+        if not len(rvecs):
+            return None
         order = np.argsort(errors)
         best = order[0]
         alt = order[1] if len(order) > 1 else best
@@ -158,6 +163,11 @@ class MarkerTracker:
             poses = {p.marker_id: p for p in self.estimator.detect(gray)}
         self._last = {i: p.corners_px for i, p in poses.items()}
         return [poses[i] for i in sorted(poses)]
+
+    def region_of(self, marker_id: int, shape: tuple[int, ...]) -> tuple[int, int, int, int] | None:
+        """The region (x0, y0, x1, y1) the next update searches for this marker, None if it is not tracked."""
+        corners = self._last.get(marker_id)
+        return None if corners is None else self._region(corners, shape)
 
     def _region(self, corners: np.ndarray, shape: tuple[int, ...]) -> tuple[int, int, int, int]:
         lo, hi = corners.min(axis=0), corners.max(axis=0)

@@ -67,7 +67,8 @@ class SweepConfig:
 @dataclass(frozen=True)
 class SweepRow:
     """One image × one refinement. Errors: range in % of the true range; tilt_x/tilt_y/yaw the rotation error about
-    the marker's own axes (degrees); lateral the position error across the line of sight (mm)."""
+    the marker's own axes (degrees); roll/pitch/yaw_err the error of the reported Euler angles (as the paper's
+    Figure 9); lateral the position error across the line of sight (mm)."""
 
     sample: int
     refinement: str
@@ -85,9 +86,9 @@ class SweepRow:
     tilt_x_deg: float = math.nan
     tilt_y_deg: float = math.nan
     yaw_deg: float = math.nan
-    roll_meas_deg: float = math.nan
-    pitch_meas_deg: float = math.nan
-    yaw_meas_deg: float = math.nan
+    roll_err_deg: float = math.nan
+    pitch_err_deg: float = math.nan
+    yaw_err_deg: float = math.nan
     reprojection_px: float = math.nan
     ambiguity: float = math.nan
 
@@ -147,15 +148,19 @@ def _run_sample(task: tuple[int, float, float]) -> list[SweepRow]:
         miss = pose.tvec - translation
         across = miss - unit * (miss @ unit)
         err = Rotation.from_matrix(rotation.T @ pose.rotation).as_rotvec(degrees=True)
-        roll, pitch, yaw_m = pose.rpy_deg
+        roll, pitch, yaw_e = (pose.rpy_deg - _euler(rotation) + 180.0) % 360.0 - 180.0
         rows.append(SweepRow(refinement=refinement, detected=True, measured_mm=pose.distance_m * 1000,
                              error_pct=(pose.distance_m / true_range - 1) * 100,
                              lateral_mm=float(np.linalg.norm(across)) * 1000,
                              lateral_x_mm=across[0] * 1000, lateral_y_mm=across[1] * 1000,
-                             tilt_x_deg=err[0], tilt_y_deg=err[1], yaw_deg=err[2], roll_meas_deg=roll,
-                             pitch_meas_deg=pitch, yaw_meas_deg=yaw_m, reprojection_px=pose.reprojection_px,
+                             tilt_x_deg=err[0], tilt_y_deg=err[1], yaw_deg=err[2], roll_err_deg=roll,
+                             pitch_err_deg=pitch, yaw_err_deg=yaw_e, reprojection_px=pose.reprojection_px,
                              ambiguity=pose.ambiguity, **base))
     return rows
+
+
+def _euler(rotation: np.ndarray) -> np.ndarray:
+    return Rotation.from_matrix(rotation).as_euler("xyz", degrees=True)
 
 
 def run_sweep(config: SweepConfig, jobs: int | None = None, progress: bool = True) -> list[SweepRow]:

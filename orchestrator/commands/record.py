@@ -49,21 +49,16 @@ def run(args: argparse.Namespace) -> int:
 
     session = open_session(flags_from_args(args))
     try:
-        plan_bytes, meta = _fetch_plan(session, args.show, stop)
-        if plan_bytes is None:
-            print(f"hub: warning: no hub answered {keys.plan_file(args.show)} within {PLAN_WAIT_S:g} s; "
-                  "recording without the plan attachment", file=sys.stderr)
-        manifest = {"show": args.show, "recorder": "hub record", "started_unix_ns": str(time.time_ns())}
-        if meta is not None:
-            manifest.update(plan_digest=meta.digest, technique=meta.technique, fls=str(meta.fls))
         presence = Presence(f"{prefix}/alive")
-        recorder = Recorder(args.output, plan_bytes, manifest)
+        recorder = Recorder(args.output, None, {"show": args.show, "recorder": "hub record",
+                                                 "started_unix_ns": str(time.time_ns())})
         tap = Tap(session, args.show, [recorder, presence, StopWatcher()])
         recorder.start()
         tap.start()
         print(f"hub: recording {keys.everything(args.show)} to {args.output}", file=sys.stderr, flush=True)
         end = None if args.duration is None else time.monotonic() + args.duration
         try:
+            _fetch_plan(session, args.show, recorder, stop)
             while not stop.wait(0.1):
                 if end is not None and time.monotonic() >= end:
                     break
@@ -80,28 +75,27 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _fetch_plan(session, show: str, stop):
-    """The plan file's bytes and the plan summary from the hub (None, None if no hub answers in time)."""
+def _fetch_plan(session, show: str, recorder, stop) -> None:
+    """Ask the hub for the plan file and summary (while recording already runs) and hand them to the recorder."""
+    import sys
     import time
 
     from agent import keys
     from agent.protocol import PlanMeta, ProtocolError, decode
 
     deadline = time.monotonic() + PLAN_WAIT_S
-    plan_bytes = meta = None
-    while plan_bytes is None and time.monotonic() < deadline and not stop.is_set():
+    while time.monotonic() < deadline and not stop.is_set():
         for reply in session.get(keys.plan_file(show), timeout=2.0):
             if reply.ok is not None:
-                plan_bytes = reply.ok.payload.to_bytes()
-        if plan_bytes is None:
-            time.sleep(0.2)
-    if plan_bytes is not None:
-        for reply in session.get(keys.plan_meta(show), timeout=2.0):
-            if reply.ok is not None:
-                try:
-                    message = decode(reply.ok.payload.to_bytes())
-                except ProtocolError:
-                    continue
-                if isinstance(message, PlanMeta):
-                    meta = message
-    return plan_bytes, meta
+                recorder.set_plan(reply.ok.payload.to_bytes())
+                for meta_reply in session.get(keys.plan_meta(show), timeout=2.0):
+                    try:
+                        meta = decode(meta_reply.ok.payload.to_bytes()) if meta_reply.ok is not None else None
+                    except ProtocolError:
+                        meta = None
+                    if isinstance(meta, PlanMeta):
+                        recorder.add_manifest(plan_digest=meta.digest, technique=meta.technique, fls=str(meta.fls))
+                return
+        time.sleep(0.2)
+    print(f"hub: warning: nothing answered {keys.plan_file(show)} within {PLAN_WAIT_S:g} s; recording without the "
+          "plan attachment", file=sys.stderr)

@@ -41,17 +41,24 @@ def _republish(args: argparse.Namespace) -> int:
     import sys
     import threading
 
+    from agent import keys
     from agent.zenoh_config import flags_from_args, open_session
-    from orchestrator.mcap_log import read_messages
+    from orchestrator.mcap_log import read_manifest, read_messages, read_plan_bytes
     from orchestrator.replay import republish
+    from swarical.errors import UserError
 
     stop = threading.Event()
     for signum in (signal.SIGTERM, signal.SIGINT):
         signal.signal(signum, lambda *_: stop.set())
     messages = read_messages(args.log)
+    show = read_manifest(args.log).get("show")
+    try:
+        plan = (keys.plan_file(show), read_plan_bytes(args.log)) if show else None
+    except UserError:
+        plan = None  # a recording without its plan still replays
     session = open_session(flags_from_args(args))
     try:
-        counts = republish(session, messages, args.speed, stop)
+        counts = republish(session, messages, args.speed, stop, plan)
     finally:
         session.close()
     print(f"hub: republished {counts.messages} messages and {counts.liveliness} liveliness changes from {args.log} "

@@ -1,5 +1,7 @@
 """Files appear whole or not at all."""
 
+import os
+
 import pytest
 
 from swarical.files import atomic_output
@@ -22,3 +24,12 @@ def test_failure_keeps_the_previous_file_and_removes_the_temporary(tmp_path):
         raise ValueError("boom")
     assert target.read_bytes() == b"old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.npz"]
+
+
+def test_output_gets_the_usual_file_mode_not_mkstemps_private_one(tmp_path):
+    target = tmp_path / "report.png"
+    with atomic_output(target) as tmp:
+        tmp.write_bytes(b"png")
+    mask = os.umask(0)
+    os.umask(mask)
+    assert target.stat().st_mode & 0o777 == 0o666 & ~mask

@@ -11,7 +11,7 @@ import pytest
 
 from planner.pipeline import PlanRequest, plan_from_input
 from planner.plan import NO_FLS
-from planner.plan_file import load_plan, plan_digest, plan_from_bytes, plan_to_bytes, save_plan
+from planner.plan_file import is_plan_file, load_plan, plan_digest, plan_from_bytes, plan_to_bytes, save_plan
 from swarical.errors import UserError
 
 
@@ -93,6 +93,16 @@ def test_truncated_file_is_not_a_plan(plan, tmp_path):
     path.write_bytes(plan_to_bytes(plan)[:200])
     with pytest.raises(UserError, match=r"cut\.plan: not a swarical plan file"):
         load_plan(path)
+
+
+def test_plan_files_are_recognised_by_content_not_suffix(plan, tmp_path):
+    for name in ("a.plan", "b.npz", "c.anything"):
+        save_plan(plan, tmp_path / name)
+        assert is_plan_file(tmp_path / name)
+    (tmp_path / "shape.obj").write_text("v 0 0 0\n")
+    np.savez(tmp_path / "other.npz", x=np.zeros(3))
+    assert not is_plan_file(tmp_path / "shape.obj") and not is_plan_file(tmp_path / "other.npz")
+    assert not is_plan_file(tmp_path / "missing.plan")
 
 
 def test_missing_plan_file_is_named(tmp_path):

@@ -31,7 +31,7 @@ def _prim_weight(points):
     return total
 
 
-@pytest.mark.parametrize("n", [1, 2, 50, 2500])
+@pytest.mark.parametrize("n", [1, 2, 50, trees.DENSE_LIMIT + 1, 3000])
 def test_euclidean_mst_has_the_minimum_weight(n):
     rng = np.random.default_rng(n)
     points = rng.random((n, 3))

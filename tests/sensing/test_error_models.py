@@ -119,6 +119,15 @@ def test_paper_preset_reproduces_the_paper_curve():
     assert err.range_mean_pct == pytest.approx([5.8, 11.7, 30.5], abs=5.0)
 
 
+def test_model_without_field_of_view_still_detects_by_distance_and_caps_range():
+    sensor = make_sensor("fitted:wide", visibility="unlimited", max_range_m=0.1)
+    v = np.array([[0, 0, 0.07], [0.07, 0, 0.0], [0, 0, 0.03], [0.12, 0, 0]])
+    measured, visible = sensor.measure(v, "side", np.random.default_rng(0))
+    assert visible.tolist() == [True, True, False, False]  # straight up is seen now; too near; beyond the cap
+    assert np.linalg.norm(measured[0]) == pytest.approx(0.07, rel=0.02)
+    assert not make_sensor("fitted:wide").measure(v[:1], "side", np.random.default_rng(0))[1][0]
+
+
 def test_regular_lens_has_its_own_near_focus():
     sensor = make_sensor("model", camera="regular")
     rates = sensor.visibility.errors(np.array([0.075, 0.10, 0.30])).detection
@@ -128,7 +137,6 @@ def test_regular_lens_has_its_own_near_focus():
 @pytest.mark.parametrize(("name", "options", "match"), [
     ("perfect", {}, "perfect"), ("fitted:nope", {}, "nope"), ("none", {"visibility": "all"}, "visibility"),
     ("model", {"marker_mm": -1.0}, "marker"), ("model", {"camera": "fisheye"}, "fisheye"),
-    ("model", {"visibility": "unlimited"}, "unlimited"),
 ])
 def test_bad_sensor_requests_are_user_errors(name, options, match):
     with pytest.raises(UserError, match=match):

@@ -1,0 +1,186 @@
+"""Benchmark of the networked system on this machine: FLSs per agent process, CPU and memory per FLS, messages per
+second through one agent host and through the recorder, and whether the skateboard (1412 FLSs) keeps real time.
+
+Every run is a real show over Zenoh on 127.0.0.1 (a free port each), with our commands as processes:
+  per-process   one agent process hosting K FLSs of the skateboard plan (K = 100, 400, 1412), hub without recording
+  skateboard    all 1412 FLSs: hub recording + 2 agent processes of 706 FLSs, the whole machine (2 cores here)
+  recorder      `hub record` under a publisher blasting small messages as fast as Zenoh takes them (BLOCK)
+"Keeps real time" is read off the agents' timer lateness (how late their timers fire: p50/p99/max) and the timer
+count. CPU is user+system time from /proc over the steady part of the show; memory is USS (private pages).
+Run: .venv/bin/python bench/bench_network.py SCENARIO [--duration S]; prints one JSON object per run and a summary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+DATA = REPO / ".." / "shared" / "data"
+SKATEBOARD = DATA / "reference-plans" / "skateboard_1372_50_spanning_2_sb.txt"
+HUB = [sys.executable, "-m", "orchestrator.cli"]
+AGENT = [sys.executable, "-m", "agent.cli"]
+TICKS = os.sysconf("SC_CLK_TCK")
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def spawn(cmd: list[str], log: Path) -> subprocess.Popen:
+    env = {**os.environ, "PYTHONPATH": str(REPO), "PYTHONUNBUFFERED": "1"}
+    return subprocess.Popen(cmd, stdout=open(log, "w"), stderr=subprocess.STDOUT, cwd=REPO, env=env)
+
+
+def cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / TICKS
+
+
+def uss_mib(pid: int) -> float:
+    text = Path(f"/proc/{pid}/smaps_rollup").read_text()
+    return sum(int(v) for v in re.findall(r"^Private_(?:Clean|Dirty):\s+(\d+) kB", text, re.M)) / 1024
+
+
+def wait_for(log: Path, text: str, timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    while text not in log.read_text():
+        if time.monotonic() > deadline:
+            raise SystemExit(f"{text!r} never appeared in {log}:\n{log.read_text()[-2000:]}")
+        time.sleep(0.1)
+
+
+def plan_skateboard(work: Path) -> Path:
+    path = work / "skateboard.npz"
+    subprocess.run([*HUB, "plan", str(SKATEBOARD), "-o", str(path)], cwd=REPO, check=True, capture_output=True)
+    return path
+
+
+def show(work: Path, plan: Path, ranges: list[str], duration_s: float, record: bool) -> dict:
+    """One show; returns per-agent-process CPU/memory/rates and the hub's and recorder's figures."""
+    port = free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    fls = sum(int(r.split("-")[1]) - int(r.split("-")[0]) + 1 for r in ranges)
+    hub_log = work / f"hub-{port}.log"
+    hub_cmd = [*HUB, "serve", str(plan), "--show", "bench", "--listen", endpoint, "--duration", str(duration_s),
+               "--expect", str(fls), "--join-timeout", "120"]
+    if record:
+        hub_cmd += ["--record", str(work / f"bench-{port}.mcap")]
+    hub = spawn(hub_cmd, hub_log)
+    wait_for(hub_log, "joined 0", 60)
+    agents = [spawn([*AGENT, "--ids", r, "--show", "bench", "--connect", endpoint, "--wait", "120", "--report",
+                     str(work / f"agent-{port}-{r}.json")], work / f"agent-{port}-{r}.log") for r in ranges]
+    wait_for(hub_log, "deployed", 180)
+    deployed = time.monotonic()
+    time.sleep(duration_s * 0.2)  # past the deployment burst
+    procs = [hub, *agents]
+    cpu0 = [cpu_seconds(p.pid) for p in procs]
+    t0 = time.monotonic()
+    time.sleep(max(0.0, deployed + duration_s * 0.8 - t0))
+    memory = [uss_mib(p.pid) for p in procs]
+    cpu1 = [cpu_seconds(p.pid) for p in procs]
+    elapsed = time.monotonic() - t0
+    codes = [p.wait(timeout=duration_s + 120) for p in procs]
+    if any(codes):
+        raise SystemExit(f"a process failed: {codes}; see {work}")
+    reports = [json.loads((work / f"agent-{port}-{r}.json").read_text()) for r in ranges]
+    hub_text = hub_log.read_text()
+    last = [line for line in hub_text.splitlines() if line.startswith("[")][-1]
+    recorded = re.search(r"recorded (\d+) of (\d+) messages", hub_text)
+    return {
+        "fls": fls, "processes": len(ranges), "duration_s": duration_s,
+        "hub": {"cpu_pct": round(100 * (cpu1[0] - cpu0[0]) / elapsed, 1), "uss_mib": round(memory[0], 1),
+                "last_progress": last, "recorded": recorded.group(0) if recorded else None},
+        "agents": [{"ids": r, "cpu_pct": round(100 * (c1 - c0) / elapsed, 1), "uss_mib": round(m, 1),
+                    "sent_per_s": round(rep["sent"] / duration_s),
+                    "received_per_s": round(rep["received"] / duration_s),
+                    "timer_lateness_ms": rep["timer_lateness_ms"], "ended": rep["ended"]}
+                   for r, c0, c1, m, rep in zip(ranges, cpu0[1:], cpu1[1:], memory[1:], reports, strict=True)],
+    }
+
+
+def per_process(work: Path, duration_s: float) -> None:
+    plan = plan_skateboard(work)
+    runs = []
+    for k in (100, 400, 1412):
+        run = show(work, plan, [f"0-{k - 1}"], duration_s, record=False)
+        runs.append(run)
+        print(json.dumps(run))
+    (a, b) = runs[0]["agents"][0], runs[-1]["agents"][0]
+    span = runs[-1]["fls"] - runs[0]["fls"]
+    print(f"per FLS (slope 100 -> 1412 FLSs in one process): {(b['uss_mib'] - a['uss_mib']) * 1024 / span:.1f} KiB, "
+          f"{(b['cpu_pct'] - a['cpu_pct']) / span:.3f} % of a core")
+
+
+def skateboard(work: Path, duration_s: float) -> None:
+    run = show(work, plan_skateboard(work), ["0-705", "706-1411"], duration_s, record=True)
+    print(json.dumps(run))
+
+
+def recorder(work: Path, count: int) -> None:
+    """How fast `hub record` takes small messages, and whether it keeps every one of them."""
+    import zenoh
+
+    from agent.protocol import World, encode
+    from agent.wire import publish_time_attachment
+    from agent.zenoh_config import ZenohFlags, open_session
+
+    port = free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    router = open_session(ZenohFlags(mode="router", listen=(endpoint,)))
+    log = work / "recorder.log"
+    out = work / "blast.mcap"
+    rec = spawn([*HUB, "record", "-o", str(out), "--show", "blast", "--connect", endpoint, "--keep-going"], log)
+    wait_for(log, "hub: recording", 30)
+    payload = encode(World(src=1, seq=1, position=(0.1, 0.2, 0.3), moving=True))
+    publisher = router.declare_publisher("swarical/blast/world/1", congestion_control=zenoh.CongestionControl.BLOCK)
+    cpu0 = cpu_seconds(rec.pid)
+    t0 = time.monotonic()
+    for _ in range(count):
+        publisher.put(payload, attachment=publish_time_attachment())
+    published_s = time.monotonic() - t0
+    time.sleep(3.0)  # let the recorder drain its queue
+    cpu_s = cpu_seconds(rec.pid) - cpu0
+    rec.send_signal(2)
+    rec.wait(timeout=60)
+    router.close()
+    from orchestrator.mcap_log import read_messages
+
+    times = [m.log_ns for m in read_messages(out)]
+    span_s = (max(times) - min(times)) / 1e9
+    print(json.dumps({"published": count, "publish_rate_per_s": round(count / published_s), "recorded": len(times),
+                      "recorded_fraction": round(len(times) / count, 5),
+                      "received_rate_per_s": round(len(times) / span_s),
+                      "recorder_cpu_s": round(cpu_s, 2), "payload_bytes": len(payload),
+                      "file_bytes_per_message": round(out.stat().st_size / max(1, len(times)), 1)}))
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenario", choices=("per-process", "skateboard", "recorder"))
+    parser.add_argument("--duration", type=float, default=30.0, help="show length in seconds (default 30)")
+    parser.add_argument("--count", type=int, default=200_000, help="messages for the recorder scenario")
+    args = parser.parse_args()
+    work = Path(tempfile.mkdtemp(prefix="bench-network-"))  # kept: the processes' logs are there
+    print(f"logs in {work}", file=sys.stderr)
+    if args.scenario == "per-process":
+        per_process(work, args.duration)
+    elif args.scenario == "skateboard":
+        skateboard(work, args.duration)
+    else:
+        recorder(work, args.count)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

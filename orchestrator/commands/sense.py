@@ -1,0 +1,48 @@
+"""`hub sense IMAGE --camera wide --marker-mm 4.7 [--json]`: ArUco marker poses in one photograph."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "detect ArUco markers in an image and print their poses (--json: one JSON object)"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("image", metavar="IMAGE", help="image file (any format OpenCV reads)")
+    parser.add_argument("--camera", default="wide", help="camera preset (wide, regular, wide-datasheet, "
+                        "regular-datasheet) or OpenCV calibration file (.yaml/.xml, or .json[#ENTRY]); default wide")
+    parser.add_argument("--marker-mm", type=float, default=4.7, help="printed side of the black square (default 4.7)")
+    parser.add_argument("--dictionary", default="DICT_4X4_50", help="ArUco dictionary (default DICT_4X4_50)")
+    parser.add_argument("--refinement", choices=("subpix", "authors", "none"), default="subpix",
+                        help="corner refinement: OpenCV's relative SUBPIX (default), the paper's fixed 11x11, none")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+
+    import cv2
+
+    from sensing.cameras import get_camera
+    from sensing.pose import PoseEstimator
+    from swarical.errors import UserError
+
+    image = cv2.imread(args.image, cv2.IMREAD_GRAYSCALE)
+    if image is None:
+        raise UserError(f"{args.image}: not an image file OpenCV can read")
+    camera = get_camera(args.camera)
+    if (image.shape[1], image.shape[0]) != (camera.width, camera.height):
+        raise UserError(f"{args.image}: image is {image.shape[1]}x{image.shape[0]} but camera {camera.name!r} is "
+                        f"calibrated for {camera.width}x{camera.height}")
+    poses = PoseEstimator(camera, args.marker_mm / 1000.0, args.dictionary, args.refinement).detect(image)
+    if args.json:
+        print(json.dumps({"markers": [p.to_json() for p in poses]}))
+        return 0
+    print(f"{args.image}: {len(poses)} marker(s), camera {camera.name}, {args.marker_mm:g} mm, {args.refinement}")
+    for p in poses:
+        x, y, z = p.tvec * 1000
+        roll, pitch, yaw = p.rpy_deg
+        print(f"  id {p.marker_id}: {p.distance_m * 1000:.2f} mm at ({x:.2f}, {y:.2f}, {z:.2f}) mm, "
+              f"rpy ({roll:.2f}, {pitch:.2f}, {yaw:.2f}) deg, reprojection {p.reprojection_px:.3f} px, "
+              f"ambiguity {p.ambiguity:.2f}, side {p.side_px:.1f} px")
+    return 0

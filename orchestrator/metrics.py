@@ -1,0 +1,190 @@
+"""Metrics of a run, from its MCAP log alone (simulated or recorded: one code path).
+
+Positions over time are rebuilt from the `world/<fid>` channels (the bodies' truth, published when a move starts and
+ends); the ground truth is the attached plan. Hausdorff and Chamfer follow SPEC.md 4.4: translate the estimated cloud E
+so that its centroid matches the ground truth P, then
+  HD = max(max_e min_p |e − p|, max_p min_e |p − e|)
+  CD = mean_p min_e |p − e|² + mean_e min_p |e − p|²   (squared, as the paper; `cd_mm` is the non-squared mean)
+with KD-trees. As the reference, an FLS enters E once it has landed at least once, and P holds the targets of the FLSs
+deployed so far; dark FLSs count unless `include_dark` is False.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from agent.protocol import ProtocolError, World, decode
+from orchestrator.mcap_log import read_messages, read_plan_bytes
+from planner.plan import Plan
+from planner.plan_file import plan_from_bytes
+from swarical.errors import UserError
+
+DEFAULT_INTERVAL_S = 0.25
+CONVERGENCE_BAND = 0.05
+
+
+@dataclass(frozen=True)
+class Trajectories:
+    """Every World record of a log, in time order: t (k,) seconds from the first record, fid (k,), position (k, 3)
+    metres, moving (k,) bool. Plus message counts by kind and how many payloads could not be decoded."""
+
+    t: np.ndarray
+    fid: np.ndarray
+    position: np.ndarray
+    moving: np.ndarray
+    counts: dict[str, int]
+    malformed: int
+
+
+def read_trajectories(path: str, fls_count: int) -> Trajectories:
+    t, fid, pos, moving = [], [], [], []
+    counts: Counter[str] = Counter()
+    malformed = 0
+    start: int | None = None
+    for logged in read_messages(path):
+        kind = _kind_of(logged.key)
+        if kind != "world":
+            counts[kind] += 1
+            continue
+        try:
+            message = decode(logged.payload)
+        except ProtocolError:
+            malformed += 1
+            continue
+        if not isinstance(message, World) or not 0 <= message.src < fls_count:
+            malformed += 1
+            continue
+        counts["world"] += 1
+        start = logged.publish_ns if start is None else start
+        t.append((logged.publish_ns - start) / 1e9)
+        fid.append(message.src)
+        pos.append(message.position)
+        moving.append(message.moving)
+    return Trajectories(np.array(t, dtype=float), np.array(fid, dtype=np.int64),
+                        np.array(pos, dtype=float).reshape(-1, 3), np.array(moving, dtype=bool), dict(counts),
+                        malformed)
+
+
+def _kind_of(key: str) -> str:
+    """The message kind a key carries: `.../swarm/<sid>/pose/<fid>` → pose, `.../fls/<fid>/notify` → notify, ..."""
+    parts = key.split("/")
+    if len(parts) < 3:
+        return "other"
+    head = parts[2]
+    if head == "swarm" and len(parts) >= 5:
+        return parts[4]
+    if head == "fls" and len(parts) >= 5:
+        return parts[4]
+    return head
+
+
+def hausdorff_chamfer(estimated: np.ndarray, truth: np.ndarray) -> tuple[float, float, float]:
+    """(HD m, CD m² squared, CD m non-squared mean) after centroid alignment (SPEC.md 4.4)."""
+    e = estimated + (truth.mean(axis=0) - estimated.mean(axis=0))
+    d_e, _ = cKDTree(truth).query(e)
+    d_p, _ = cKDTree(e).query(truth)
+    hd = max(float(d_e.max()), float(d_p.max()))
+    cd2 = float(np.mean(d_p**2) + np.mean(d_e**2))
+    cd = float(np.mean(d_p) + np.mean(d_e))
+    return hd, cd2, cd
+
+
+@dataclass(frozen=True)
+class RunMetrics:
+    t_s: np.ndarray
+    hd_m: np.ndarray
+    cd_m2: np.ndarray
+    cd_m: np.ndarray
+    parent_within: np.ndarray  # fraction of FLSs with a parent whose true distance to it is within `sight_m`
+    distance_m: np.ndarray  # (N,) flown per FLS (deployment included)
+    final_positions: np.ndarray  # (N, 3) NaN rows for FLSs that never landed
+    counts: dict[str, int]
+    malformed: int
+
+    def convergence_s(self) -> float | None:
+        """First sample time from which the HD stays within 5 % of its final value."""
+        valid = ~np.isnan(self.hd_m)
+        if not valid.any():
+            return None
+        final = self.hd_m[valid][-1]
+        outside = valid & (np.abs(self.hd_m - final) > CONVERGENCE_BAND * final)
+        if not outside.any():
+            return float(self.t_s[valid][0])
+        last = int(np.flatnonzero(outside)[-1])
+        return float(self.t_s[last + 1]) if last + 1 < len(self.t_s) else None
+
+    def as_json(self) -> dict:
+        valid = ~np.isnan(self.hd_m)
+        final = {"hd_mm": None, "cd_mm2": None, "cd_mm": None}
+        if valid.any():
+            k = int(np.flatnonzero(valid)[-1])
+            final = {"hd_mm": self.hd_m[k] * 1e3, "cd_mm2": self.cd_m2[k] * 1e6, "cd_mm": self.cd_m[k] * 1e3}
+        d = self.distance_m
+        return {
+            "final": final,
+            "series": {"t_s": self.t_s.tolist(), "hd_mm": _mm(self.hd_m, 1e3), "cd_mm2": _mm(self.cd_m2, 1e6),
+                       "parent_within": [None if math.isnan(x) else x for x in self.parent_within.tolist()]},
+            "convergence_s": self.convergence_s(),
+            "distance_m": {"total": float(d.sum()), "mean": float(d.mean()), "min": float(d.min()),
+                           "max": float(d.max())},
+            "messages": dict(sorted(self.counts.items())),
+            "malformed": self.malformed,
+        }
+
+
+def _mm(values: np.ndarray, factor: float) -> list[float | None]:
+    return [None if math.isnan(v) else v * factor for v in values.tolist()]
+
+
+def compute_metrics(path: str, interval_s: float = DEFAULT_INTERVAL_S, include_dark: bool = True,
+                    sight_m: float = 0.2) -> tuple[RunMetrics, Plan]:
+    """Metrics of the log at `path`, sampled every `interval_s` virtual (or recorded) seconds."""
+    if not (interval_s > 0 and math.isfinite(interval_s)):
+        raise UserError(f"--interval {interval_s}: expected a positive number of seconds")
+    plan = plan_from_bytes(read_plan_bytes(path), f"{path} (attached plan)")
+    n = plan.fls_count
+    tr = read_trajectories(path, n)
+    if tr.t.size == 0:
+        raise UserError(f"{path}: no world/ messages (nothing to measure positions from)")
+    keep = np.ones(n, dtype=bool) if include_dark else ~plan.dark
+    truth = plan.positions
+    position = np.full((n, 3), np.nan)
+    last = np.full((n, 3), np.nan)  # last known position, to add up the distance flown
+    deployed = np.zeros(n, dtype=bool)
+    landed = np.zeros(n, dtype=bool)
+    distance = np.zeros(n)
+    children = np.flatnonzero(plan.parent >= 0)
+    end = float(tr.t[-1])
+    samples = np.arange(0.0, end + interval_s / 2, interval_s)
+    hd = np.full(samples.size, np.nan)
+    cd2 = np.full(samples.size, np.nan)
+    cd = np.full(samples.size, np.nan)
+    within = np.full(samples.size, np.nan)
+    k = 0
+    for j, ts in enumerate(samples):
+        while k < tr.t.size and tr.t[k] <= ts + 1e-12:
+            f = tr.fid[k]
+            p = tr.position[k]
+            if not np.isnan(last[f, 0]):
+                distance[f] += float(np.linalg.norm(p - last[f]))
+            last[f] = p
+            if tr.moving[k]:
+                deployed[f] = True
+            else:
+                if deployed[f]:
+                    landed[f] = True
+                    position[f] = p
+            k += 1
+        e_mask = landed & keep
+        if e_mask.sum() > 1:
+            hd[j], cd2[j], cd[j] = hausdorff_chamfer(position[e_mask], truth[deployed & keep])
+        both = landed[children] & landed[plan.parent[children]]
+        if both.any():
+            gap = np.linalg.norm(position[children[both]] - position[plan.parent[children[both]]], axis=1)
+            within[j] = float(np.mean(gap <= sight_m))
+    return RunMetrics(samples, hd, cd2, cd, within, distance, position, tr.counts, tr.malformed), plan
