@@ -43,6 +43,8 @@ class CoreConfig:
     fallback_mates            paper mode: an FLS that cannot relate itself to its whole swarm through its parent
                               looks for up to this many other swarm-mates (nearest in the ground truth first)
     ping_invisible_anchor     reference ISR: a waiting primary that cannot see its anchor NOTIFYs it
+    notify_valid_s            paper ISR: a primary localizes against its anchor only this soon after the anchor's
+                              notification (the anchor is stationary then); later it waits for the next round
     """
 
     technique: str = "isr"
@@ -56,12 +58,13 @@ class CoreConfig:
     tick_s: float = 0.5
     periodic_tick: bool = False
     relocalize_on_pose: bool = True
-    debounce_s: float = 0.05
-    min_move_m: float = 1e-5
-    pose_change_m: float = 1e-5
-    heartbeat_s: float = 2.0
+    debounce_s: float = 0.1
+    min_move_m: float = 1e-4
+    pose_change_m: float = 1e-4
+    heartbeat_s: float = 5.0
     fallback_mates: int = 64
     ping_invisible_anchor: bool = False
+    notify_valid_s: float = 0.5
 
     def __post_init__(self) -> None:
         _one_of("technique", self.technique, TECHNIQUES)

@@ -32,7 +32,7 @@ from agent.events import (
     TimerFired,
 )
 from agent.protocol import Assignment, Follow, Message, Notify, Pose, Status
-from agent.tree_poses import SwarmTree, neighbour_correction, tree_path_correction
+from agent.tree_poses import neighbour_correction, swarm_tree, tree_path_correction
 
 __all__ = ["CoreConfig", "FlsCore", "WorldConfig"]
 
@@ -50,7 +50,7 @@ class FlsCore:
         self.assignment = a
         self.config = config
         self.fid, self.sid = a.fid, a.sid
-        self.tree = SwarmTree(a.members, a.member_parents, np.array(a.member_targets, dtype=float))
+        self.tree = swarm_tree(a.members, a.member_parents, a.member_targets)
         self.me = self.tree.index[a.fid]
         self.target = np.array(a.target, dtype=float)
         self.is_primary = a.parent < 0
@@ -64,12 +64,11 @@ class FlsCore:
         # Swarm-mates' latest poses in this epoch (paper) / the swarm-mates heard since the last clear (reference).
         self.rel = np.zeros((n, 3))
         self.known = np.zeros(n, dtype=bool)
-        self.heard = np.zeros(n, dtype=bool)
-        self.heard[self.me] = True
-        self.corrections = np.zeros(n)
-        self.arrived = np.zeros(n, dtype=bool)  # swarm-mates heard from since they reached the show
-        self.arrived[self.me] = True
-        self.landing = np.zeros(n)  # when a swarm-mate that announced a move should have landed (virtual seconds)
+        # Per-member state touched on every received pose: plain lists (cheaper to set one item than numpy arrays).
+        self.heard = [k == self.me for k in range(n)]
+        self.corrections = [0.0] * n
+        self.landing = [0.0] * n  # when a swarm-mate that announced a move should have landed (virtual seconds)
+        self.tree_rule = config.intra_rule == "tree_path"
         self.epoch = 0
         self.seq = 0
         self.state = "idle"
@@ -91,6 +90,7 @@ class FlsCore:
         self.last_inter_time = -math.inf
         # Technique state.
         self.notified = False
+        self.notified_at = -math.inf
         self.notify_pending = False
         self.waiting = False
         self.intra_moves = 0
@@ -100,7 +100,15 @@ class FlsCore:
     def handle(self, event: Event) -> list[Action]:
         kind = type(event)
         if kind is MessageReceived:
-            return self._on_message(event.now, event.message)
+            msg = event.message
+            if type(msg) is Pose:
+                if not self.tree_rule:  # the reference only needs to know who was heard (the hot path)
+                    k = self.tree.index.get(msg.src)
+                    if k is not None and msg.sid == self.sid and msg.epoch >= self.epoch:
+                        self.heard[k] = True
+                    return []
+                return self._on_pose(event.now, msg)
+            return self._on_message(event.now, msg)
         if kind is MeasuredBatch:
             return self._on_measured(event.now, event.vectors)
         if kind is TimerFired:
@@ -168,6 +176,7 @@ class FlsCore:
             if msg.scope == "internal":
                 return self._on_internal_notify(now, msg)
             self.notified = True
+            self.notified_at = now
             return self._localize(now)
         return []
 
@@ -178,7 +187,6 @@ class FlsCore:
         if msg.epoch > self.epoch:  # we missed our primary's FOLLOW; start this epoch's tree afresh
             self._clear_tree(msg.epoch)
         self.heard[k] = True
-        self.arrived[k] = True
         self.corrections[k] = msg.correction_m
         if msg.rel is None:
             self.known[k] = False
@@ -239,8 +247,8 @@ class FlsCore:
         if c.stop_intra_when_converged and self.waiting:
             return out + self._reference_inter(now)
         if c.intra_rule == "visible_neighbours":
-            heard = np.flatnonzero(self.heard)
-            targets = tuple(self.tree.members[k] for k in heard if k != self.me)
+            members = self.tree.members
+            targets = tuple(members[k] for k, h in enumerate(self.heard) if h and k != self.me)
             if not targets:
                 return out + self._pose(now, None, force=True)
             return out + self._measure("intra_ref", targets)
@@ -252,14 +260,14 @@ class FlsCore:
             wait = self.landing[up] - now
             if wait > 0:
                 self.debounce_armed = True
-                return out + [StartTimer(DEBOUNCE, wait)]
-            if self.arrived[up]:
+                return [*out, StartTimer(DEBOUNCE, wait)]
+            if self.heard[up]:  # heard in this epoch: it has reached the show and flown its swarm's last FOLLOW
                 targets = (self.assignment.parent,)
             else:
                 self.known[self.me] = False
         if self.need_fallback:
             index = self.tree.index
-            targets += tuple(f for f in self.fallbacks if self.arrived[index[f]] and self.landing[index[f]] <= now)
+            targets += tuple(f for f in self.fallbacks if self.heard[index[f]] and self.landing[index[f]] <= now)
         if not targets:
             self.measured_targets = ()
             return out + self._intra_tree(now, np.empty((0, 3)))
@@ -336,14 +344,14 @@ class FlsCore:
         c = self.config
         if not (self.is_primary and self.has_anchor):
             return False
-        if c.technique == "isr" and not self.notified:
-            return False
+        if c.technique == "isr" and not (self.notified and now - self.notified_at <= c.notify_valid_s):
+            return False  # ISR: only right after my anchor said it is stationary
         if c.technique == "hc" and now - self.last_inter_time < c.tick_s:
             return False
         if not c.swarm_wide_convergence:
             return True
-        others = self.corrections
-        return bool(self.heard.all() and ((others >= 0.0) & (others < c.threshold_m)).all())
+        threshold = c.threshold_m
+        return all(self.heard) and all(0.0 <= x < threshold for x in self.corrections)
 
     def _inter(self, now: float, m: np.ndarray) -> list[Action]:
         """A primary measured its anchor: move the whole swarm by the correction (paper HC/ISR, reference HC/ISR)."""
@@ -473,9 +481,9 @@ class FlsCore:
     def _clear_tree(self, epoch: int) -> None:
         self.epoch = epoch
         self.known[:] = False
-        self.heard[:] = False
-        self.heard[self.me] = True
-        self.corrections[:] = 0.0
+        n = self.tree.size
+        self.heard = [k == self.me for k in range(n)]
+        self.corrections = [0.0] * n
         self.need_fallback = True
         self.last_pose = None
         self.last_pose_time = -math.inf

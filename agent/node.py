@@ -1,18 +1,22 @@
 """The Zenoh host of one or many FLS cores in one process, over one shared session.
 
-One wildcard subscriber on `swarical/<show>/**` puts every sample into a FIFO channel (no Python callback thread: a
-callback thread fighting the loop for the GIL made every `put` cost ~100 µs); one loop thread drains it, decodes, routes
-by key to the local cores, fires timers and carries out the cores' actions: publishing,
-measuring a neighbour with the emulated camera, flying the real-time body. Every message the node sends goes out with
+One wildcard subscriber on `swarical/<show>/**` hands every sample to an unbounded queue (Zenoh's thread does nothing
+else); one loop thread drains it, decodes, routes by key to the local cores, fires timers and carries out the cores'
+actions: publishing, measuring a neighbour with the emulated camera, flying the real-time body. The hub's commands
+jump the queue, so a node that has fallen behind still stops at once (the reference also gave STOP the highest
+priority). Not a bounded Zenoh FIFO channel: the node's own puts are delivered to its own subscriber, so a full
+channel that only the loop drains would block the loop's `put` forever. Every message the node sends goes out with
 congestion control BLOCK (loss here would be silent) and its publish time as an 8-byte attachment, so the recorder can
-log when it was sent. Everything that cannot be decoded, or whose key disagrees with its content, is counted by
-reason and dropped.
+log when it was sent. Everything that cannot be decoded, or whose key disagrees with its content, is counted by reason
+and dropped.
 """
 
 from __future__ import annotations
 
+import contextlib
 import heapq
 import itertools
+import queue
 import threading
 import time
 from collections import Counter, deque
@@ -55,9 +59,8 @@ from agent.protocol import (
 from agent.realtime_body import WORLD_PERIOD_S, RealtimeBody
 from agent.wire import publish_time_attachment
 
-IDLE_POLL_S = 0.001  # the longest a sample waits in the channel while the node is idle
-DRAIN_BATCH = 1000  # samples handled before due timers get their turn
-INBOX_CAPACITY = 1 << 16  # a full channel blocks the session's delivery (never drops), so keep it large
+IDLE_POLL_S = 0.05
+DRAIN_BATCH = 1000  # samples (or due timers) handled before the hub's commands get their turn again
 LATENESS_SAMPLES = 100_000  # the most recent timer firings kept for the lateness figures
 
 
@@ -130,13 +133,15 @@ class FlsNode:
         self._deployed = False
         self._stop = threading.Event()
         self._subscriber = None
+        self._inbox: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
+        self._commands: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
+        self._control_prefix = keys.control(show, "")
         self._tokens: list = []
 
     # ---- lifecycle --------------------------------------------------------------------------------------------
     def start(self) -> None:
         """Subscribe, announce every hosted FLS (liveliness) and publish where each body stands."""
-        self._subscriber = self._session.declare_subscriber(keys.everything(self._show),
-                                                            self._zenoh.handlers.FifoChannel(INBOX_CAPACITY))
+        self._subscriber = self._session.declare_subscriber(keys.everything(self._show), self._on_sample)
         liveliness = self._session.liveliness()
         self._tokens = [liveliness.declare_token(keys.alive(self._show, fid)) for fid in self._fls]
         for fid in self._fls:
@@ -145,19 +150,21 @@ class FlsNode:
     def run(self, duration_s: float | None = None) -> None:
         """Loop until stopped (by the hub, `stop()`, or after `duration_s` seconds if given)."""
         end = None if duration_s is None else self.now() + duration_s
-        subscriber = self._subscriber
         while not self._stop.is_set():
-            if end is not None and self.now() >= end:
+            now = self.now()
+            if end is not None and now >= end:
                 break
-            handled = 0
-            while handled < DRAIN_BATCH and (sample := subscriber.try_recv()) is not None:
-                self._on_payload(str(sample.key_expr), sample.payload.to_bytes())
-                handled += 1
+            while not self._commands.empty():
+                self._on_payload(*self._commands.get_nowait())
+            wait = IDLE_POLL_S if not self._timers else min(IDLE_POLL_S, max(0.0, self._timers[0][0] - now))
+            with contextlib.suppress(queue.Empty):
+                self._on_payload(*self._inbox.get(timeout=wait))
+            for _ in range(DRAIN_BATCH):  # what is already there, then the timers, then the commands again
+                try:
+                    self._on_payload(*self._inbox.get_nowait())
+                except queue.Empty:
+                    break
             self._fire_due_timers()
-            if handled == 0:
-                idle = IDLE_POLL_S if not self._timers else min(IDLE_POLL_S, self._timers[0][0] - self.now())
-                if idle > 0:
-                    time.sleep(idle)
 
     def stop(self) -> None:
         self._stop.set()
@@ -180,6 +187,11 @@ class FlsNode:
         return self._clock() - self._t0
 
     # ---- receiving --------------------------------------------------------------------------------------------
+    def _on_sample(self, sample) -> None:
+        """Zenoh's thread: hand the sample over and return at once (hub commands jump the queue)."""
+        key = str(sample.key_expr)
+        (self._commands if key.startswith(self._control_prefix) else self._inbox).put((key, sample.payload.to_bytes()))
+
     def _on_payload(self, key: str, payload: bytes) -> None:
         try:
             message = decode(payload)
@@ -286,7 +298,9 @@ class FlsNode:
 
     def _fire_due_timers(self) -> None:
         now = self.now()
-        while self._timers and self._timers[0][0] <= now and not self._stop.is_set():
+        for _ in range(DRAIN_BATCH):
+            if not self._timers or self._timers[0][0] > now or self._stop.is_set():
+                break
             due, _tb, fid, name, generation = heapq.heappop(self._timers)
             f = self._fls[fid]
             if f.timer_generation.get(name) != generation:

@@ -13,11 +13,20 @@ parent) relates itself to k's whole part the same way: ρ̂_ij = m_ik + p_j − 
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 
+@functools.lru_cache(maxsize=4096)
+def swarm_tree(members: tuple[int, ...], parents: tuple[int, ...],
+               targets: tuple[tuple[float, float, float], ...]) -> SwarmTree:
+    """The (immutable) tree of a swarm, built once and shared by every member hosted in one process."""
+    return SwarmTree(members, parents, np.array(targets, dtype=float))
+
+
 class SwarmTree:
-    """A swarm's FLS-tree in local indices 0..n-1 (the order of the assignment's `members`)."""
+    """A swarm's FLS-tree in local indices 0..n-1 (the order of the assignment's `members`). Treat as read-only."""
 
     def __init__(self, members: tuple[int, ...], parents: tuple[int, ...], targets: np.ndarray) -> None:
         self.members = members

@@ -77,20 +77,26 @@ def show(work: Path, plan: Path, ranges: list[str], duration_s: float, record: b
     if record:
         hub_cmd += ["--record", str(work / f"bench-{port}.mcap")]
     hub = spawn(hub_cmd, hub_log)
-    wait_for(hub_log, "joined 0", 60)
-    agents = [spawn([*AGENT, "--ids", r, "--show", "bench", "--connect", endpoint, "--wait", "120", "--report",
-                     str(work / f"agent-{port}-{r}.json")], work / f"agent-{port}-{r}.log") for r in ranges]
-    wait_for(hub_log, "deployed", 180)
-    deployed = time.monotonic()
-    time.sleep(duration_s * 0.2)  # past the deployment burst
-    procs = [hub, *agents]
-    cpu0 = [cpu_seconds(p.pid) for p in procs]
-    t0 = time.monotonic()
-    time.sleep(max(0.0, deployed + duration_s * 0.8 - t0))
-    memory = [uss_mib(p.pid) for p in procs]
-    cpu1 = [cpu_seconds(p.pid) for p in procs]
-    elapsed = time.monotonic() - t0
-    codes = [p.wait(timeout=duration_s + 120) for p in procs]
+    procs = [hub]
+    try:
+        wait_for(hub_log, "joined 0", 60)
+        procs += [spawn([*AGENT, "--ids", r, "--show", "bench", "--connect", endpoint, "--wait", "120", "--report",
+                         str(work / f"agent-{port}-{r}.json")], work / f"agent-{port}-{r}.log") for r in ranges]
+        wait_for(hub_log, "deployed", 180)
+        deployed = time.monotonic()
+        time.sleep(duration_s * 0.2)  # past the deployment burst
+        cpu0 = [cpu_seconds(p.pid) for p in procs]
+        t0 = time.monotonic()
+        time.sleep(max(0.0, deployed + duration_s * 0.8 - t0))
+        memory = [uss_mib(p.pid) for p in procs]
+        cpu1 = [cpu_seconds(p.pid) for p in procs]
+        elapsed = time.monotonic() - t0
+        codes = [p.wait(timeout=duration_s + 60) for p in procs]
+    finally:
+        for p in procs:  # never leave a process behind, whatever happened
+            if p.poll() is None:
+                p.kill()
+                p.wait()
     if any(codes):
         raise SystemExit(f"a process failed: {codes}; see {work}")
     reports = [json.loads((work / f"agent-{port}-{r}.json").read_text()) for r in ranges]

@@ -22,6 +22,10 @@ COMMANDS = (
     "replay",
     "sense",
     "calibrate",
+    "simulate",
+    "metrics",
+    "estimate-hd",
+    "report",
 )
 
 

@@ -177,7 +177,7 @@ class Simulation:
 
     def _measure(self, fid: int, targets: tuple[int, ...]) -> np.ndarray:
         true = self.positions[list(targets)] - self.positions[fid]
-        measured, visible = self.sensor.measure(true, self.cameras[fid], self.sensor_rng)
+        measured, _visible = self.sensor.measure(true, self.cameras[fid], self.sensor_rng)
         if self.cap is not None:
             far = np.einsum("ij,ij->i", true, true) > self.cap * self.cap
             measured[far] = np.nan

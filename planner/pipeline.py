@@ -22,7 +22,7 @@ from swarical.errors import UserError
 
 DEFAULT_GROUP = 50
 DEFAULT_RANGE_M = (0.06, 0.08)
-DEFAULT_FLS_RADIUS_M = 0.0  # FLSs as points: the density is set by the sensor range alone (paper: R ≤ Tmin/2)
+DEFAULT_FLS_RADIUS_M = 0.0  # FLSs as points: the density is set by the sensor range alone (the paper needs R ≤ Tmax)
 DEFAULT_LENS = "wide"
 # The reference's standby slack is 0.1 planner units (pu). A reference plan's pu is its --scale (default: the paper's
 # 3.4 cm); a cloud's pu is 1/100 of a cloud unit (SPEC 1.2), so --scale/100; meshes and built-ins use 3.4 cm.
@@ -46,6 +46,7 @@ class PlanRequest:
     cameras: str = "fov"
     lens: str = DEFAULT_LENS
     fls_radius_m: float = DEFAULT_FLS_RADIUS_M
+    error_pct: float | None = None  # the error the range was derived for (None: the range was given directly)
     # ours: swarms made Tmax-connected and the swarm-tree built over adjacent swarms (swarms.connect_swarms,
     # trees.swarm_tree_edges); False gives the paper's plain k-means cells and centre MST
     connect_swarms: bool = True
@@ -85,7 +86,7 @@ def plan_from_input(request: PlanRequest) -> PlanOutcome:
     """Plan `request.input` with the request's options (the entry point of `hub plan`)."""
     check_request(request)
     sensor = TrackingSensor(tmin_m=request.tmin_m, tmax_m=request.tmax_m, fls_radius_m=request.fls_radius_m,
-                            camera=request.lens)
+                            camera=request.lens, error_pct=request.error_pct)
     clock = _StepClock()
     report = None
     if shapes.is_reference_plan(request.input):

@@ -5,7 +5,7 @@
 2. Constrained Poisson-disk sampling (the paper's choice) with the budget ⌈area · D_min⌉ and the constraint that no
    two FLSs are closer than r = max(Tmin, 2R)·(1 + margin): a dense area-weighted random oversample thinned to a
    maximal independent set of the "closer than r" graph (Luby's rounds, vectorised). On real surfaces the constraint
-   binds first (about 70 % of the budget fits), so the count is what fits; the report gives both.
+   binds first (62–73 % of the budget fits on our meshes), so the count is what fits; the report gives both.
 3. Relaxation: pairs closer than the band's low end are pushed apart, the ends of every link of the cloud's Euclidean
    MST longer than the band's high end are pulled together (so gaps close and fewer dark FLSs are needed), and every
    point is projected back onto the surface; repeated until ≥ 99.9 % of nearest-neighbour spacings are inside

@@ -11,7 +11,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, connected_components, minimum_spanning_tree
 from scipy.spatial import cKDTree
-from scipy.spatial.distance import pdist, squareform
+from scipy.spatial.distance import pdist
 
 from planner.layout import Layout, layout_in_fid_order
 from planner.plan import NO_FLS
@@ -27,9 +27,10 @@ def euclidean_mst(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     n = len(points)
     if n < 2:
         return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
-    if n <= DENSE_LIMIT:
-        weights = squareform(np.maximum(pdist(points), _TINY))
-        tree = minimum_spanning_tree(weights).tocoo()
+    if n <= DENSE_LIMIT:  # complete graph, given as sparse entries (a dense matrix would drop weights below 1e-8)
+        rows, cols = np.triu_indices(n, 1)
+        graph = coo_matrix((np.maximum(pdist(points), _TINY), (rows, cols)), shape=(n, n)).tocsr()
+        tree = minimum_spanning_tree(graph).tocoo()
         return tree.row.astype(np.int64), tree.col.astype(np.int64)
     kd = cKDTree(points)
     dist, nbr = kd.query(points, k=min(n, NEIGHBOURS + 1))

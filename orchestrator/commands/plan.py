@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from swarical.errors import UserError
+
 HELP = "plan a shape (mesh, point cloud, reference .txt or builtin:NAME) into a plan file"
 
 
@@ -17,14 +19,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scale", metavar="FACTOR", type=float, help="metres per input unit (reference .txt: per "
                         "planner unit, default 0.034)")
     parser.add_argument("--axes", metavar="PERM", help="axis permutation applied first, e.g. zxy: (x,y,z) := (z,x,y)")
-    parser.add_argument("--range", metavar=("TMIN", "TMAX"), type=float, nargs=2, default=(0.06, 0.08),
-                        help="tracking sensor range in metres (default 0.06 0.08)")
+    parser.add_argument("--range", metavar=("TMIN", "TMAX"), type=float, nargs=2,
+                        help="tracking sensor range in metres (default 0.06 0.08, or derived with --max-error-pct)")
+    parser.add_argument("--max-error-pct", metavar="E", type=float, help="derive the range instead: where the lens "
+                        "(--lens) sees a --marker-mm marker with at most E %% range error under --error-model")
+    parser.add_argument("--marker-mm", metavar="MM", type=float, default=4.7, help="printed marker side for "
+                        "--max-error-pct (default 4.7)")
+    parser.add_argument("--error-model", metavar="MODEL", default="model", help="sensor model for --max-error-pct: "
+                        "model (ours, default), paper (the authors' measured curve) or fitted:<file or name>")
     parser.add_argument("--seed", type=int, default=0, help="random seed, recorded in the plan (default 0)")
     parser.add_argument("--dark", choices=("chain", "reference", "none"), default="chain",
                         help="dark standby FLSs on links longer than TMAX (default chain)")
     parser.add_argument("--cameras", choices=("fov", "reference"), default="fov",
                         help="camera-type rule (default fov)")
     parser.add_argument("--lens", default="wide", help="lens preset for the fov rule (default wide)")
+    parser.add_argument("--swarms", choices=("connected", "kmeans"), default="connected",
+                        help="connected (default): k-means cells repaired so each swarm is linked within TMAX and the "
+                        "swarm-tree joins adjacent swarms; kmeans: the paper's plain cells and centre MST")
     parser.add_argument("--report", metavar="DIR", help="also write statistics (JSON) and PNG plots here")
     parser.add_argument("--export-reference", metavar="TXT", help="also write the plan in the reference's format "
                         "(TXT plus two JSON companions, planner units = metres / 0.034)")
@@ -37,10 +48,11 @@ def run(args: argparse.Namespace) -> int:
     from planner.plan_file import save_plan
     from planner.stats import plan_statistics, summary_line
 
+    tmin_m, tmax_m = _tracking_range(args)
     outcome = plan_from_input(PlanRequest(
         input=args.input, group=args.group, size_m=args.size, scale=args.scale, axes=args.axes,
-        tmin_m=args.range[0], tmax_m=args.range[1], seed=args.seed, dark=args.dark, cameras=args.cameras,
-        lens=args.lens))
+        tmin_m=tmin_m, tmax_m=tmax_m, seed=args.seed, dark=args.dark, cameras=args.cameras,
+        lens=args.lens, connect_swarms=args.swarms == "connected", error_pct=args.max_error_pct))
     stats = plan_statistics(outcome.plan)
     if outcome.sampling is not None:
         stats["sampling"] = asdict(outcome.sampling)
@@ -56,4 +68,27 @@ def run(args: argparse.Namespace) -> int:
 
         write_report(outcome.plan, stats, args.report)
     print(f"{args.output}: {summary_line(stats)}")
+    if outcome.sampling is not None:
+        report = outcome.sampling
+        print(f"sampled {report.count} FLSs on {report.area_m2:.3g} m² (paper's density bounds "
+              f"{report.count_min:.0f}–{report.count_max:.0f}); nearest-neighbour spacing "
+              f"{1000 * report.nn_min_m:.1f}/{1000 * report.nn_median_m:.1f}/{1000 * report.nn_max_m:.1f} mm "
+              f"min/median/max, {100 * report.nn_in_range:.1f} % in [TMIN, TMAX], {report.iterations} relaxation steps")
     return 0
+
+
+def _tracking_range(args: argparse.Namespace) -> tuple[float, float]:
+    """The range given by --range, or the one the sensing model derives from --max-error-pct."""
+    from planner.pipeline import DEFAULT_RANGE_M
+
+    if args.max_error_pct is None:
+        return tuple(args.range) if args.range else DEFAULT_RANGE_M
+    if args.range:
+        raise UserError("give either --range or --max-error-pct, not both")
+    from sensing.ranges import derive_range
+
+    tmin_m, tmax_m = derive_range(args.lens, args.marker_mm, args.max_error_pct, args.error_model)
+    print(f"range from {args.error_model} model, {args.lens} lens, {args.marker_mm} mm marker, "
+          f"≤ {args.max_error_pct} % error: {1000 * tmin_m:.1f}–{1000 * tmax_m:.1f} mm")
+    return tmin_m, tmax_m
+

@@ -38,13 +38,13 @@ def test_fov_rule_picks_side_for_level_top_for_steep_up_bottom_for_steep_down():
 
 
 def test_fov_rule_reports_links_in_the_gap_no_lens_covers():
-    """Wide lens (authors' calibration): side sees ±23.3° elevation, top/bottom 37.5° off vertical: 35° is unseen."""
+    """Wide lens (authors' calibration): side sees ±23.3° elevation, top/bottom 37.4° off vertical: 35° is unseen."""
     lens = visibility.get_lens("wide")
     assert lens.vfov_deg / 2 < 35 < 90 - lens.hfov_deg / 2
     layout = _star([_elevated(35), _elevated(-35), _elevated(0)])
     camera, unseen = assign_cameras(layout, "fov", "wide")
     assert list(unseen) == [1, 2]
-    assert camera[1] == SIDE and camera[2] == SIDE  # 35° is closer to the side band (23.3°) than to 52.5°
+    assert camera[1] == SIDE and camera[2] == SIDE  # 35° is closer to the side band (23.3°) than to 52.6°
 
 
 def test_datasheet_lens_sees_links_the_calibrated_lens_cannot():

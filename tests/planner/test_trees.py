@@ -50,10 +50,12 @@ def test_sparse_mst_joins_far_apart_clusters():
     assert _weight(points, rows, cols) == pytest.approx(_prim_weight(points), rel=1e-9)
 
 
-def test_coincident_points_still_give_a_spanning_tree():
-    points = np.array([[0, 0, 0], [0, 0, 0], [1, 0, 0]], dtype=float)
-    rows, _cols = trees.euclidean_mst(points)
-    assert len(rows) == 2
+@pytest.mark.parametrize("n", [3, trees.DENSE_LIMIT + 3])
+def test_coincident_points_are_joined_by_their_zero_length_link(n):
+    points = np.vstack([np.zeros((2, 3)), np.random.default_rng(0).random((n - 2, 3)) + 1.0])
+    rows, cols = trees.euclidean_mst(points)
+    assert len(rows) == n - 1
+    assert {0, 1} in [{int(a), int(b)} for a, b in zip(rows, cols, strict=True)]
 
 
 @pytest.fixture(scope="module")

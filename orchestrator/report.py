@@ -1,0 +1,66 @@
+"""PNG plots of one or more runs (like the paper's Figures 1, 14, 15): HD and CD over time for all runs in one figure,
+the distance flown per FLS, and a 3D snapshot of the final positions against the ground truth."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from orchestrator.metrics import RunMetrics
+from planner.plan import Plan
+from swarical.files import atomic_output
+
+
+def write_report(runs: list[tuple[str, RunMetrics, Plan]], directory: str | Path) -> list[Path]:
+    """Write the plots for `runs` (label, metrics, plan) into `directory`; returns the files written."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(directory)
+    written: list[Path] = []
+
+    def save(fig, name: str) -> None:
+        path = out / name
+        with atomic_output(path) as tmp:
+            fig.savefig(tmp, dpi=120, bbox_inches="tight")
+        plt.close(fig)
+        written.append(path)
+
+    fig, (ax_hd, ax_cd) = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
+    for label, m, _plan in runs:
+        ax_hd.plot(m.t_s, m.hd_m * 1e3, label=label)
+        ax_cd.plot(m.t_s, m.cd_m2 * 1e6, label=label)
+    ax_hd.set_yscale("log")
+    ax_cd.set_yscale("log")
+    ax_hd.set_ylabel("Hausdorff distance (mm)")
+    ax_cd.set_ylabel("Chamfer distance, squared (mm²)")
+    ax_cd.set_xlabel("time (s)")
+    ax_hd.legend()
+    ax_hd.grid(True, which="both", alpha=0.3)
+    ax_cd.grid(True, which="both", alpha=0.3)
+    save(fig, "hd_cd.png")
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    labels = [label for label, _m, _p in runs]
+    ax.boxplot([m.distance_m for _l, m, _p in runs], showfliers=False)
+    ax.set_xticks(range(1, len(labels) + 1), labels)
+    ax.set_ylabel("distance flown per FLS (m)")
+    save(fig, "distance.png")
+
+    for i, (label, m, plan) in enumerate(runs):
+        fig = plt.figure(figsize=(7, 6))
+        ax = fig.add_subplot(projection="3d")
+        truth = plan.positions
+        landed = ~np.isnan(m.final_positions[:, 0])
+        est = m.final_positions[landed]
+        est = est + (truth.mean(axis=0) - est.mean(axis=0)) if est.size else est
+        ax.scatter(*truth.T, s=4, c="tab:gray", alpha=0.5, label="ground truth")
+        if est.size:
+            ax.scatter(*est.T, s=4, c="tab:red", label="estimated (final)")
+        ax.set_title(label)
+        ax.legend()
+        save(fig, f"snapshot_{i}.png")
+    return written
