@@ -18,7 +18,7 @@ SENSORS = ("none", "reference", "model")
 
 REFERENCE_LENGTH_THRESHOLD_M = 1e-8  # the reference's 1e-6 cm, used without sensor error
 REFERENCE_VISIBILITY_M = 0.08  # SWEET_RANGE[1]: the reference sees a swarm-mate iff its true distance is ≤ 8 cm
-CAMERA_RANGE_M = 0.20  # wide lens, 4.7 mm marker: still ≥ 97 % detected at 200 mm (SENSING.md)
+CAMERA_RANGE_M = 0.29  # wide lens (fx 837 px), 4.7 mm marker: 13.5 px, the detection limit of SENSING.md, at 0.29 m
 
 
 @dataclass(frozen=True)
@@ -93,7 +93,7 @@ class WorldConfig:
     sensor          none (exact), reference (every vector lengthened by e(7 cm) = 1.13537 %) or model (distance-
                     dependent error and the camera's own visibility, SENSING.md)
     visibility_m    nothing farther than this is seen, on top of the sensor's own visibility (None: no cap);
-                    the reference sees within 8 cm, our default is the wide camera's usable range, 20 cm
+                    the reference sees within 8 cm, our default is the wide camera's detection range, 29 cm
     camera_fov      seen only what the observer's camera can see (its field of view for its mount, marker size
                     and focus: `sensing.visibility`); the reference ignores orientation (sees all around)
     dr_rng          independent (each FLS its own stream) or shared_per_move_index (the reference on Linux)
@@ -102,7 +102,7 @@ class WorldConfig:
 
     sensor: str = "none"
     visibility_m: float | None = CAMERA_RANGE_M
-    camera_fov: bool = True
+    camera_fov: bool = False
     dr_rng: str = "independent"
     dr_angle_deg: float = DEAD_RECKONING_DEG
 

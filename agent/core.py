@@ -62,8 +62,9 @@ class FlsCore:
         self.fallbacks = self._fallback_mates(config.fallback_mates)
         n = self.tree.size
         # Swarm-mates' latest poses in this epoch (paper) / the swarm-mates heard since the last clear (reference).
-        self.rel = np.zeros((n, 3))
-        self.known = np.zeros(n, dtype=bool)
+        self.rel = [[0.0, 0.0, 0.0] for _ in range(n)]  # each member's edge to its parent, as last reported
+        self.known = [False] * n
+        self.child_lists = [[int(c) for c in kids] for kids in self.tree.children]
         # Per-member state touched on every received pose: plain lists (cheaper to set one item than numpy arrays).
         self.heard = [k == self.me for k in range(n)]
         self.corrections = [0.0] * n
@@ -191,7 +192,7 @@ class FlsCore:
         if msg.rel is None:
             self.known[k] = False
         else:
-            self.rel[k] = msg.rel
+            self.rel[k] = list(msg.rel)
             self.known[k] = True
         if msg.motion is not None:
             self._dead_reckon(k, msg.motion)
@@ -307,11 +308,12 @@ class FlsCore:
             if target == parent:
                 self.known[me] = seen
                 if seen:
-                    self.rel[me] = m
+                    self.rel[me] = [float(m[0]), float(m[1]), float(m[2])]
             elif seen:
                 mates.append((self.tree.index[target], m))
         mates.sort(key=lambda km: float(km[1] @ km[1]))  # the nearest first: shortest, most accurate sight line
-        v, own_part, related = tree_path_correction(self.tree, me, self.rel, self.known, mates)
+        v, own_part, related = tree_path_correction(self.tree, me, np.array(self.rel), np.array(self.known),
+                                                         mates)
         self.need_fallback = own_part < self.tree.size
         whole = related == self.tree.size
         length = float(np.linalg.norm(v)) if v is not None else UNKNOWN_CORRECTION
@@ -323,7 +325,7 @@ class FlsCore:
         move = v is not None and length > c.min_move_m
         if not self.is_primary and self.known[me]:
             edge = self.rel[me]  # as measured: a swarm-mate's path sums use measurements, never predictions
-            rel_out = (float(edge[0]), float(edge[1]), float(edge[2]))
+            rel_out = (edge[0], edge[1], edge[2])
         motion = (float(v[0]), float(v[1]), float(v[2])) if move else None
         out = self._pose(now, rel_out, motion=motion)
         if settled and c.technique == "isr":
@@ -335,9 +337,16 @@ class FlsCore:
 
     def _dead_reckon(self, k: int, motion) -> None:
         """Member k starts moving by `motion`: its edge to its parent shortens by it, its children's edges lengthen."""
-        m = np.asarray(motion, dtype=float)
-        self.rel[k] -= m
-        self.rel[self.tree.children[k]] += m
+        mx, my, mz = motion[0], motion[1], motion[2]
+        edge = self.rel[k]
+        edge[0] -= mx
+        edge[1] -= my
+        edge[2] -= mz
+        for c in self.child_lists[k]:
+            edge = self.rel[c]
+            edge[0] += mx
+            edge[1] += my
+            edge[2] += mz
 
     def _inter_due(self, now: float) -> bool:
         """Paper HC/ISR: may this primary localize against its anchor now?"""
@@ -480,7 +489,7 @@ class FlsCore:
 
     def _clear_tree(self, epoch: int) -> None:
         self.epoch = epoch
-        self.known[:] = False
+        self.known = [False] * self.tree.size
         n = self.tree.size
         self.heard = [k == self.me for k in range(n)]
         self.corrections = [0.0] * n

@@ -4,11 +4,13 @@ One wildcard subscriber on `swarical/<show>/**` hands every sample to an unbound
 else); one loop thread drains it, decodes, routes by key to the local cores, fires timers and carries out the cores'
 actions: publishing, measuring a neighbour with the emulated camera, flying the real-time body. The hub's commands
 jump the queue, so a node that has fallen behind still stops at once (the reference also gave STOP the highest
-priority). Not a bounded Zenoh FIFO channel: the node's own puts are delivered to its own subscriber, so a full
-channel that only the loop drains would block the loop's `put` forever. Every message the node sends goes out with
-congestion control BLOCK (loss here would be silent) and its publish time as an 8-byte attachment, so the recorder can
-log when it was sent. Everything that cannot be decoded, or whose key disagrees with its content, is counted by reason
-and dropped.
+priority). What the node publishes goes to remote processes only (`Locality.REMOTE`) and reaches its own FLSs
+directly, as a message object: loopback through its own subscriber cost a decode per message and, with the callback
+thread fighting the loop for the GIL, ~100 µs per `put`. (Not a bounded Zenoh FIFO channel either: the node's own
+puts would fill it, and a full channel that only the loop drains blocks the loop's `put` forever.) Every message goes
+out with congestion control BLOCK (loss here would be silent) and its publish time as an 8-byte attachment, so the
+recorder can log when it was sent. Everything that cannot be decoded, or whose key disagrees with its content, is
+counted by reason and dropped.
 """
 
 from __future__ import annotations
@@ -135,6 +137,7 @@ class FlsNode:
         self._subscriber = None
         self._inbox: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
         self._commands: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
+        self._local: deque[Message] = deque()  # published here, for the FLSs of this node
         self._control_prefix = keys.control(show, "")
         self._tokens: list = []
 
@@ -157,8 +160,14 @@ class FlsNode:
             while not self._commands.empty():
                 self._on_payload(*self._commands.get_nowait())
             wait = IDLE_POLL_S if not self._timers else min(IDLE_POLL_S, max(0.0, self._timers[0][0] - now))
+            if self._local:
+                wait = 0.0
             with contextlib.suppress(queue.Empty):
                 self._on_payload(*self._inbox.get(timeout=wait))
+            for _ in range(DRAIN_BATCH):
+                if not self._local:
+                    break
+                self._route(self._local.popleft())
             for _ in range(DRAIN_BATCH):  # what is already there, then the timers, then the commands again
                 try:
                     self._on_payload(*self._inbox.get_nowait())
@@ -202,6 +211,10 @@ class FlsNode:
             self.counts.dropped["key mismatch"] += 1
             return
         self.counts.received[message.KIND] += 1
+        self._route(message)
+
+    def _route(self, message: Message) -> None:
+        """Hand a valid message to whom it concerns here (remote, or published by an FLS of this node)."""
         if isinstance(message, World):
             if message.src not in self._fls:
                 self._camera.observe(message.src, np.array(message.position))
@@ -271,10 +284,13 @@ class FlsNode:
         return self._camera.measure(own.body.position(now), truth, own.assignment.camera)
 
     def _publish(self, message: Message) -> None:
+        """To the other processes through Zenoh, and to this node's own FLSs directly (after the current event)."""
         self._session.put(keys.key_for(self._show, message), encode(message),
                           congestion_control=self._zenoh.CongestionControl.BLOCK,
-                          attachment=publish_time_attachment())
+                          attachment=publish_time_attachment(), allowed_destination=self._zenoh.Locality.REMOTE)
         self.counts.sent[message.KIND] += 1
+        if not isinstance(message, World):
+            self._local.append(message)
 
     def _publish_world(self, fid: int) -> None:
         f = self._fls[fid]

@@ -104,7 +104,7 @@ def show(work: Path, plan: Path, ranges: list[str], duration_s: float, record: b
     last = [line for line in hub_text.splitlines() if line.startswith("[")][-1]
     recorded = re.search(r"recorded (\d+) of (\d+) messages", hub_text)
     return {
-        "fls": fls, "processes": len(ranges), "duration_s": duration_s,
+        "fls": fls, "processes": len(ranges), "duration_s": duration_s, "load_average_1min_at_end": os.getloadavg()[0],
         "hub": {"cpu_pct": round(100 * (cpu1[0] - cpu0[0]) / elapsed, 1), "uss_mib": round(memory[0], 1),
                 "last_progress": last, "recorded": recorded.group(0) if recorded else None},
         "agents": [{"ids": r, "cpu_pct": round(100 * (c1 - c0) / elapsed, 1), "uss_mib": round(m, 1),
@@ -122,7 +122,7 @@ def per_process(work: Path, duration_s: float) -> None:
         run = show(work, plan, [f"0-{k - 1}"], duration_s, record=False)
         runs.append(run)
         print(json.dumps(run))
-    (a, b) = runs[0]["agents"][0], runs[-1]["agents"][0]
+    a, b = runs[0]["agents"][0], runs[-1]["agents"][0]
     span = runs[-1]["fls"] - runs[0]["fls"]
     print(f"per FLS (slope 100 -> 1412 FLSs in one process): {(b['uss_mib'] - a['uss_mib']) * 1024 / span:.1f} KiB, "
           f"{(b['cpu_pct'] - a['cpu_pct']) / span:.3f} % of a core")

@@ -3,7 +3,8 @@
 From `world/` it keeps every FLS's latest true position (emulation only), from `status/` its state; it counts all
 messages, and those malformed or on a key that disagrees with their content (dropped). A snapshot says how many FLSs
 joined, launched (seen flying at least once), what states they report, the current Hausdorff and Chamfer distance of
-the illuminating FLSs to their targets, and messages per second.
+the illuminating FLSs to their targets (orchestrator.metrics: after centroid alignment, as `hub metrics`), and
+messages per second.
 """
 
 from __future__ import annotations
@@ -29,14 +30,14 @@ class LiveSnapshot:
     launched: int
     states: dict[str, int]
     hd_m: float | None   # Hausdorff distance of the illuminating FLSs' positions to their targets, metres
-    cd_m: float | None   # mean (non-squared) Chamfer distance, metres
+    cd_m2: float | None  # Chamfer distance (the paper's squared definition), m²
     messages_per_s: float
     malformed: int
 
     def line(self) -> str:
         states = ", ".join(f"{name} {count}" for name, count in sorted(self.states.items())) or "-"
         hd = "-" if self.hd_m is None else f"{self.hd_m * 1000:.1f} mm"
-        cd = "-" if self.cd_m is None else f"{self.cd_m * 1000:.2f} mm"
+        cd = "-" if self.cd_m2 is None else f"{self.cd_m2 * 1e6:.1f} mm²"
         return (f"[{self.elapsed_s:6.1f} s] joined {self.joined}, launched {self.launched}, states: {states}; "
                 f"HD {hd}, CD {cd}; {self.messages_per_s:,.0f} msg/s; malformed {self.malformed}")
 
@@ -93,21 +94,14 @@ class LiveView:
             count = self._messages
         known = ~np.isnan(positions).any(axis=1)
         hd = cd = None
-        if known.any():
-            hd, cd = shape_distances(positions[known], self._targets[self._lit])
+        if known.sum() > 1:
+            from orchestrator.metrics import hausdorff_chamfer
+
+            hd, cd, _ = hausdorff_chamfer(positions[known], self._targets[self._lit])
         last_t, last_count = self._last
         self._last = (now, count)
         rate = (count - last_count) / (now - last_t) if now > last_t else 0.0
         return LiveSnapshot(now - self._t0, joined, launched, dict(states), hd, cd, rate, self.malformed)
-
-
-def shape_distances(points: np.ndarray, targets: np.ndarray) -> tuple[float, float]:
-    """(Hausdorff, mean non-squared Chamfer) distance between two point sets (n, 3) and (m, 3), metres."""
-    from scipy.spatial import cKDTree
-
-    to_targets = cKDTree(targets).query(points)[0]
-    to_points = cKDTree(points).query(targets)[0]
-    return float(max(to_targets.max(), to_points.max())), float((to_targets.mean() + to_points.mean()) / 2)
 
 
 class ProgressPrinter:

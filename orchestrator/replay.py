@@ -1,4 +1,5 @@
-"""Playing a recorded show back onto Zenoh at its original timing (or `speed` times faster), liveliness included.
+"""Replaying a recorded show: its metrics and plots again (the metrics and report modules, from the log alone), or its
+messages back onto Zenoh at its original timing (or `speed` times faster), liveliness included.
 
 Every message goes out on its original key with its original payload and publish-time attachment, paced by its log
 time; `alive/<fid>` entries become liveliness tokens again (declared on `put`, dropped on `delete`), and the plan is
@@ -7,15 +8,18 @@ served on `plan/file` as the hub would, so a live viewer or a new recorder sees 
 
 from __future__ import annotations
 
+import json
 import os
 import threading
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass
+from pathlib import Path
 
 from agent.wire import publish_time_attachment
 from orchestrator.mcap_log import LoggedMessage
 from orchestrator.tap import ALIVE_DELETE, ALIVE_PUT
+from swarical.files import atomic_output
 
 
 @dataclass(frozen=True)
@@ -68,6 +72,19 @@ def republish(session, messages: Iterable[LoggedMessage], speed: float, stop: th
         if queryable is not None:
             queryable.undeclare()
     return RepublishCounts(sent, changes, time.monotonic() - start)
+
+
+def recompute(log: str | os.PathLike[str], directory: str | os.PathLike[str]) -> list[Path]:
+    """The run's metrics (`metrics.json`, as `hub metrics --json`) and plots (as `hub report`) from the log alone."""
+    from orchestrator.metrics import compute_metrics
+    from orchestrator.report import write_report
+
+    metrics, plan = compute_metrics(os.fspath(log))
+    out = Path(directory)
+    path = out / "metrics.json"
+    with atomic_output(path) as tmp:
+        tmp.write_text(json.dumps(metrics.as_json()))
+    return [path, *write_report([(Path(log).stem, metrics, plan)], out)]
 
 
 def default_output_dir(path: str | os.PathLike[str]) -> str:

@@ -1,10 +1,13 @@
-"""A recording replayed onto Zenoh (`hub replay --republish`) is recorded again, message for message, plan included."""
+"""Replay: a recording's metrics and plots recomputed from it alone (`hub replay`), and the recording played back onto
+Zenoh (`hub replay --republish`) recorded again, message for message, plan included."""
 
 from __future__ import annotations
 
+import json
+import subprocess
 from collections import Counter
 
-from net_helpers import HUB, endpoint, finish, reaped, spawn, spawn_agents, wait_for_text
+from net_helpers import HUB, REPO, endpoint, finish, read_report, reaped, spawn, spawn_agents, wait_for_text
 
 from agent.zenoh_config import ZenohFlags, open_session
 from orchestrator.mcap_log import read_messages, read_plan_bytes
@@ -26,6 +29,15 @@ def test_republished_recording_is_recorded_again_in_full_at_the_chosen_speed(tmp
                      "--record", str(original)], tmp_path / "hub.log")
         procs += [hub, *spawn_agents(tmp_path, port, SHOW, ("0-24",))]
         assert [finish(p, 60) for p in procs] == [0, 0]
+    # metrics and plots again, from the recording alone; its message counts are what the agent says it sent
+    replayed = subprocess.run([*HUB, "replay", str(original), "-o", str(tmp_path / "out")], cwd=REPO,
+                              capture_output=True, text=True, timeout=120)
+    assert replayed.returncode == 0, replayed.stderr
+    metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    sent = read_report(tmp_path / "0-24.json")["sent_by_kind"]
+    assert {kind: metrics["messages"].get(kind, 0) for kind in sent} == sent
+    assert metrics["final"]["hd_mm"] > 0 and metrics["messages"]["control"] == 2
+    assert (tmp_path / "out" / "hd_cd.png").stat().st_size > 1000
     router = open_session(ZenohFlags(mode="router", listen=(endpoint(port),)))
     try:
         with reaped() as procs:

@@ -9,14 +9,13 @@ from __future__ import annotations
 
 from collections import Counter
 
-import numpy as np
 from net_helpers import HUB, endpoint, finish, read_report, reaped, spawn, spawn_agents, wait_for_text
 
 from agent.config import CoreConfig, WorldConfig
 from agent.id_ranges import parse_ids
-from agent.protocol import World, decode
-from orchestrator.live import shape_distances
-from orchestrator.mcap_log import read_manifest, read_messages, read_plan_bytes
+from agent.protocol import decode
+from orchestrator.mcap_log import McapLog, read_manifest, read_messages, read_plan_bytes
+from orchestrator.metrics import compute_metrics
 from orchestrator.simulate import SimConfig, Simulation
 from planner.plan_file import load_plan, plan_from_bytes
 
@@ -24,20 +23,6 @@ SHOW = "e2e"
 RANGES = ("0-40", "41-80", "81-120")
 AT_S = 30.0
 SEED = 0
-
-
-def _hd_at(path, plan, at_s: float) -> float:
-    """HD of the illuminating FLSs' true positions `at_s` seconds after the deploy command, from a recording."""
-    messages = list(read_messages(path))
-    deploy_ns = next(m.log_ns for m in messages if m.key.endswith("/control/deploy"))
-    positions = np.full((plan.fls_count, 3), np.nan)
-    for m in messages:
-        if "/world/" in m.key and m.log_ns <= deploy_ns + at_s * 1e9:
-            w = decode(m.payload)
-            assert isinstance(w, World)
-            positions[w.src] = w.position
-    lit = ~plan.dark
-    return shape_distances(positions[lit], plan.positions[lit])[0]
 
 
 def _sent_by_sender(path) -> Counter[int]:
@@ -69,9 +54,12 @@ def test_networked_show_records_every_message_and_matches_the_simulator(tmp_path
         assert by_sender[-1] == 2  # the hub's deploy and stop
         manifest = read_manifest(log)
         assert manifest["recorder_unwritable"] == "0" and manifest["recorder_seen"] == manifest["recorder_written"]
-    hd_net = _hd_at(served, plan, AT_S)
-    sim = Simulation(plan, CoreConfig(technique="isr"), WorldConfig(), SimConfig(duration_s=AT_S, seed=SEED), None)
-    sim.run()
-    hd_sim = shape_distances(sim.positions[~plan.dark], plan.positions[~plan.dark])[0]
-    print(f"HD at {AT_S:g} s: network {hd_net * 1000:.1f} mm, simulator {hd_sim * 1000:.1f} mm")
+    simulated = tmp_path / "sim.mcap"
+    with McapLog(simulated) as log:
+        log.attach_plan(read_plan_bytes(served))
+        Simulation(plan, CoreConfig(technique="isr"), WorldConfig(), SimConfig(duration_s=AT_S, seed=SEED), log).run()
+    # the recording ends when the show stops, AT_S after deploy; the simulation at AT_S virtual seconds
+    hd_net = compute_metrics(str(served))[0].as_json()["final"]["hd_mm"]
+    hd_sim = compute_metrics(str(simulated))[0].as_json()["final"]["hd_mm"]
+    print(f"HD at {AT_S:g} s: network {hd_net:.1f} mm, simulator {hd_sim:.1f} mm")
     assert abs(hd_net - hd_sim) <= 0.2 * hd_sim
