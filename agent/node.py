@@ -81,7 +81,7 @@ class NodeCounts:
     it kept real time (how late its timers fired: a node that cannot keep up falls ever further behind)."""
 
     sent: Counter[str] = field(default_factory=Counter)      # by message kind
-    received: Counter[str] = field(default_factory=Counter)  # by message kind, valid samples only
+    received: Counter[str] = field(default_factory=Counter)  # by kind: valid samples from other processes
     dropped: Counter[str] = field(default_factory=Counter)   # by reason
     lateness_s: deque[float] = field(default_factory=lambda: deque(maxlen=LATENESS_SAMPLES))
 

@@ -52,15 +52,17 @@ def main() -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 3000, 10000])
     parser.add_argument("--growth-duration", type=float, default=20.0)
     parser.add_argument("--skip-growth", action="store_true")
+    parser.add_argument("--skip-skateboard", action="store_true")
     args = parser.parse_args()
-    plan = skateboard()
-    for technique in ("isr", "hc", "rsf"):
-        run(f"skateboard {technique} default +mcap", plan, CoreConfig(technique=technique), WorldConfig(),
-            args.duration, True)
-    run("skateboard isr reference +mcap", plan, CoreConfig.reference("isr", True), WorldConfig.reference("reference"),
-        args.duration, True)
-    run("skateboard isr reference no-log", plan, CoreConfig.reference("isr", True),
-        WorldConfig.reference("reference"), args.duration, False)
+    if not args.skip_skateboard:
+        plan = skateboard()
+        for technique in ("isr", "hc", "rsf"):
+            run(f"skateboard {technique} default +mcap", plan, CoreConfig(technique=technique), WorldConfig(),
+                args.duration, True)
+        run("skateboard isr reference +mcap", plan, CoreConfig.reference("isr", True),
+            WorldConfig.reference("reference"), args.duration, True)
+        run("skateboard isr reference no-log", plan, CoreConfig.reference("isr", True),
+            WorldConfig.reference("reference"), args.duration, False)
     if not args.skip_growth:
         for n in args.sizes:
             g = grid(n)

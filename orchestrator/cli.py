@@ -26,6 +26,7 @@ COMMANDS = (
     "metrics",
     "estimate-hd",
     "report",
+    "demo",
 )
 
 

@@ -117,12 +117,11 @@ class ProgressPrinter:
         """A message of its own line (it does not overwrite the progress line)."""
         print(("\n" if self._tty else "") + text, file=self._out, flush=True)
 
-    def maybe_print(self, view: LiveView, joined: int, force: bool = False) -> LiveSnapshot | None:
+    def maybe_print(self, view: LiveView, joined: int, force: bool = False) -> None:
         now = time.monotonic()
         if not force and now < self._next:
-            return None
+            return
         self._next = now + self._period_s
         snap = view.snapshot(joined)
         end = "" if self._tty and not force else "\n"
         print(("\r" if self._tty else "") + snap.line(), end=end, file=self._out, flush=True)
-        return snap

@@ -21,7 +21,7 @@ from agent.protocol import Assignment, PlanMeta, Vec3
 from agent.zenoh_config import ZenohFlags, open_session
 from orchestrator.dispatch import ShowControl
 from orchestrator.dissemination import Dissemination
-from orchestrator.live import LiveSnapshot, LiveView, ProgressPrinter
+from orchestrator.live import LiveView, ProgressPrinter
 from orchestrator.presence import Presence
 from orchestrator.recorder import Recorder
 from orchestrator.tap import Tap
@@ -53,7 +53,6 @@ class ShowResult:
     joined: int
     missing: tuple[int, ...]
     interrupted: bool
-    last: LiveSnapshot | None
     recorder_counts: dict[str, int] | None
     rejoins: int
 
@@ -84,7 +83,6 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
     service = Dissemination(session, settings.show, meta, settings.plan_bytes, plan.fls_count, assignment_of)
     control = ShowControl(session, settings.show, settings.technique, settings.rate_hz)
     counts = None
-    snap = None
     try:
         if recorder is not None:
             recorder.start()
@@ -109,7 +107,7 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
             end = time.monotonic() + settings.duration_s
             while not stop.wait(min(0.2, max(0.0, end - time.monotonic()))) and time.monotonic() < end:
                 printer.maybe_print(live, len(presence.alive()))
-            snap = printer.maybe_print(live, len(presence.alive()), force=True)
+            printer.maybe_print(live, len(presence.alive()), force=True)
         if not stop.is_set():
             control.send("stop")
             if not presence.wait_until(lambda a: not a, LEAVE_TIMEOUT_S):
@@ -125,4 +123,4 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
             recorder.stop()  # keep what was recorded (an interrupted show is still a show worth reading)
         service.stop()
         session.close()
-    return ShowResult(len(alive), missing, stop.is_set(), snap, counts, presence.rejoins)
+    return ShowResult(len(alive), missing, stop.is_set(), counts, presence.rejoins)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-HELP = "estimate the Hausdorff distance a camera error of E % gives (the paper's shrink model)"
+HELP = "estimate the Hausdorff distance a camera error of E percent gives (the paper's shrink model)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

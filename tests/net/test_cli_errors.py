@@ -5,7 +5,7 @@ from __future__ import annotations
 import signal
 import time
 
-from net_helpers import AGENT, HUB, endpoint, finish, read_report, reaped, spawn
+from net_helpers import AGENT, HUB, endpoint, finish, read_report, reaped, spawn, wait_for_text
 
 
 def _out(path) -> str:
@@ -76,9 +76,7 @@ def test_join_timeout_names_the_missing_and_sigterm_ends_agents_cleanly(tmp_path
         agent = spawn([*AGENT, "--ids", "0-9,12", "--show", "jt", "--connect", endpoint(port), "--wait", "15",
                        "--report", str(tmp_path / "r.json")], tmp_path / "a.log")
         procs += [hub, agent]
-        deadline = time.monotonic() + 20
-        while "join timeout" not in _out(tmp_path / "hub.log") and time.monotonic() < deadline:
-            time.sleep(0.2)
+        wait_for_text(tmp_path / "hub.log", "join timeout", 20)
         time.sleep(1.0)
         agent.send_signal(signal.SIGTERM)
         assert finish(agent, 15) == 0

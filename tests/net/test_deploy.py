@@ -14,6 +14,7 @@ from net_helpers import REPO
 from agent.cli import build_parser as agent_parser
 from agent.id_ranges import parse_ids
 from orchestrator.cli import build_parser as hub_parser
+from orchestrator.plan_source import load_plan_source
 
 DEPLOY = REPO / "deploy"
 
@@ -84,6 +85,7 @@ def test_compose_file_is_valid_and_starts_only_real_commands_of_ours():
             agent_ids += parse_ids(args.ids)
         elif args.command == "serve":
             expect = args.expect
+            assert load_plan_source(args.plan).plan.fls_count == expect, "the hub must expect the whole plan"
     assert sorted(agent_ids) == list(range(expect)), "the agent hosts must run exactly the FLSs the hub expects"
     assert services["hub"]["build"]["dockerfile"] == "deploy/Dockerfile"
 

@@ -26,7 +26,7 @@ def test_agents_outlive_a_hub_restart_and_obey_the_new_hub(tmp_path, port, grid2
         assert finish(first, 15) == 0
         time.sleep(2.0)
         assert all(a.poll() is None for a in agents), "an agent stopped with its hub"
-        second = spawn([*serve, "--duration", "4", "--record", str(tmp_path / "after.mcap")], tmp_path / "hub2.log")
+        second = spawn([*serve, "--duration", "8", "--record", str(tmp_path / "after.mcap")], tmp_path / "hub2.log")
         procs.append(second)
         assert finish(second, 60) == 0
         assert [finish(a, 20) for a in agents] == [0, 0]
@@ -35,6 +35,6 @@ def test_agents_outlive_a_hub_restart_and_obey_the_new_hub(tmp_path, port, grid2
     assert "25 FLS(s) joined; stopped" in second_text and "join timeout" not in second_text
     senders = {decode(m.payload).src for m in read_messages(tmp_path / "after.mcap") if "/status/" in m.key
                or "/world/" in m.key or "/pose/" in m.key}
-    assert senders == set(range(25)), "every FLS kept talking under the new hub"
+    assert senders == set(range(25)), "every FLS kept talking under the new hub (8 s > the core's 5 s heartbeat)"
     for ids in RANGES:
         assert read_report(tmp_path / f"{ids}.json")["ended"] == "stopped by the hub"

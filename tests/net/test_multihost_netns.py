@@ -63,7 +63,7 @@ def test_show_spans_three_namespaces_and_agents_resume_after_a_cut_link(tmp_path
     record = tmp_path / "multihost.mcap"
     with three_hosts() as ns, reaped() as procs:
         hub = spawn([*HUB, "serve", str(grid25), "--show", SHOW, "--listen", "tcp/10.213.1.1:7447", "--listen",
-                     "tcp/10.213.2.1:7447", "--duration", "22", "--join-timeout", "30", "--record", str(record),
+                     "tcp/10.213.2.1:7447", "--duration", "24", "--join-timeout", "30", "--record", str(record),
                      *zenoh_config], tmp_path / "hub.log", netns=ns["hub"])
         host_a = spawn([*AGENT, "--ids", "0-12", "--show", SHOW, "--mode", "router", "--listen", "tcp/127.0.0.1:7447",
                         "--connect", "tcp/10.213.1.1:7447", "--wait", "20", "--report", str(tmp_path / "a.json"),
@@ -75,7 +75,7 @@ def test_show_spans_three_namespaces_and_agents_resume_after_a_cut_link(tmp_path
         time.sleep(3.0)
         cut_ns = time.time_ns()
         _ip("-n", ns["a"], "link", "set", ns["a_link"], "down")
-        time.sleep(5.0)  # longer than the 2 s lease: the hub sees host A's FLSs leave
+        time.sleep(6.0)  # longer than the 2 s lease (the hub sees host A's FLSs leave) and the core's 5 s heartbeat
         restore_ns = time.time_ns()
         _ip("-n", ns["a"], "link", "set", ns["a_link"], "up")
         assert [finish(p, 60) for p in (hub, host_a, host_b)] == [0, 0, 0]
@@ -87,24 +87,24 @@ def test_show_spans_three_namespaces_and_agents_resume_after_a_cut_link(tmp_path
     def sender(m):
         return decode(m.payload).src
 
-    leaves, rejoins, a_during, b_during, a_after = set(), set(), 0, 0, 0
+    leaves, rejoins, b_leaves, a_during, b_during, a_after = set(), set(), set(), 0, 0, 0
     for m in read_messages(record):
         if "/alive/" in m.key:
             fid = int(m.key.rsplit("/", 1)[1])
-            if fid in HOST_A_IDS and m.payload == b"delete" and cut_ns < m.log_ns < restore_ns:
-                leaves.add(fid)
+            if m.payload == b"delete" and cut_ns < m.log_ns < restore_ns:
+                (leaves if fid in HOST_A_IDS else b_leaves).add(fid)
             if fid in HOST_A_IDS and m.payload == b"put" and m.log_ns > restore_ns:
                 rejoins.add(fid)
             continue
         if m.key.startswith(keys.control(SHOW, "")):
             continue
         src = sender(m)
-        if cut_ns + 2.5e9 < m.log_ns < restore_ns:
-            a_during += src in HOST_A_IDS
+        if cut_ns < m.log_ns < restore_ns:  # a converged FLS still sends its pose every 5 s (the heartbeat)
+            a_during += src in HOST_A_IDS and m.log_ns > cut_ns + 0.5e9
             b_during += src in HOST_B_IDS
         elif m.log_ns > restore_ns + 3e9:
             a_after += src in HOST_A_IDS
-    assert leaves == set(HOST_A_IDS) and rejoins == set(HOST_A_IDS)
+    assert leaves == set(HOST_A_IDS) and rejoins == set(HOST_A_IDS) and not b_leaves
     assert a_during == 0, "nothing of host A can arrive while its link is down"
     assert b_during > 0, "host B kept talking during host A's outage"
     assert a_after > 0, "host A's FLSs resumed after the repair"

@@ -1,14 +1,17 @@
 """The whole show over real Zenoh on loopback: hub (recording), a second recorder and 3 agent processes, 121 FLSs.
 
 Claims: every message the agents say they sent is in both recordings; the Hausdorff distance 30 s after deploy is
-within 20 % of the simulator's on the same plan and seed (the agents' dead-reckoning draws come from the simulator's
-per-FLS streams for that seed; timing, and so everything after the first moves, differs).
+within 20 % of the simulator's on the same plan, technique and sensor (the reference's 1.1354 % bias, whose fixed point
+is a shrunk shape: a HD of a few mm that means something, where an exact sensor converges to a noise floor of 0.1 mm)
+averaged over the seed family 0-2 (the agents draw dead reckoning from seed 0's per-FLS streams; timing, and so
+everything after the first moves, differs from any simulation).
 """
 
 from __future__ import annotations
 
 from collections import Counter
 
+import numpy as np
 from net_helpers import HUB, endpoint, finish, read_report, reaped, spawn, spawn_agents, wait_for_text
 
 from agent.config import CoreConfig, WorldConfig
@@ -22,7 +25,8 @@ from planner.plan_file import load_plan, plan_from_bytes
 SHOW = "e2e"
 RANGES = ("0-40", "41-80", "81-120")
 AT_S = 30.0
-SEED = 0
+SEEDS = (0, 1, 2)
+SENSOR = "reference"
 
 
 def _sent_by_sender(path) -> Counter[int]:
@@ -40,7 +44,7 @@ def test_networked_show_records_every_message_and_matches_the_simulator(tmp_path
                          tmp_path / "recorder.log")
         procs.append(recorder)
         wait_for_text(tmp_path / "recorder.log", "hub: recording", 20)
-        agents = spawn_agents(tmp_path, port, SHOW, RANGES, "--seed", str(SEED))
+        agents = spawn_agents(tmp_path, port, SHOW, RANGES, "--seed", str(SEEDS[0]), "--sensor", SENSOR)
         procs += agents
         assert [finish(p, 120) for p in (hub, *agents, recorder)] == [0] * 5
     plan = load_plan(grid121)
@@ -54,12 +58,15 @@ def test_networked_show_records_every_message_and_matches_the_simulator(tmp_path
         assert by_sender[-1] == 2  # the hub's deploy and stop
         manifest = read_manifest(log)
         assert manifest["recorder_unwritable"] == "0" and manifest["recorder_seen"] == manifest["recorder_written"]
-    simulated = tmp_path / "sim.mcap"
-    with McapLog(simulated) as log:
-        log.attach_plan(read_plan_bytes(served))
-        Simulation(plan, CoreConfig(technique="isr"), WorldConfig(), SimConfig(duration_s=AT_S, seed=SEED), log).run()
-    # the recording ends when the show stops, AT_S after deploy; the simulation at AT_S virtual seconds
+    hd_sim = []
+    for seed in SEEDS:
+        simulated = tmp_path / f"sim{seed}.mcap"
+        with McapLog(simulated) as log:
+            log.attach_plan(read_plan_bytes(served))
+            Simulation(plan, CoreConfig(technique="isr"), WorldConfig(sensor=SENSOR),
+                       SimConfig(duration_s=AT_S, seed=seed), log).run()
+        hd_sim.append(compute_metrics(str(simulated))[0].as_json()["final"]["hd_mm"])
+    # the recording ends when the show stops, AT_S after deploy; the simulations at AT_S virtual seconds
     hd_net = compute_metrics(str(served))[0].as_json()["final"]["hd_mm"]
-    hd_sim = compute_metrics(str(simulated))[0].as_json()["final"]["hd_mm"]
-    print(f"HD at {AT_S:g} s: network {hd_net:.1f} mm, simulator {hd_sim:.1f} mm")
-    assert abs(hd_net - hd_sim) <= 0.2 * hd_sim
+    print(f"HD at {AT_S:g} s: network {hd_net:.2f} mm, simulator {[round(float(h), 2) for h in hd_sim]} mm")
+    assert abs(hd_net - np.mean(hd_sim)) <= 0.2 * np.mean(hd_sim)

@@ -89,3 +89,11 @@ def test_report_writes_the_plots(tiny_plan_file, tmp_path, capsys):
     assert main(["report", str(a), str(b), "-o", str(tmp_path / "rep")]) == 0
     names = sorted(p.name for p in (tmp_path / "rep").iterdir())
     assert names == ["distance.png", "hd_cd.png", "snapshot_0.png", "snapshot_1.png"]
+
+
+def test_hub_help_lists_the_simulator_commands(capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["--help"])
+    assert stop.value.code == 0
+    out = capsys.readouterr().out
+    assert all(name in out for name in ("simulate", "metrics", "estimate-hd", "report"))

@@ -1,0 +1,27 @@
+"""The README's first command: a whole show on one machine, from a built-in shape to metrics and plots."""
+
+import json
+
+from orchestrator.cli import main
+from orchestrator.demo import id_ranges
+from orchestrator.mcap_log import read_messages
+
+
+def test_id_ranges_cover_every_fls_once_in_contiguous_blocks():
+    assert id_ranges(227, 2) == ["0-113", "114-226"]
+    assert id_ranges(5, 9) == ["0-0", "1-1", "2-2", "3-3", "4-4"]
+    covered = [i for r in id_ranges(1412, 3) for i in range(int(r.split("-")[0]), int(r.split("-")[1]) + 1)]
+    assert covered == list(range(1412))
+
+
+def test_demo_flies_the_builtin_chess_piece_and_converges(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "-o", str(out), "--duration", "15", "--agents", "2"]) == 0
+    metrics = json.loads((out / "report" / "metrics.json").read_text())
+    assert metrics["final"]["hd_mm"] < 5.0  # from ~400 mm after deployment; the sensor is exact by default
+    keys = {m.key.split("/")[2] for m in read_messages(out / "run.mcap")}
+    assert {"swarm", "status", "world", "control", "alive"} <= keys
+    assert sum(metrics["messages"].values()) > 1000
+    for png in ("hd_cd.png", "distance.png"):
+        assert (out / "report" / png).stat().st_size > 10_000
+    assert "final HD" in capsys.readouterr().out
