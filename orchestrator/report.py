@@ -9,25 +9,17 @@ import numpy as np
 
 from orchestrator.metrics import RunMetrics
 from planner.plan import Plan
-from swarical.files import atomic_output
+from swarical.figures import pyplot, save_png
 
 
 def write_report(runs: list[tuple[str, RunMetrics, Plan]], directory: str | Path) -> list[Path]:
     """Write the plots for `runs` (label, metrics, plan) into `directory`; returns the files written."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     out = Path(directory)
     written: list[Path] = []
 
     def save(fig, name: str) -> None:
-        path = out / name
-        with atomic_output(path) as tmp:
-            fig.savefig(tmp, dpi=120, bbox_inches="tight")
-        plt.close(fig)
-        written.append(path)
+        written.append(save_png(fig, out / name, dpi=120))
 
     fig, (ax_hd, ax_cd) = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
     for label, m, _plan in runs:

@@ -20,6 +20,7 @@ import numpy as np
 from planner.plan import CAMERA_TYPES, NO_FLS, Plan
 from planner.sampling import nearest_spacing
 from planner.stats import branching, fls_tree_links, swarm_tree_links
+from swarical.figures import pyplot, save_png
 from swarical.files import atomic_output
 
 MM = 1000.0
@@ -27,9 +28,6 @@ MM = 1000.0
 
 def write_report(plan: Plan, stats: dict, directory: str | os.PathLike[str]) -> list[Path]:
     """Write stats.json and every PNG into `directory` (each file atomically); returns the paths written."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     out = Path(directory)
     written = []
     with atomic_output(out / "stats.json") as tmp:
@@ -37,18 +35,12 @@ def write_report(plan: Plan, stats: dict, directory: str | os.PathLike[str]) -> 
     written.append(out / "stats.json")
     for name, draw in (("swarm_size", _swarm_size), ("link_length", _link_length), ("branching", _branching),
                        ("cameras", _cameras), ("nn_spacing", _nn_spacing), ("plan_3d", _plan_3d)):
-        figure = draw(plan)
-        with atomic_output(out / f"{name}.png") as tmp:
-            figure.savefig(tmp, dpi=110)
-        _close(figure)
-        written.append(out / f"{name}.png")
+        written.append(save_png(draw(plan), out / f"{name}.png", tight=False))
     return written
 
 
 def _figure(title: str, three_d: bool = False):
-    import matplotlib.pyplot as plt
-
-    fig = plt.figure(figsize=(7.5, 6.5) if three_d else (6.4, 4.2))
+    fig = pyplot().figure(figsize=(7.5, 6.5) if three_d else (6.4, 4.2))
     ax = fig.add_subplot(projection="3d") if three_d else fig.add_subplot()
     ax.set_title(title, fontsize=10)
     return fig, ax
@@ -61,12 +53,6 @@ def _finish(fig, ax, xlabel: str, ylabel: str, legend: bool = False):
         ax.legend()
     fig.tight_layout()
     return fig
-
-
-def _close(figure) -> None:
-    import matplotlib.pyplot as plt
-
-    plt.close(figure)
 
 
 def _band(ax, plan: Plan) -> None:
@@ -128,9 +114,9 @@ def _nn_spacing(plan: Plan):
 def _plan_3d(plan: Plan):
     """Left: 3D view; right: seen from above. FLS-tree links in the swarm's colour, the swarm-tree as thick black lines
     between swarm centres (its primary–anchor links are a few cm, too short to see at this scale), dark FLSs as x."""
-    import matplotlib.pyplot as plt
     from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
+    plt = pyplot()
     p = plan.positions
     colours = plt.get_cmap("tab20")(plan.swarm % 20)
     child = np.flatnonzero(plan.parent != NO_FLS)

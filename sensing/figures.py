@@ -13,7 +13,7 @@ import numpy as np
 
 from sensing.sweep import SweepRow
 from swarical.errors import UserError
-from swarical.files import atomic_output
+from swarical.figures import pyplot, save_png
 
 
 @dataclass(frozen=True)
@@ -76,10 +76,7 @@ def range_errors(group: list[SweepRow]) -> list[float]:
 def write_figures(rows: list[SweepRow], out_dir: Path, lens: str, marker_mm: float, size_distance_mm: float,
                   paper: list[PaperPoint] | None = None) -> list[Path]:
     """fig6_detection.png, fig7_distance_error.png, fig8_marker_size_error.png, fig9_orientation_error.png."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     paper = [p for p in (paper or []) if p.lens == lens]
     refinements = sorted({r.refinement for r in rows})
@@ -90,11 +87,7 @@ def write_figures(rows: list[SweepRow], out_dir: Path, lens: str, marker_mm: flo
     written = []
 
     def save(fig, name: str) -> None:
-        path = out_dir / name
-        with atomic_output(path) as tmp:
-            fig.savefig(tmp, dpi=110, bbox_inches="tight")
-        plt.close(fig)
-        written.append(path)
+        written.append(save_png(fig, out_dir / name))
 
     def panel(title: str, xlabel: str, ylabel: str):
         fig, ax = plt.subplots(figsize=(6.4, 4.2))
