@@ -6,10 +6,14 @@ Layout: one channel per Zenoh key (topic = the full key, e.g. `swarical/demo/swa
 The plan file rides along as the attachment `plan` and the run's manifest (plan digest, configuration, seeds,
 versions) as the metadata record `manifest`. Liveliness changes are messages on `<prefix>/alive/<fid>` with the
 payload `b"put"` or `b"delete"`.
+
+Views derived for viewers (docs/FORMATS.md "Foxglove view") use the same writer with JSON channels instead: message
+encoding `json`, each channel with a `jsonschema` schema named after the type it holds (e.g. `foxglove.PointCloud`).
 """
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -28,6 +32,8 @@ ENCODING = "msgpack"
 PLAN_ATTACHMENT = "plan"
 PLAN_MEDIA_TYPE = "application/x-swarical-plan"
 MANIFEST = "manifest"
+JSON_ENCODING = "json"
+JSON_SCHEMA_ENCODING = "jsonschema"
 
 
 @dataclass(frozen=True)
@@ -63,6 +69,15 @@ class McapLog:
         self._writer.add_message(channel_id=channel, log_time=log_ns, data=payload, publish_time=publish_ns,
                                  sequence=self._sequence)
         self.messages += 1
+
+    def add_json_channel(self, topic: str, schema_name: str, schema: dict) -> None:
+        """Register `topic` as a JSON channel described by a JSON schema; then `write(topic, json_bytes, ...)`."""
+        if topic in self._channels:
+            raise ValueError(f"channel {topic!r} is already registered")
+        schema_id = self._writer.register_schema(name=schema_name, encoding=JSON_SCHEMA_ENCODING,
+                                                 data=json.dumps(schema).encode())
+        self._channels[topic] = self._writer.register_channel(topic=topic, message_encoding=JSON_ENCODING,
+                                                              schema_id=schema_id)
 
     def attach_plan(self, plan_bytes: bytes, at_ns: int = 0) -> None:
         self._writer.add_attachment(create_time=at_ns, log_time=at_ns, name=PLAN_ATTACHMENT,

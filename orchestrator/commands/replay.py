@@ -6,13 +6,18 @@ import argparse
 
 from agent.zenoh_config import add_zenoh_arguments
 
-HELP = "recompute a recording's metrics and plots; --republish plays it back onto Zenoh at its original timing"
+HELP = ("recompute a recording's metrics and plots; --republish plays it back onto Zenoh at its original timing; "
+        "--foxglove writes a Foxglove-viewable MCAP")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("log", metavar="RUN.mcap", help="a recording (hub serve --record, hub record) or simulation")
     parser.add_argument("-o", "--output", help="directory for the metrics and plots (default: RUN.replay/)")
     parser.add_argument("--republish", action="store_true", help="publish the recorded messages onto Zenoh instead")
+    parser.add_argument("--foxglove", metavar="VIEW.mcap",
+                        help="write a Foxglove view instead: targets, tree links, FLS positions, HD as JSON channels")
+    parser.add_argument("--rate", type=float, default=10.0, metavar="HZ",
+                        help="samples per second of positions and HD in the --foxglove view (default 10)")
     parser.add_argument("--speed", type=float, default=1.0, help="playback speed factor for --republish (default 1)")
     add_zenoh_arguments(parser, default_mode="client")
 
@@ -24,8 +29,12 @@ def run(args: argparse.Namespace) -> int:
 
     if not args.speed > 0:
         raise UserError(f"--speed {args.speed}: expected a positive factor")
+    if args.republish and args.foxglove:
+        raise UserError("--republish and --foxglove: expected at most one of them")
     if args.republish:
         return _republish(args)
+    if args.foxglove:
+        return _foxglove(args)
     from orchestrator.replay import default_output_dir, recompute
 
     out = args.output or default_output_dir(args.log)
@@ -63,4 +72,16 @@ def _republish(args: argparse.Namespace) -> int:
         session.close()
     print(f"hub: republished {counts.messages} messages and {counts.liveliness} liveliness changes from {args.log} "
           f"in {counts.duration_s:.1f} s", file=sys.stderr)
+    return 0
+
+
+def _foxglove(args: argparse.Namespace) -> int:
+    import sys
+
+    from orchestrator.foxglove_view import write_view
+
+    summary = write_view(args.log, args.foxglove, args.rate)
+    print(summary.output)
+    print(f"hub: wrote the Foxglove view of {args.log}: {summary.fls_count} FLSs, {summary.samples} samples over "
+          f"{summary.duration_s:.1f} s, {summary.messages} messages", file=sys.stderr)
     return 0
