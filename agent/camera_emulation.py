@@ -22,12 +22,22 @@ def sensor_for(world: WorldConfig, lens: str) -> SensorModel:
                        max_range_m=world.visibility_m)
 
 
-class EmulatedCamera:
-    """Holds the latest true position heard for every remote FLS and measures through one sensor model."""
+CAMERA_STREAM = 0  # the simulator's camera stream is SeedSequence(seed).spawn(2)[0]; FLS fid uses its child fid
 
-    def __init__(self, sensor: SensorModel, rng: np.random.Generator, visibility_m: float | None = None) -> None:
+
+def camera_rng(seed: int, fid: int) -> np.random.Generator:
+    """FLS `fid`'s camera draws for the show's `seed`: its own stream, the same whichever process hosts it."""
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(CAMERA_STREAM, fid)))
+
+
+class EmulatedCamera:
+    """Holds the latest true position heard for every remote FLS and measures through one sensor model, each
+    observer FLS drawing from its own stream (`camera_rng`), so a run does not depend on how FLSs share processes."""
+
+    def __init__(self, sensor: SensorModel, seed: int, visibility_m: float | None = None) -> None:
         self._sensor = sensor
-        self._rng = rng
+        self._seed = seed
+        self._rngs: dict[int, np.random.Generator] = {}
         self._visibility_m = visibility_m
         self._truth: dict[int, np.ndarray] = {}
 
@@ -38,8 +48,9 @@ class EmulatedCamera:
     def known(self, fid: int) -> np.ndarray | None:
         return self._truth.get(fid)
 
-    def measure(self, own_position: np.ndarray, targets: np.ndarray, camera: str) -> np.ndarray:
-        """Measured vectors (n, 3) from `own_position` to the true `targets` positions (n, 3; NaN rows: unknown).
+    def measure(self, fid: int, own_position: np.ndarray, targets: np.ndarray, camera: str) -> np.ndarray:
+        """Measured vectors (n, 3) seen by FLS `fid` from `own_position` to the true `targets` positions (n, 3; NaN
+        rows: unknown).
 
         Rows the camera cannot see (or whose truth is unknown) are NaN.
         """
@@ -48,7 +59,10 @@ class EmulatedCamera:
         out = np.full(true_vectors.shape, np.nan)
         if not known.any():
             return out
-        vectors, visible = self._sensor.measure(true_vectors[known], np.full(int(known.sum()), camera), self._rng)
+        rng = self._rngs.get(fid)
+        if rng is None:
+            rng = self._rngs[fid] = camera_rng(self._seed, fid)
+        vectors, visible = self._sensor.measure(true_vectors[known], np.full(int(known.sum()), camera), rng)
         if self._visibility_m is not None:
             near = np.einsum("ij,ij->i", true_vectors[known], true_vectors[known]) <= self._visibility_m ** 2
             visible = visible & near

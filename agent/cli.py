@@ -1,8 +1,10 @@
 """The `agent` command: host one FLS (`--id 42`) or many (`--ids 0-199,300,310-320`) over one Zenoh session.
 
-It fetches each FLS's assignment from the hub, waits for `control/deploy`, flies and localizes in real time, and exits
-0 when the hub publishes `control/stop` (or on SIGTERM / Ctrl-C, cleanly). A hub that is not there yet is waited for
-(`--wait` seconds, then a clear error), an id the plan does not have is a clear error.
+It fetches the show's configuration (sensor, reference mode, lens, seed: set once at the hub) and each FLS's
+assignment from the hub, waits for `control/deploy`, flies and localizes in real time, and exits 0 when the hub
+publishes `control/stop` (or on SIGTERM / Ctrl-C, cleanly). A hub that is not there yet is waited for (`--wait`
+seconds, then a clear error), an id the plan does not have is a clear error. `--sensor`, `--reference-mode`, `--lens`
+and `--seed` override the hub's values (for experiments): each one that differs is reported in a one-line warning.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ import signal
 import sys
 from collections.abc import Sequence
 
-from agent.config import SENSORS, WorldConfig
+from agent.config import SENSORS
 from agent.id_ranges import parse_ids
 from agent.zenoh_config import add_zenoh_arguments, flags_from_args
 from swarical import __version__
@@ -30,13 +32,13 @@ def build_parser() -> argparse.ArgumentParser:
     which.add_argument("--id", type=int, help="run one FLS")
     which.add_argument("--ids", help="run many FLSs in one process: ids and ranges, e.g. 0-199,300,310-320")
     parser.add_argument("--show", required=True, help="show name (the key prefix swarical/<show>/)")
-    parser.add_argument("--sensor", choices=SENSORS, default=WorldConfig().sensor,
-                        help=f"emulated camera's sensor model (default: {WorldConfig().sensor})")
-    parser.add_argument("--reference", action="store_true",
-                        help="behave as the public reference implementation (its rules, 8 cm visibility, shared "
-                             "dead-reckoning draws)")
-    parser.add_argument("--lens", default="wide", help="the camera the plan was made for (default: wide)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the dead-reckoning and camera draws")
+    show = parser.add_argument_group("overrides of the show's configuration (default: the hub's, `hub serve`)")
+    show.add_argument("--sensor", choices=SENSORS, help="emulated camera's sensor model")
+    show.add_argument("--reference-mode", "--reference", dest="reference_mode", action=argparse.BooleanOptionalAction,
+                      help="behave as the public reference implementation (its rules, 8 cm visibility, shared "
+                           "dead-reckoning draws), or not")
+    show.add_argument("--lens", help="the camera the sensor models (preset or calibration file)")
+    show.add_argument("--seed", type=int, help="the show's seed of the dead-reckoning and camera draws")
     parser.add_argument("--wait", type=float, default=DEFAULT_WAIT_S,
                         help=f"seconds to wait for the hub and its plan (default {DEFAULT_WAIT_S:g})")
     parser.add_argument("--duration", type=float, help="leave after this many seconds even if the hub never stops")
@@ -51,15 +53,15 @@ def run(args: argparse.Namespace) -> int:
     fids = (args.id,) if args.id is not None else parse_ids(args.ids)
     if args.id is not None and args.id < 0:
         raise UserError(f"--id {args.id}: expected a non-negative FLS id")
-    world = WorldConfig.reference(args.sensor) if args.reference else WorldConfig(sensor=args.sensor)
-    host = AgentHost(flags_from_args(args), args.show, fids, world=world, reference=args.reference, lens=args.lens,
-                     seed=args.seed,
-                     wait_s=args.wait)
+    overrides = {"sensor": args.sensor, "reference_mode": args.reference_mode, "lens": args.lens, "seed": args.seed}
+    host = AgentHost(flags_from_args(args), args.show, fids, overrides=overrides, wait_s=args.wait)
     for signum in (signal.SIGTERM, signal.SIGINT):
         signal.signal(signum, lambda *_: host.stop())
     with host:
         reason = host.run(duration_s=args.duration)
-    summary = {"fids": len(fids), "ended": reason, **host.counts.as_dict()}
+    summary = {"fids": len(fids), "ended": reason, **host.counts.as_dict(),
+               "show_config": host.config.as_dict() if host.config is not None else None,
+               "overridden": list(host.overridden)}
     print(f"agent: {len(fids)} FLS(s) {reason}; sent {summary['sent']}, received {summary['received']}, "
           f"dropped {summary['dropped']} malformed", file=sys.stderr)
     if args.report:

@@ -1,24 +1,26 @@
 """An agent host: open the session, fetch the plan summary and the assignments of its FLSs, run them on one node.
 
 Everything a user can get wrong ends in a `UserError` worded for a person: no router at the endpoint, no hub serving
-the show within the wait, an id the plan does not have.
+the show within the wait, an id the plan does not have. The show's sensing and behaviour come from the hub's
+`plan/meta` (agent.show_config); a summary that cannot be decoded or names a value nobody can fly with is counted and
+dropped (and asked for again until the wait runs out, then named in the error).
 """
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Sequence
-
-import numpy as np
 
 from agent import keys
 from agent.body import make_draws
 from agent.camera_emulation import EmulatedCamera, sensor_for
-from agent.config import CoreConfig, WorldConfig
+from agent.config import CoreConfig
 from agent.core import FlsCore
 from agent.id_ranges import format_ids
 from agent.node import FlsNode, NodeCounts
 from agent.protocol import Assignment, PlanMeta, ProtocolError, decode
+from agent.show_config import InvalidShowConfig, ShowConfig, from_meta, with_overrides
 from agent.zenoh_config import ZenohFlags, open_session
 from swarical.errors import UserError
 
@@ -28,19 +30,19 @@ QUERY_TIMEOUT_S = 2.0
 class AgentHost:
     """Context manager owning the session; `run()` returns why it ended ("stopped by the hub", ...)."""
 
-    def __init__(self, flags: ZenohFlags, show: str, fids: Sequence[int], *, world: WorldConfig, reference: bool,
-                 lens: str, seed: int, wait_s: float) -> None:
+    def __init__(self, flags: ZenohFlags, show: str, fids: Sequence[int], *, overrides: dict[str, object],
+                 wait_s: float) -> None:
+        """`overrides`: the agent's own --sensor, --reference-mode, --lens, --seed (None: take the hub's)."""
         try:
             keys.show_prefix(show)
         except ValueError as exc:
             raise UserError(f"--show: {exc}") from None
-        self._world = world
-        self._sensor = sensor_for(world, lens)
-        self._reference = reference
+        self._overrides = overrides
+        self.config: ShowConfig | None = None  # what this host flies with, once the hub told it
+        self.overridden: tuple[str, ...] = ()  # the fields the agent's flags changed
         self._flags = flags
         self._show = show
         self._fids = tuple(fids)
-        self._seed = seed
         self._wait_s = wait_s
         self._session = None
         self._node: FlsNode | None = None
@@ -65,16 +67,22 @@ class AgentHost:
             self._node.stop()
 
     def run(self, duration_s: float | None = None) -> str:
-        meta = self._fetch_meta()
+        meta, hub_config = self._fetch_meta()
+        config, warnings = with_overrides(hub_config, self._overrides)
+        for line in warnings:
+            print(f"agent: {line}", file=sys.stderr)
+        self.config = config
+        self.overridden = tuple(n for n, v in self._overrides.items() if v is not None and v != getattr(hub_config, n))
         assignments = self._fetch_assignments()
         if self._interrupted:
             return "interrupted before deploy"
-        # Dead reckoning draws from the same per-FLS streams as the simulator for this seed; the camera of this
-        # process from its own stream (keyed by its first id, so two hosts never share one).
-        camera = EmulatedCamera(self._sensor, np.random.default_rng([self._seed, min(self._fids)]),
-                                self._world.visibility_m)
+        # Dead reckoning draws from the same per-FLS streams as the simulator for the show's seed; each FLS's camera
+        # from its own stream of that seed (agent.camera_emulation.camera_rng), whichever process hosts it.
+        world = config.world()
+        camera = EmulatedCamera(sensor_for(world, config.lens), config.seed, world.visibility_m)
         self._node = FlsNode(self._session, self._show, assignments, self._make_core, camera,
-                             draws=make_draws(self._world.dr_rng, self._seed, meta.fls))
+                             draws=make_draws(world.dr_rng, config.seed, meta.fls))
+        self._node.counts.dropped.update(self.counts.dropped)  # what fetching the plan already dropped
         self.counts = self._node.counts
         self._node.start()
         if self._interrupted:
@@ -85,22 +93,35 @@ class AgentHost:
         return "stopped by the hub" if self._node.stopped else "ended after --duration"
 
     def _make_core(self, assignment: Assignment, technique: str) -> FlsCore:
-        if self._reference:
-            return FlsCore(assignment, CoreConfig.reference(technique, sensor_error=self._world.sensor != "none"))
+        assert self.config is not None
+        if self.config.reference_mode:
+            return FlsCore(assignment, CoreConfig.reference(technique, sensor_error=self.config.sensor != "none"))
         return FlsCore(assignment, CoreConfig(technique=technique))
 
     # ---- fetching the plan --------------------------------------------------------------------------------------
-    def _fetch_meta(self) -> PlanMeta:
+    def _fetch_meta(self) -> tuple[PlanMeta, ShowConfig]:
         deadline = time.monotonic() + self._wait_s
         key = keys.plan_meta(self._show)
+        refused = None  # why the last summary was dropped
         while not self._interrupted:
             for reply in self._session.get(key, timeout=QUERY_TIMEOUT_S):
                 if reply.ok is not None:
-                    message = _decode_reply(reply.ok.payload.to_bytes(), key)
-                    if isinstance(message, PlanMeta):
-                        return message
-                    raise UserError(f"{key}: the hub answered with a {message.KIND}, expected the plan summary")
+                    try:
+                        message = decode(reply.ok.payload.to_bytes())
+                        if not isinstance(message, PlanMeta):
+                            raise UserError(f"{key}: the hub answered with a {message.KIND}, expected the plan summary")
+                        return message, from_meta(message)
+                    except ProtocolError as exc:
+                        self.counts.dropped["undecodable"] += 1
+                        refused = str(exc)
+                    except InvalidShowConfig as exc:
+                        self.counts.dropped["invalid show config"] += 1
+                        refused = str(exc)
             if time.monotonic() >= deadline:
+                if refused is not None:
+                    n = sum(self.counts.dropped.values())
+                    raise UserError(f"{key}: dropped {n} unusable repl{'y' if n == 1 else 'ies'} from the hub, the "
+                                    f"last because {refused}")
                 raise UserError(f"no hub serves show {self._show!r} (nothing answered {key} within "
                                 f"{self._wait_s:g} s); start `hub serve PLAN --show {self._show}`")
             time.sleep(0.2)

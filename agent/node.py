@@ -107,8 +107,8 @@ class _Fls:
 class FlsNode:
     """Runs the FLSs whose assignments it was given until the hub publishes `control/stop` (or `stop()` is called).
 
-    `session` is an open Zenoh session the node does not own. The camera's generator and `draws` (dead reckoning,
-    agent.body) are the only sources of randomness, seeded by the caller.
+    `session` is an open Zenoh session the node does not own. The camera's per-FLS generators and `draws` (dead
+    reckoning, agent.body) are the only sources of randomness, seeded by the caller.
     """
 
     def __init__(self, session, show: str, assignments: Iterable[Assignment], core_factory: CoreFactory,
@@ -281,7 +281,7 @@ class FlsNode:
             if position is not None:
                 truth[k] = position
         own = self._fls[fid]
-        return self._camera.measure(own.body.position(now), truth, own.assignment.camera)
+        return self._camera.measure(fid, own.body.position(now), truth, own.assignment.camera)
 
     def _publish(self, message: Message) -> None:
         """To the other processes through Zenoh, and to this node's own FLSs directly (after the current event)."""

@@ -145,6 +145,11 @@ class PlanMeta(Message):
     swarms: int
     digest: str
     technique: str
+    # the show's sensing and behaviour, set once at the hub (agent.show_config validates them; flags may override)
+    sensor: str = "none"  # sensor model of the emulated cameras: none, reference or model
+    reference_mode: bool = False  # behave as the public reference implementation
+    lens: str = "wide"  # the camera the sensor models (default at the hub: the plan's)
+    seed: int = 0  # the show's seed; each FLS derives its own streams from it and its fid
 
 
 MESSAGE_TYPES: dict[str, type[Message]] = {

@@ -68,13 +68,14 @@ def run_demo(options: DemoOptions) -> dict:
           f"{options.duration_s:g} s show, router {endpoint}", flush=True)
     hub = subprocess.Popen([*HUB, "serve", str(plan_path), "--show", SHOW, "--record", str(run_path),
                             "--duration", str(options.duration_s), "--technique", options.technique,
-                            "--join-timeout", "60", "--listen", endpoint], start_new_session=True)
+                            "--join-timeout", "60", "--seed", str(options.seed), "--listen", endpoint],
+                           start_new_session=True)
     agents = []
     try:
-        for n, ids in enumerate(id_ranges(fls, options.agent_processes)):
+        for ids in id_ranges(fls, options.agent_processes):
             log = open(logs / f"agent-{ids}.log", "w")  # noqa: SIM115 (closed after the process ends)
             agents.append((subprocess.Popen([*AGENT, "--ids", ids, "--show", SHOW, "--connect", endpoint,
-                                             "--seed", str(options.seed + n), "--wait", "60"],
+                                             "--wait", "60"],
                                             stdout=log, stderr=subprocess.STDOUT, start_new_session=True), log))
         limit = options.duration_s + 120
         if hub.wait(timeout=limit) != 0:

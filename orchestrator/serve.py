@@ -4,7 +4,8 @@ The hub's session (a router by default: nothing else to install on one machine) 
 liveliness subscriber, fanned out to presence, the live view and the recorder), the plan service (queryable), and the
 show control (deploy, stop). The show: wait until the expected FLSs joined (or the join timeout, then say who is
 missing), deploy, run for the duration with live progress, stop, wait (bounded) for the agents to leave so the
-recording holds their last words, close the recording. A signal ends the hub early without stopping the agents: a
+recording holds their last words, close the recording. The show's sensing and behaviour (`ShowConfig`) go to every
+agent in `plan/meta` and into the recording's manifest. A signal ends the hub early without stopping the agents: a
 restarted hub picks the show up again (agents keep their assignments and re-register by themselves).
 """
 
@@ -18,6 +19,7 @@ from pathlib import Path
 from agent import keys
 from agent.id_ranges import format_ids
 from agent.protocol import Assignment, PlanMeta, Vec3
+from agent.show_config import ShowConfig
 from agent.zenoh_config import ZenohFlags, open_session
 from orchestrator.dispatch import ShowControl
 from orchestrator.dissemination import Dissemination
@@ -43,6 +45,7 @@ class ShowSettings:
     duration_s: float
     expect: int
     join_timeout_s: float
+    config: ShowConfig = field(default_factory=ShowConfig)  # sensing and behaviour of every agent (plan/meta)
     record: Path | None = None
     progress_period_s: float = 1.0
     manifest: dict[str, str] = field(default_factory=dict)
@@ -64,7 +67,7 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
     plan = settings.plan
     prefix = keys.show_prefix(settings.show)
     meta = PlanMeta(src=-1, seq=0, show=settings.show, fls=plan.fls_count, swarms=plan.swarm_count,
-                    digest=settings.plan_digest, technique=settings.technique)
+                    digest=settings.plan_digest, technique=settings.technique, **settings.config.as_dict())
 
     def assignment_of(fid: int) -> Assignment:
         return assignment_for(plan, fid, settings.dispatchers)
@@ -76,7 +79,8 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
         recorder = Recorder(settings.record, settings.plan_bytes, {
             "show": settings.show, "plan_digest": settings.plan_digest, "technique": settings.technique,
             "rate_hz": str(settings.rate_hz), "duration_s": str(settings.duration_s),
-            "plan_seed": str(plan.seed), "started_unix_ns": str(time.time_ns()), **settings.manifest})
+            "plan_seed": str(plan.seed), "started_unix_ns": str(time.time_ns()), **settings.config.manifest(),
+            **settings.manifest})
     printer = ProgressPrinter(settings.progress_period_s)
     session = open_session(settings.flags)
     tap = Tap(session, settings.show, [s for s in (presence, live, recorder) if s is not None])

@@ -25,6 +25,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="dispatcher positions in metres, 'x,y,z;x,y,z;...' (default: one at the origin)")
     parser.add_argument("--dispatch-rate", type=float, default=0.0,
                         help="FLSs each dispatcher launches per second (default 0: all at once, as the simulator)")
+    show = parser.add_argument_group("the show's sensing and behaviour (every agent flies with these)")
+    show.add_argument("--sensor", default="none",
+                      help="emulated cameras' sensor model: none (exact), reference (+1.13537 %%) or model "
+                           "(SENSING.md) (default none)")
+    show.add_argument("--reference-mode", action="store_true",
+                      help="agents behave as the public reference implementation (its rules, 8 cm visibility, shared "
+                           "dead-reckoning draws)")
+    show.add_argument("--lens", help="the camera the sensor models: preset or calibration file (default: the plan's)")
+    show.add_argument("--seed", type=int, default=0,
+                      help="the show's seed: each FLS draws dead reckoning and camera error from its own stream of it "
+                           "(default 0)")
     parser.add_argument("--progress", type=float, default=1.0, help="seconds between progress lines (default 1)")
     add_zenoh_arguments(parser, default_mode="router")
 
@@ -35,6 +46,7 @@ def run(args: argparse.Namespace) -> int:
     import threading
     from pathlib import Path
 
+    from agent.show_config import InvalidShowConfig, ShowConfig
     from agent.zenoh_config import flags_from_args
     from orchestrator.dispatch import parse_dispatchers
     from orchestrator.plan_source import load_plan_source
@@ -45,13 +57,18 @@ def run(args: argparse.Namespace) -> int:
         raise UserError("--duration, --join-timeout and --dispatch-rate must be >= 0 and --progress > 0")
     source = load_plan_source(args.plan)
     plan = source.plan
+    try:
+        config = ShowConfig(sensor=args.sensor, reference_mode=args.reference_mode,
+                            lens=plan.sensor.camera if args.lens is None else args.lens, seed=args.seed)
+    except InvalidShowConfig as exc:
+        raise UserError(f"--{exc}") from None
     expect = plan.fls_count if args.expect is None else args.expect
     if not 0 <= expect <= plan.fls_count:
         raise UserError(f"--expect {args.expect}: the plan has {plan.fls_count} FLSs")
     settings = ShowSettings(
         show=args.show, plan=plan, plan_bytes=source.plan_bytes, plan_digest=source.digest,
         flags=flags_from_args(args), technique=args.technique, dispatchers=parse_dispatchers(args.dispatchers),
-        rate_hz=args.dispatch_rate,
+        rate_hz=args.dispatch_rate, config=config,
         duration_s=args.duration, expect=expect, join_timeout_s=args.join_timeout,
         record=Path(args.record) if args.record else None, progress_period_s=args.progress,
         manifest={"plan": args.plan, "dispatchers": args.dispatchers})

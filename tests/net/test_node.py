@@ -77,7 +77,7 @@ def test_node_flies_in_real_time_routes_by_swarm_and_stops_on_the_hubs_command()
         return cores[a.fid]
 
     node = FlsNode(session, SHOW, [_assignment(f) for f in range(3)], factory,
-                   EmulatedCamera(ExactSensor(), np.random.default_rng(0)), draws=IndependentDraws(7, 3))
+                   EmulatedCamera(ExactSensor(), seed=0), draws=IndependentDraws(7, 3))
     node.start()
     runner = threading.Thread(target=node.run, kwargs={"duration_s": 20.0})
     runner.start()

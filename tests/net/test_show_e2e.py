@@ -3,8 +3,8 @@
 Claims: every message the agents say they sent is in both recordings; the Hausdorff distance 30 s after deploy is
 within 20 % of the simulator's on the same plan, technique and sensor (the reference's 1.1354 % bias, whose fixed point
 is a shrunk shape: a HD of a few mm that means something, where an exact sensor converges to a noise floor of 0.1 mm)
-averaged over the seed family 0-2 (the agents draw dead reckoning from seed 0's per-FLS streams; timing, and so
-everything after the first moves, differs from any simulation).
+averaged over the seed family 0-2 (the hub sets sensor and seed 0 for the show; the agents draw dead reckoning from
+seed 0's per-FLS streams; timing, and so everything after the first moves, differs from any simulation).
 """
 
 from __future__ import annotations
@@ -37,14 +37,15 @@ def test_networked_show_records_every_message_and_matches_the_simulator(tmp_path
     served, recorded = tmp_path / "serve.mcap", tmp_path / "record.mcap"
     with reaped() as procs:
         hub = spawn([*HUB, "serve", str(grid121), "--show", SHOW, "--listen", endpoint(port), "--duration", str(AT_S),
-                     "--expect", "121", "--join-timeout", "30", "--record", str(served)], tmp_path / "hub.log")
+                     "--expect", "121", "--join-timeout", "30", "--record", str(served), "--sensor", SENSOR,
+                     "--seed", str(SEEDS[0])], tmp_path / "hub.log")
         procs.append(hub)
         wait_for_text(tmp_path / "hub.log", "joined 0", 20)
         recorder = spawn([*HUB, "record", "-o", str(recorded), "--show", SHOW, "--connect", endpoint(port)],
                          tmp_path / "recorder.log")
         procs.append(recorder)
         wait_for_text(tmp_path / "recorder.log", "hub: recording", 20)
-        agents = spawn_agents(tmp_path, port, SHOW, RANGES, "--seed", str(SEEDS[0]), "--sensor", SENSOR)
+        agents = spawn_agents(tmp_path, port, SHOW, RANGES)  # the sensor and seed are the hub's
         procs += agents
         assert [finish(p, 120) for p in (hub, *agents, recorder)] == [0] * 5
     plan = load_plan(grid121)
@@ -58,6 +59,7 @@ def test_networked_show_records_every_message_and_matches_the_simulator(tmp_path
         assert by_sender[-1] == 2  # the hub's deploy and stop
         manifest = read_manifest(log)
         assert manifest["recorder_unwritable"] == "0" and manifest["recorder_seen"] == manifest["recorder_written"]
+        assert (manifest["sensor"], manifest["seed"]) == (SENSOR, str(SEEDS[0]))  # the show's, as the hub set it
     hd_sim = []
     for seed in SEEDS:
         simulated = tmp_path / f"sim{seed}.mcap"
