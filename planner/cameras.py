@@ -55,6 +55,13 @@ def assign_cameras(layout: Layout, rule: str, lens: str) -> tuple[np.ndarray, np
     return camera, fids[unseen]
 
 
+def seen_by_some_camera(vectors: np.ndarray, lens: str | Lens) -> np.ndarray:
+    """(n,) bool: whether some camera type (top, side or bottom) sees along each vector; the test is symmetric, so
+    it says whether either end of a link can be given a camera that sees the other."""
+    v = np.asarray(vectors, dtype=float).reshape(-1, 3)
+    return np.logical_or.reduce([camera_sees(kind, v, lens) for kind in (SIDE, TOP, BOTTOM)])
+
+
 def _closest_view(vectors: np.ndarray, lens: Lens) -> np.ndarray:
     """For targets no camera sees: the type whose field of view misses them by the smallest angle."""
     elevation = np.arctan2(vectors[:, 2], np.hypot(vectors[:, 0], vectors[:, 1]))

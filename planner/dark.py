@@ -1,15 +1,21 @@
 """Dark standby FLSs (paper step 2, last paragraph): wherever a localizing→anchor link is longer than Tmax, insert
 dark FLSs between them so that every link becomes shorter.
 
-Two rules, one insertion routine:
+Rules, one insertion routine:
   chain      (ours) n = ⌈d/Tmax⌉ − 1 dark FLSs on a circular arc over the link with n + 1 equal legs of length
              max((Tmin+Tmax)/2, d/(n+1)) ≤ Tmax; the arc's side is chosen among 12 rotations about the link to
              maximise clearance from every other FLS (≥ Tmin wherever possible).
+  sighted    (ours, default) chain, with the arc's side chosen first for clearance ≥ Tmin, then for the most legs some
+             camera type sees (`planner.cameras.seen_by_some_camera`, the plan's lens); then every link that no camera
+             type sees gets one dark FLS off it whose two legs lie in [Tmin, Tmax] and are both seen (of 7 × 7 leg
+             lengths × 48 directions: Tmin clear of other FLSs, then shortest legs, then most clear), where such a
+             point exists; links where none does stay as they are.
   reference  the reference's single apex (SPEC 2.7): one dark FLS per long link at the apex of an isosceles triangle
              with legs max((Tmin+Tmax+slack)/2, d/2), off the link along a normal built from y/z only (for a link
              parallel to x, where the reference yields NaN, we use −y).
 A dark FLS on an FLS-tree link joins that swarm; on a swarm-tree link it joins the anchor's (parent) swarm. New ids
-are handed out from N upward, FLS-tree links first (in `fls_link_order`), then swarm-tree links.
+are handed out from N upward, FLS-tree links first (in `fls_link_order`), then swarm-tree links (sighted: one such
+pass for long links, then one for unseen links).
 """
 
 from __future__ import annotations
@@ -20,14 +26,19 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from planner.cameras import seen_by_some_camera
 from planner.layout import Layout
 
-DARK_RULES = ("chain", "reference", "none")
+DARK_RULES = ("sighted", "chain", "reference", "none")
 REFERENCE_LEG_SLACK_PU = 0.1  # the reference adds 0.1 planner units to Tmin + Tmax before halving
 _BOW_DIRECTIONS = 12
+_DETOUR_DIRECTIONS = 48
+_DETOUR_LEGS = np.linspace(0.05, 0.95, 7)  # leg lengths tried (each leg), as fractions of the way from Tmin to Tmax
 
-# (start, end) -> (k, 3) chain points from start toward end
+# (start, end) -> (k, 3) chain points from start toward end (k = 0: leave the link as it is)
 ChainMaker = Callable[[np.ndarray, np.ndarray], np.ndarray]
+# (start, end) -> whether the link needs dark FLSs
+LinkTest = Callable[[np.ndarray, np.ndarray], bool]
 
 
 @dataclass(frozen=True)
@@ -38,30 +49,51 @@ class DarkReport:
     crowded: int
 
 
-def insert_dark(layout: Layout, rule: str, tmin_m: float, tmax_m: float,
-                leg_slack_m: float = 0.0) -> tuple[Layout, DarkReport]:
-    """Apply dark-FLS `rule` ("chain", "reference" or "none") to every link longer than `tmax_m`."""
+def insert_dark(layout: Layout, rule: str, tmin_m: float, tmax_m: float, leg_slack_m: float = 0.0,
+                lens: str | None = None) -> tuple[Layout, DarkReport]:
+    """Apply dark-FLS `rule` ("sighted", "chain", "reference" or "none") to every link longer than `tmax_m` (and,
+    for "sighted", which needs `lens`, to every link no camera type sees)."""
     if rule == "none":
         return layout, DarkReport(0, 0)
     crowded = 0
+
+    def long_link(a: np.ndarray, b: np.ndarray) -> bool:
+        return bool(np.linalg.norm(b - a) > tmax_m)
+
     if rule == "reference":
         def make_chain(a: np.ndarray, b: np.ndarray) -> np.ndarray:
             return _reference_apex(a, b, tmin_m, tmax_m, leg_slack_m)
-    elif rule == "chain":
+    elif rule in ("chain", "sighted"):
+        if rule == "sighted" and lens is None:
+            raise ValueError("the sighted dark rule needs a lens")
         illuminated, placed = cKDTree(layout.positions), _Placed()
+        chain_lens = lens if rule == "sighted" else None
 
         def make_chain(a: np.ndarray, b: np.ndarray) -> np.ndarray:
             nonlocal crowded
-            points, clear = _clear_arc(a, b, illuminated, placed, tmin_m, tmax_m)
+            points, clear = _clear_arc(a, b, illuminated, placed, tmin_m, tmax_m, chain_lens)
             crowded += int(not clear)
             return points
     else:
         raise ValueError(f"unknown dark rule {rule!r}")
-    result = _insert(layout, tmax_m, make_chain)
+    result = _insert(layout, long_link, make_chain)
+    if rule == "sighted":
+        around = cKDTree(result.positions)
+
+        def unseen_link(a: np.ndarray, b: np.ndarray) -> bool:
+            return not bool(seen_by_some_camera(b - a, lens)[0])
+
+        def make_detour(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+            nonlocal crowded
+            points, clear = _seen_detour(a, b, around, placed, tmin_m, tmax_m, lens)
+            crowded += int(not clear)
+            return points
+
+        result = _insert(result, unseen_link, make_detour)
     return result, DarkReport(result.fls_count - layout.fls_count, crowded)
 
 
-def _insert(layout: Layout, tmax_m: float, make_chain: ChainMaker) -> Layout:
+def _insert(layout: Layout, needs_dark: LinkTest, make_chain: ChainMaker) -> Layout:
     swarm, parent, anchor = layout.swarm.copy(), layout.parent.copy(), layout.anchor.copy()
     added_points: list[np.ndarray] = []
     new_swarm: list[int] = []
@@ -74,6 +106,8 @@ def _insert(layout: Layout, tmax_m: float, make_chain: ChainMaker) -> Layout:
     def add_chain(start: int, end: int, sid: int) -> int:
         """Dark FLSs from `start` toward `end` in swarm `sid`, linked end-ward; returns the id `start` now uses."""
         points = make_chain(position(start), position(end))
+        if not len(points):
+            return end
         ids = list(range(n + len(added_points), n + len(added_points) + len(points)))
         added_points.extend(points)
         new_swarm.extend([sid] * len(points))
@@ -82,11 +116,11 @@ def _insert(layout: Layout, tmax_m: float, make_chain: ChainMaker) -> Layout:
 
     for child in layout.fls_link_order:
         p = int(parent[child])
-        if np.linalg.norm(position(p) - position(int(child))) > tmax_m:
+        if needs_dark(position(int(child)), position(p)):
             parent[child] = add_chain(int(child), p, int(swarm[child]))
     for primary in layout.swarm_link_order:
         a = int(anchor[primary])
-        if np.linalg.norm(position(a) - position(int(primary))) > tmax_m:
+        if needs_dark(position(int(primary)), position(a)):
             anchor[primary] = add_chain(int(primary), a, int(swarm[a]))
     added = len(added_points)
     return Layout(
@@ -153,29 +187,80 @@ class _Placed:
             self.indexed = np.vstack([self.indexed, np.array(self.recent)])
             self.tree, self.recent = cKDTree(self.indexed), []
 
+    def distances(self, points: np.ndarray) -> np.ndarray:
+        """(k,) distance from each of `points` to the nearest placed dark FLS (inf if none)."""
+        best = self.tree.query(points)[0] if self.tree is not None else np.full(len(points), np.inf)
+        if self.recent:
+            best = np.minimum(best, cKDTree(np.array(self.recent)).query(points)[0])
+        return best
+
     def distance(self, points: np.ndarray) -> float:
         """Smallest distance from `points` to any placed dark FLS (inf if none)."""
-        best = float(self.tree.query(points)[0].min()) if self.tree is not None else np.inf
-        if self.recent:
-            gaps = np.linalg.norm(points[:, None, :] - np.array(self.recent)[None, :, :], axis=2)
-            best = min(best, float(gaps.min()))
-        return best
+        return float(self.distances(points).min())
+
+
+def _perpendicular_frame(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors perpendicular to unit vector `u` and to each other."""
+    e1 = np.cross(u, np.eye(3)[int(np.argmin(np.abs(u)))])
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(u, e1)
 
 
 def _clear_arc(start: np.ndarray, end: np.ndarray, illuminated: cKDTree, placed: _Placed, tmin_m: float,
-               tmax_m: float) -> tuple[np.ndarray, bool]:
+               tmax_m: float, lens: str | None = None) -> tuple[np.ndarray, bool]:
+    """The arc of most clearance; with `lens`: of clearance ≥ Tmin first, then of the most legs some camera sees."""
     chord = float(np.linalg.norm(end - start))
     legs = int(np.ceil(chord / tmax_m))
     leg = max((tmin_m + tmax_m) / 2, chord / legs)
-    u = (end - start) / chord
-    e1 = np.cross(u, np.eye(3)[int(np.argmin(np.abs(u)))])
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(u, e1)
-    best, best_clearance = None, -1.0
+    e1, e2 = _perpendicular_frame((end - start) / chord)
+    best, best_score = None, (-1.0,)
     for angle in np.arange(_BOW_DIRECTIONS) * (2 * np.pi / _BOW_DIRECTIONS):
         points = arc_points(start, end, legs, leg, np.cos(angle) * e1 + np.sin(angle) * e2)
         clearance = min(float(illuminated.query(points)[0].min()), placed.distance(points))
-        if clearance > best_clearance + 1e-12:
-            best, best_clearance = points, clearance
+        score: tuple[float, ...] = (clearance,)
+        if lens is not None:
+            path = np.vstack([start, points, end])
+            score = (float(clearance >= tmin_m * (1 - 1e-9)), float(seen_by_some_camera(np.diff(path, axis=0),
+                                                                                           lens).sum()), clearance)
+        if _better(score, best_score):
+            best, best_score = points, score
     placed.add(best)
-    return best, best_clearance >= tmin_m * (1 - 1e-9)
+    return best, best_score[-1] >= tmin_m * (1 - 1e-9)
+
+
+def _better(score: tuple[float, ...], best: tuple[float, ...]) -> bool:
+    """Lexicographically larger, the last entry (a clearance) by more than 1e-12 m."""
+    if score[:-1] != best[:-1]:
+        return score[:-1] > best[:-1]
+    return score[-1] > best[-1] + 1e-12
+
+
+def _seen_detour(start: np.ndarray, end: np.ndarray, around: cKDTree, placed: _Placed, tmin_m: float, tmax_m: float,
+                 lens: str) -> tuple[np.ndarray, bool]:
+    """(1, 3) one dark FLS with both legs in [Tmin, Tmax] and seen by some camera type, and whether it is Tmin clear of
+    every other FLS; (0, 3) and True when no candidate has both legs seen. Candidates: every pair of leg lengths of
+    `_DETOUR_LEGS` × `_DETOUR_DIRECTIONS` points on the circle where spheres of those radii about the ends meet.
+    Preference: Tmin clear, then the shortest pair of legs (the sensor's error grows with distance), then the most
+    clearance."""
+    chord = float(np.linalg.norm(end - start))
+    u = (end - start) / chord
+    leg = tmin_m + (tmax_m - tmin_m) * _DETOUR_LEGS
+    near, far = (g.ravel() for g in np.meshgrid(leg, leg, indexing="ij"))
+    along = (chord * chord + near * near - far * far) / (2 * chord)
+    lift_sq = near * near - along * along
+    fits = lift_sq > 0
+    near, far, along, lift = near[fits], far[fits], along[fits], np.sqrt(lift_sq[fits])
+    e1, e2 = _perpendicular_frame(u)
+    angles = np.arange(_DETOUR_DIRECTIONS) * (2 * np.pi / _DETOUR_DIRECTIONS)
+    bows = np.outer(np.cos(angles), e1) + np.outer(np.sin(angles), e2)
+    candidates = (start + along[:, None, None] * u + lift[:, None, None] * bows[None, :, :]).reshape(-1, 3)
+    total = np.repeat(near + far, len(bows))
+    ok = seen_by_some_camera(candidates - start, lens) & seen_by_some_camera(end - candidates, lens)
+    if not ok.any():
+        return np.empty((0, 3)), True
+    candidates, total = candidates[ok], total[ok]
+    clearance = np.minimum(around.query(candidates)[0], placed.distances(candidates))
+    clear = clearance >= tmin_m * (1 - 1e-9)
+    best = int(np.lexsort((-clearance, total, ~clear))[0])
+    placed.add(candidates[best:best + 1])
+    return candidates[best:best + 1], bool(clear[best])

@@ -42,7 +42,7 @@ class PlanRequest:
     tmin_m: float = DEFAULT_RANGE_M[0]
     tmax_m: float = DEFAULT_RANGE_M[1]
     seed: int = 0
-    dark: str = "chain"
+    dark: str = "sighted"
     cameras: str = "fov"
     lens: str = DEFAULT_LENS
     fls_radius_m: float = DEFAULT_FLS_RADIUS_M
@@ -50,6 +50,9 @@ class PlanRequest:
     # ours: swarms made Tmax-connected and the swarm-tree built over adjacent swarms (swarms.connect_swarms,
     # trees.swarm_tree_edges); False gives the paper's plain k-means cells and centre MST
     connect_swarms: bool = True
+    # ours: "sighted" swarms and trees prefer links some camera type sees (trees.LineOfSight, and with connect_swarms
+    # swarms.connect_swarms by seen links); "mst" the paper's plain MSTs
+    trees: str = "sighted"
 
 
 @dataclass(frozen=True)
@@ -78,6 +81,8 @@ def check_request(request: PlanRequest) -> None:
         raise UserError(f"--dark must be one of {', '.join(dark.DARK_RULES)}, got {request.dark!r}")
     if request.cameras not in cameras.CAMERA_RULES:
         raise UserError(f"--cameras must be one of {', '.join(cameras.CAMERA_RULES)}, got {request.cameras!r}")
+    if request.trees not in trees.TREE_RULES:
+        raise UserError(f"--trees must be one of {', '.join(trees.TREE_RULES)}, got {request.trees!r}")
     if not request.fls_radius_m >= 0:
         raise UserError(f"FLS radius must be ≥ 0, got {request.fls_radius_m}")
 
@@ -110,12 +115,16 @@ def plan_from_input(request: PlanRequest) -> PlanOutcome:
         partition = swarms.kmeans_swarms(points, request.group, request.seed)
         if request.connect_swarms:
             partition = swarms.connect_swarms(points, partition, request.tmax_m)
+            if request.trees == "sighted":  # then by seen links, then by range again (swarms.connect_swarms)
+                partition = swarms.connect_swarms(points, partition, request.tmax_m, request.lens)
+                partition = swarms.connect_swarms(points, partition, request.tmax_m)
         clock.step("swarms")
-        layout = trees.build_layout(points, partition, request.tmax_m if request.connect_swarms else None)
+        sight = trees.LineOfSight(request.tmax_m, request.lens) if request.trees == "sighted" else None
+        layout = trees.build_layout(points, partition, request.tmax_m if request.connect_swarms else None, sight)
         clock.step("trees")
         source_kind = shape.kind
     layout, dark_report = dark.insert_dark(layout, request.dark, request.tmin_m, request.tmax_m,
-                                           leg_slack_m=dark.REFERENCE_LEG_SLACK_PU * scale)
+                                           leg_slack_m=dark.REFERENCE_LEG_SLACK_PU * scale, lens=request.lens)
     clock.step("dark")
     camera, unseen = cameras.assign_cameras(layout, request.cameras, request.lens)
     clock.step("cameras")
@@ -142,6 +151,8 @@ class _StepClock:
 def _plan(layout: Layout, camera: np.ndarray, sensor: TrackingSensor, request: PlanRequest, kind: str) -> Plan:
     options = {"dark": request.dark, "cameras": request.cameras, "input_kind": kind,
                "connect_swarms": str(request.connect_swarms and kind != "reference-plan").lower()}
+    if kind != "reference-plan":
+        options["trees"] = request.trees
     for key, value in (("size_m", request.size_m), ("scale", request.scale), ("axes", request.axes)):
         if value is not None:
             options[key] = str(value)

@@ -16,6 +16,8 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 from sklearn.cluster import KMeans
 
+from planner.cameras import seen_by_some_camera
+
 KMEANS_PP_LIMIT = 20_000_000
 MAX_REPAIR_ROUNDS = 50
 
@@ -43,17 +45,21 @@ def kmeans_swarms(points: np.ndarray, group: int, seed: int) -> Partition:
     return Partition(model.labels_.astype(np.int64), model.cluster_centers_)
 
 
-def connect_swarms(points: np.ndarray, partition: Partition, tmax_m: float) -> Partition:
+def connect_swarms(points: np.ndarray, partition: Partition, tmax_m: float, sight_lens: str | None = None) -> Partition:
     """Move FLSs so every swarm is connected by links ≤ Tmax wherever the whole cloud is (our rule, not the paper's).
 
     A k-means cell boundary can cut an FLS off from every swarm-mate within Tmax although its neighbours across the
     boundary are close; its FLS-tree link then needs dark FLSs. Each swarm keeps its largest Tmax-connected piece;
     every other piece joins the swarm whose main piece it has the shortest link ≤ Tmax to, repeated until nothing
     moves (each round strictly shrinks the stray pieces, so it ends).
-    Centres become the members' means.
+    Centres become the members' means. With `sight_lens` only links ≤ Tmax that some camera type sees count
+    (ours, `--trees sighted`: a piece joined to its swarm only through unseen links would need an unseen FLS-tree link;
+    the pipeline runs the plain repair again afterwards, since moving such a piece can cut a swarm's range links).
     """
     labels = partition.labels.copy()
     pairs = cKDTree(points).query_pairs(tmax_m, output_type="ndarray")
+    if sight_lens is not None:
+        pairs = pairs[seen_by_some_camera(points[pairs[:, 1]] - points[pairs[:, 0]], sight_lens)]
     length = np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1)
     n = len(points)
     for _ in range(MAX_REPAIR_ROUNDS):

@@ -7,16 +7,20 @@ and on a k-nearest-neighbour graph joined by Borůvka steps above that; closest 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, connected_components, minimum_spanning_tree
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import pdist
 
+from planner.cameras import seen_by_some_camera
 from planner.layout import Layout, layout_in_fid_order
 from planner.plan import NO_FLS
 from planner.swarms import Partition
 
+TREE_RULES = ("sighted", "mst")
 DENSE_LIMIT = 512
 NEIGHBOURS = 16
 _TINY = 1e-300  # scipy's MST reads a zero weight as "no edge": coincident points get this instead
@@ -73,11 +77,12 @@ def closest_pair(a: np.ndarray, b: np.ndarray) -> tuple[int, int]:
     return i, int(nearest[i])
 
 
-def swarm_tree_edges(points: np.ndarray, labels: np.ndarray, centres: np.ndarray,
-                     adjacency_m: float | None) -> tuple[np.ndarray, np.ndarray]:
+def swarm_tree_edges(points: np.ndarray, labels: np.ndarray, centres: np.ndarray, adjacency_m: float | None,
+                     sight_lens: str | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Swarm-tree edges: the MST over swarm centres (paper), or with `adjacency_m` the MST over centres of swarms
     that have two FLSs within `adjacency_m` of each other, so each primary-anchor link can be that short (ours).
-    Swarms that are not adjacent are joined by penalised centre-MST edges, so the tree always spans."""
+    Swarms that are not adjacent are joined by penalised centre-MST edges, so the tree always spans. With
+    `sight_lens`, swarms adjacent only through links no camera type sees rank after visibly adjacent ones."""
     rows, cols = euclidean_mst(centres)
     if adjacency_m is None or len(centres) < 2:
         return rows, cols
@@ -88,26 +93,89 @@ def swarm_tree_edges(points: np.ndarray, labels: np.ndarray, centres: np.ndarray
     span = float(np.linalg.norm(centres.max(axis=0) - centres.min(axis=0))) + 1.0
     all_a, all_b = np.concatenate([a, rows]), np.concatenate([b, cols])
     weights = np.linalg.norm(centres[all_a] - centres[all_b], axis=1)
+    if sight_lens is not None:  # adjacent only through links no camera type sees: after every visibly adjacent pair
+        seen = seen_by_some_camera(points[pairs[cross, 1]] - points[pairs[cross, 0]], sight_lens)
+        weights[:len(a)] += np.where(seen, 0.0, span)
     weights[len(a):] += 10 * span  # fall-back edges only where no adjacent swarm connects
-    s = len(centres)
-    graph = coo_matrix((np.maximum(weights, _TINY), (all_a, all_b)), shape=(s, s))
+    return _lightest_spanning_tree(len(centres), all_a, all_b, weights)
+
+
+def _lightest_spanning_tree(n: int, a: np.ndarray, b: np.ndarray,
+                            weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """MST edges of the graph with edges (a, b, weights); of duplicate (a, b) entries the lightest counts."""
+    graph = coo_matrix((np.maximum(weights, _TINY), (a, b)), shape=(n, n))
     order = np.lexsort((graph.data, graph.col, graph.row))  # keep the lightest of duplicate (row, col) entries
     row, col, data = graph.row[order], graph.col[order], graph.data[order]
     first = np.ones(len(row), dtype=bool)
     first[1:] = (row[1:] != row[:-1]) | (col[1:] != col[:-1])
-    tree = minimum_spanning_tree(coo_matrix((data[first], (row[first], col[first])), shape=(s, s)).tocsr()).tocoo()
+    tree = minimum_spanning_tree(coo_matrix((data[first], (row[first], col[first])), shape=(n, n)).tocsr()).tocoo()
     return tree.row.astype(np.int64), tree.col.astype(np.int64)
 
 
-def build_layout(points: np.ndarray, partition: Partition, adjacency_m: float | None = None) -> Layout:
+@dataclass(frozen=True)
+class LineOfSight:
+    """Ours: build trees whose links some camera type sees (lens `lens`) and that stay within `tmax_m` wherever the
+    geometry allows (`build_layout`)."""
+
+    tmax_m: float
+    lens: str
+
+
+def sighted_mst(points: np.ndarray, sight: LineOfSight) -> tuple[np.ndarray, np.ndarray]:
+    """Edges of a spanning tree of `points` made, in this order of preference, of links ≤ Tmax that some camera type
+    sees, links ≤ Tmax that none sees, and longer links (those of the Euclidean MST, so the tree always spans);
+    shortest first within each class. Kruskal takes the classes in turn, so no spanning tree has fewer unseen links
+    among trees with the fewest links over Tmax, and no tree has fewer links over Tmax."""
+    n = len(points)
+    if n < 2:
+        return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
+    pairs = cKDTree(points).query_pairs(sight.tmax_m, output_type="ndarray")
+    mst_rows, mst_cols = euclidean_mst(points)
+    far = np.linalg.norm(points[mst_rows] - points[mst_cols], axis=1) > sight.tmax_m
+    a, b = np.concatenate([pairs[:, 0], mst_rows[far]]), np.concatenate([pairs[:, 1], mst_cols[far]])
+    length = np.linalg.norm(points[b] - points[a], axis=1)
+    # every link ≤ Tmax weighs at most Tmax: the penalties Tmax and 2·Tmax put the three classes strictly in order
+    weights = (length + np.where(seen_by_some_camera(points[b] - points[a], sight.lens), 0.0, sight.tmax_m)
+               + np.where(length > sight.tmax_m, 2 * sight.tmax_m, 0.0))
+    return _lightest_spanning_tree(n, a, b, weights)
+
+
+def unseen_lower_bound(points: np.ndarray, sight: LineOfSight) -> int:
+    """The fewest unseen links a spanning tree of `points` with the fewest links over Tmax can have (dark FLSs
+    aside): pieces of the graph of seen links ≤ Tmax minus pieces of the graph of all links ≤ Tmax."""
+    n = len(points)
+    pairs = cKDTree(points).query_pairs(sight.tmax_m, output_type="ndarray")
+    seen = seen_by_some_camera(points[pairs[:, 1]] - points[pairs[:, 0]], sight.lens)
+
+    def pieces(edges: np.ndarray) -> int:
+        graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+        return int(connected_components(graph, directed=False)[0])
+
+    return pieces(pairs[seen]) - pieces(pairs)
+
+
+def closest_seen_pair(a: np.ndarray, b: np.ndarray, sight: LineOfSight) -> tuple[int, int]:
+    """(i into a, j into b): the closest pair within Tmax that some camera type sees, else the closest pair."""
+    near = cKDTree(a).sparse_distance_matrix(cKDTree(b), sight.tmax_m, output_type="ndarray")
+    if len(near):
+        seen = np.flatnonzero(seen_by_some_camera(b[near["j"]] - a[near["i"]], sight.lens))
+        if seen.size:
+            k = seen[int(np.argmin(near["v"][seen]))]
+            return int(near["i"][k]), int(near["j"][k])
+    return closest_pair(a, b)
+
+
+def build_layout(points: np.ndarray, partition: Partition, adjacency_m: float | None = None,
+                 sight: LineOfSight | None = None) -> Layout:
     """Swarm-tree, primaries/anchors and FLS-trees for a partition of `points` (metres); `adjacency_m`: see
-    `swarm_tree_edges`."""
+    `swarm_tree_edges`. Without `sight` the paper's trees (MSTs, closest pairs); with it ours: `sighted_mst` FLS-trees,
+    `closest_seen_pair` primaries/anchors and a swarm-tree preferring visibly adjacent swarms."""
     used, labels = np.unique(partition.labels, return_inverse=True)  # k-means may leave a label empty
     centres = partition.centres[used]
     s = len(used)
     members = [np.flatnonzero(labels == k) for k in range(s)]
 
-    rows, cols = swarm_tree_edges(points, labels, centres, adjacency_m)
+    rows, cols = swarm_tree_edges(points, labels, centres, adjacency_m, None if sight is None else sight.lens)
     degree = np.bincount(np.concatenate([rows, cols]), minlength=s)
     swarm_order, swarm_pred = bfs_tree(s, rows, cols, int(np.argmax(degree)))
     new_sid = np.empty(s, dtype=np.int64)
@@ -120,14 +188,15 @@ def build_layout(points: np.ndarray, partition: Partition, adjacency_m: float | 
     primary[root] = root_members[int(np.argmin(np.linalg.norm(points[root_members] - centres[root], axis=1)))]
     for child in swarm_order[1:]:
         parent = int(swarm_pred[child])
-        i, j = closest_pair(points[members[child]], points[members[parent]])
+        a, b = points[members[child]], points[members[parent]]
+        i, j = closest_pair(a, b) if sight is None else closest_seen_pair(a, b, sight)
         primary[child] = members[child][i]
         anchor_of[primary[child]] = members[parent][j]
 
     order_parts, parent_of = [], np.full(len(points), NO_FLS, dtype=np.int64)
     for k in swarm_order:
         ids = members[k]
-        r, c = euclidean_mst(points[ids])
+        r, c = euclidean_mst(points[ids]) if sight is None else sighted_mst(points[ids], sight)
         visit, pred = bfs_tree(len(ids), r, c, int(np.flatnonzero(ids == primary[k])[0]))
         has = pred != NO_FLS
         parent_of[ids[has]] = ids[pred[has]]

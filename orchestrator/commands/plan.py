@@ -28,14 +28,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--error-model", metavar="MODEL", default="model", help="sensor model for --max-error-pct: "
                         "model (ours, default), paper (the authors' measured curve) or fitted:<file or name>")
     parser.add_argument("--seed", type=int, default=0, help="random seed, recorded in the plan (default 0)")
-    parser.add_argument("--dark", choices=("chain", "reference", "none"), default="chain",
-                        help="dark standby FLSs on links longer than TMAX (default chain)")
+    parser.add_argument("--dark", choices=("sighted", "chain", "reference", "none"), default="sighted",
+                        help="dark standby FLSs on links longer than TMAX; sighted (default) also detours every link "
+                        "no camera type sees through one dark FLS with both legs seen (--lens)")
     parser.add_argument("--cameras", choices=("fov", "reference"), default="fov",
                         help="camera-type rule (default fov)")
     parser.add_argument("--lens", default="wide", help="lens preset for the fov rule (default wide)")
     parser.add_argument("--swarms", choices=("connected", "kmeans"), default="connected",
                         help="connected (default): k-means cells repaired so each swarm is linked within TMAX and the "
                         "swarm-tree joins adjacent swarms; kmeans: the paper's plain cells and centre MST")
+    parser.add_argument("--trees", choices=("sighted", "mst"), default="sighted",
+                        help="sighted (default): FLS-trees, primaries/anchors and swarm-tree prefer links within TMAX "
+                        "that some camera type sees (--lens); mst: the paper's plain minimum spanning trees")
     parser.add_argument("--report", metavar="DIR", help="also write statistics (JSON) and PNG plots here")
     parser.add_argument("--export-reference", metavar="TXT", help="also write the plan in the reference's format "
                         "(TXT plus two JSON companions, planner units = metres / 0.034)")
@@ -52,7 +56,8 @@ def run(args: argparse.Namespace) -> int:
     outcome = plan_from_input(PlanRequest(
         input=args.input, group=args.group, size_m=args.size, scale=args.scale, axes=args.axes,
         tmin_m=tmin_m, tmax_m=tmax_m, seed=args.seed, dark=args.dark, cameras=args.cameras,
-        lens=args.lens, connect_swarms=args.swarms == "connected", error_pct=args.max_error_pct))
+        lens=args.lens, connect_swarms=args.swarms == "connected", trees=args.trees,
+        error_pct=args.max_error_pct))
     stats = plan_statistics(outcome.plan)
     if outcome.sampling is not None:
         stats["sampling"] = asdict(outcome.sampling)

@@ -53,9 +53,10 @@ def test_adjacent_swarm_tree_keeps_every_primary_anchor_link_within_tmax(cloud):
     assert links.max() <= TMAX
 
 
-def test_our_rules_need_far_fewer_dark_flss_than_plain_kmeans():
-    ours = plan_statistics(plan_from_input(PlanRequest("builtin:sphere", size_m=2.0, seed=2)).plan)
-    plain = plan_statistics(plan_from_input(PlanRequest("builtin:sphere", size_m=2.0, seed=2,
+def test_our_swarms_need_far_fewer_range_dark_flss_than_plain_kmeans():
+    """Dark FLSs for long links only (`--dark chain`): the sighted rule's line-of-sight detours are another matter."""
+    ours = plan_statistics(plan_from_input(PlanRequest("builtin:sphere", size_m=2.0, seed=2, dark="chain")).plan)
+    plain = plan_statistics(plan_from_input(PlanRequest("builtin:sphere", size_m=2.0, seed=2, dark="chain",
                                                         connect_swarms=False)).plan)
     assert ours["links_over_tmax"] == plain["links_over_tmax"] == 0
     assert ours["dark"] < plain["dark"] / 4
