@@ -69,6 +69,7 @@ class FlsCore:
         self.heard = [k == self.me for k in range(n)]
         self.corrections = [0.0] * n
         self.landing = [0.0] * n  # when a swarm-mate that announced a move should have landed (virtual seconds)
+        self.motion: list[tuple[float, float, float] | None] = [None] * n  # each member's announced move in flight
         self.tree_rule = config.intra_rule == "tree_path"
         self.epoch = 0
         self.seq = 0
@@ -134,6 +135,7 @@ class FlsCore:
 
     def _on_move_finished(self, now: float) -> list[Action]:
         self.moving = False
+        self.motion[self.me] = None
         out: list[Action] = []
         if self.state == "deploying":
             self.state = "localizing"
@@ -194,6 +196,8 @@ class FlsCore:
         else:
             self.rel[k] = list(msg.rel)
             self.known[k] = True
+            self._add_parent_flight(now, k)
+        self.motion[k] = msg.motion
         if msg.motion is not None:
             self._dead_reckon(k, msg.motion)
             mx, my, mz = msg.motion
@@ -330,10 +334,27 @@ class FlsCore:
         out = self._pose(now, rel_out, motion=motion)
         if settled and c.technique == "isr":
             out += self._notify_down(now, internal=False)
+        self.motion[me] = motion
         if move:
             self._dead_reckon(me, v)
             out += self._move(v)
         return out
+
+    def _add_parent_flight(self, now: float, k: int) -> None:
+        """Rule "edge before the parent's flight": member k measured its parent before that parent's announced move
+        ended (k never measures a parent it knows to be in flight, so the two started at the same moment and neither
+        knew). The edge is therefore to where the parent was, and the parent's move, whose announcement this member
+        has already applied to the edge it just overwrote, must be applied again. Without this, FLSs that localize
+        in lockstep (as a FOLLOW leaves them) lose their parents' moves from the tree and amplify each other."""
+        up = int(self.tree.parent[k])
+        if up < 0:
+            return
+        flight = self.motion[up] if (up == self.me and self.moving) or now < self.landing[up] else None
+        if flight is not None:
+            edge = self.rel[k]
+            edge[0] += flight[0]
+            edge[1] += flight[1]
+            edge[2] += flight[2]
 
     def _dead_reckon(self, k: int, motion) -> None:
         """Member k starts moving by `motion`: its edge to its parent shortens by it, its children's edges lengthen."""

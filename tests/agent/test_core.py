@@ -98,3 +98,16 @@ def test_unknown_events_are_a_programming_error():
     _plan, core, _out = _deployed(1, CoreConfig())
     with pytest.raises(TypeError):
         core.handle("not an event")
+
+
+def test_an_edge_measured_while_its_parent_starts_a_move_is_counted_relative_to_where_the_parent_goes():
+    # FLS 3 keeps the tree of chain 0-1-2-3. Parent 1 announces a 1 cm move along +x; at the same instant its child 2
+    # reports the edge it measured before that move (rule "edge before the parent's flight" of FlsCore).
+    _plan, core, _out = _deployed(3, CoreConfig())
+    k = core.tree.index[2]
+    core.handle(MessageReceived(1.1, Pose(1, 1, 0, 0, (-0.07, 0.0, 0.0), 0, 0.0, (0.01, 0.0, 0.0))))
+    core.handle(MessageReceived(1.1, Pose(2, 1, 0, 1, (-0.07, 0.0, 0.0), 0, 0.0)))
+    np.testing.assert_allclose(core.rel[k], [-0.06, 0.0, 0.0], atol=1e-12)
+    # measured after the parent landed, the edge is taken as it is
+    core.handle(MessageReceived(1.5, Pose(2, 2, 0, 1, (-0.06, 0.0, 0.0), 0, 0.0)))
+    np.testing.assert_allclose(core.rel[k], [-0.06, 0.0, 0.0], atol=1e-12)
