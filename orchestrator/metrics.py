@@ -31,7 +31,8 @@ CONVERGENCE_BAND = 0.05
 @dataclass(frozen=True)
 class Trajectories:
     """Every World record of a log, in time order: t (k,) seconds from the first record, fid (k,), position (k, 3)
-    metres, moving (k,) bool. Plus message counts by kind and how many payloads could not be decoded."""
+    metres, moving (k,) bool. Plus message counts by kind, how many payloads could not be decoded, and `end_s`, the
+    time of the log's last message of any kind on the same clock (a run that went quiet still lasted until then)."""
 
     t: np.ndarray
     fid: np.ndarray
@@ -39,6 +40,7 @@ class Trajectories:
     moving: np.ndarray
     counts: dict[str, int]
     malformed: int
+    end_s: float
 
 
 def read_trajectories(path: str, fls_count: int) -> Trajectories:
@@ -46,7 +48,9 @@ def read_trajectories(path: str, fls_count: int) -> Trajectories:
     counts: Counter[str] = Counter()
     malformed = 0
     start: int | None = None
+    last_ns = 0
     for logged in read_messages(path):
+        last_ns = max(last_ns, logged.publish_ns)
         kind = _kind_of(logged.key)
         if kind != "world":
             counts[kind] += 1
@@ -67,7 +71,7 @@ def read_trajectories(path: str, fls_count: int) -> Trajectories:
         moving.append(message.moving)
     return Trajectories(np.array(t, dtype=float), np.array(fid, dtype=np.int64),
                         np.array(pos, dtype=float).reshape(-1, 3), np.array(moving, dtype=bool), dict(counts),
-                        malformed)
+                        malformed, 0.0 if start is None else max(0.0, (last_ns - start) / 1e9))
 
 
 def _kind_of(key: str) -> str:
@@ -159,7 +163,7 @@ def compute_metrics(path: str, interval_s: float = DEFAULT_INTERVAL_S, include_d
     landed = np.zeros(n, dtype=bool)
     distance = np.zeros(n)
     children = np.flatnonzero(plan.parent >= 0)
-    end = float(tr.t[-1])
+    end = max(float(tr.t[-1]), tr.end_s)
     samples = np.arange(0.0, end + interval_s / 2, interval_s)
     hd = np.full(samples.size, np.nan)
     cd2 = np.full(samples.size, np.nan)
