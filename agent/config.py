@@ -43,6 +43,20 @@ class CoreConfig:
     fallback_mates            paper mode: an FLS that cannot relate itself to its whole swarm through its parent
                               looks for up to this many other swarm-mates (nearest in the ground truth first)
     ping_invisible_anchor     reference ISR: a waiting primary that cannot see its anchor NOTIFYs it
+    blind_members_block       True: the swarm-wide check also waits for members that relate themselves to nobody
+                              (they see none of their swarm-mates, e.g. out of the camera's field of view) and so
+                              report no correction, which stalls the swarm forever; False (default): they are left out
+    descendant_fallbacks      rule "descendants are fallbacks too": the fallback mates include my own subtree (a
+                              camera's field of view can cut me off from my children; a primary has no other mates)
+    inter_min_related         a primary localizes against its anchor only when it relates itself to at least this
+                              fraction of its swarm (paper: 1, the whole swarm); a camera's field of view cuts FLS-tree
+                              edges (a child that cannot see its parent), so the tree falls into parts that its members
+                              glue together by sight and the primary rarely sees them all at once
+    average_frames            rule "average before moving": a member takes this many camera frames (debounce_s
+                              apart, without moving) and acts on the mean of their corrections (paper: 1)
+    settle_sigmas             rule "settle within the noise": with average_frames > 1 the settle threshold grows by
+                              this many standard errors of that mean (the measurement spread the frames show), and
+                              a member reports only the part of its correction beyond that noise floor (0: off)
     notify_valid_s            paper ISR: a primary localizes against its anchor only this soon after the anchor's
                               notification (the anchor is stationary then); later it waits for the next round
     """
@@ -65,6 +79,11 @@ class CoreConfig:
     fallback_mates: int = 64
     ping_invisible_anchor: bool = False
     notify_valid_s: float = 0.5
+    blind_members_block: bool = False
+    descendant_fallbacks: bool = False
+    inter_min_related: float = 1.0
+    average_frames: int = 1
+    settle_sigmas: float = 0.0
 
     def __post_init__(self) -> None:
         _one_of("technique", self.technique, TECHNIQUES)
@@ -72,6 +91,16 @@ class CoreConfig:
         _one_of("convergence", self.convergence, CONVERGENCE_TESTS)
         if self.tick_s <= 0 or self.debounce_s < 0 or self.hc_inter_rounds < 1 or self.converge_moves < 1:
             raise ValueError("tick_s must be > 0, debounce_s ≥ 0, hc_inter_rounds and converge_moves ≥ 1")
+        if self.average_frames < 1 or self.settle_sigmas < 0 or not 0.0 < self.inter_min_related <= 1.0:
+            raise ValueError("average_frames must be ≥ 1, settle_sigmas ≥ 0 and inter_min_related in (0, 1]")
+
+    @classmethod
+    def noisy_sensor(cls, technique: str = "isr") -> CoreConfig:
+        """Paper mode with the rules for a noisy camera with a field of view (issue 3): four frames averaged, 3
+        standard errors of noise tolerated, descendants as fallbacks, a primary that relates itself to a quarter of its
+        swarm may move it. The 2 mm threshold is chosen by hand (docs/REPRODUCTION.md section 4), not derived."""
+        return cls(technique=technique, threshold_m=2e-3, average_frames=4, settle_sigmas=3.0,
+                   descendant_fallbacks=True, inter_min_related=0.25)
 
     @classmethod
     def reference(cls, technique: str, sensor_error: bool) -> CoreConfig:

@@ -62,7 +62,7 @@ class FlsCore:
         self.fallbacks = self._fallback_mates(config.fallback_mates)
         n = self.tree.size
         # Swarm-mates' latest poses in this epoch (paper) / the swarm-mates heard since the last clear (reference).
-        self.rel = [[0.0, 0.0, 0.0] for _ in range(n)]  # each member's edge to its parent, as last reported
+        self.rel = np.zeros((n, 3))  # each member's edge to its parent, as last reported (a row each, metres)
         self.known = [False] * n
         self.child_lists = [[int(c) for c in kids] for kids in self.tree.children]
         # Per-member state touched on every received pose: plain lists (cheaper to set one item than numpy arrays).
@@ -85,6 +85,7 @@ class FlsCore:
         self.after_move_notify = False
         self.parent_round_pending = False
         self.need_fallback = True
+        self.frames: list[np.ndarray] = []  # corrections of the camera frames taken since my last move
         self.debounce_armed = False
         self.last_pose: tuple[float, float, float] | None = None
         self.last_pose_time = -math.inf
@@ -194,7 +195,7 @@ class FlsCore:
         if msg.rel is None:
             self.known[k] = False
         else:
-            self.rel[k] = list(msg.rel)
+            self.rel[k] = msg.rel
             self.known[k] = True
             self._add_parent_flight(now, k)
         self.motion[k] = msg.motion
@@ -312,23 +313,34 @@ class FlsCore:
             if target == parent:
                 self.known[me] = seen
                 if seen:
-                    self.rel[me] = [float(m[0]), float(m[1]), float(m[2])]
+                    self.rel[me] = m
             elif seen:
                 mates.append((self.tree.index[target], m))
         mates.sort(key=lambda km: float(km[1] @ km[1]))  # the nearest first: shortest, most accurate sight line
-        v, own_part, related = tree_path_correction(self.tree, me, np.array(self.rel), np.array(self.known),
+        v, own_part, related = tree_path_correction(self.tree, me, self.rel, np.array(self.known),
                                                          mates)
         self.need_fallback = own_part < self.tree.size
-        whole = related == self.tree.size
+        whole = related >= c.inter_min_related * self.tree.size
+        noise = 0.0
+        if v is not None and c.average_frames > 1:
+            self.frames.append(v)
+            if len(self.frames) < c.average_frames:  # rule "average before moving": look again, do not move yet
+                self.debounce_armed = True
+                return [StartTimer(DEBOUNCE, c.debounce_s)]
+            frames = np.array(self.frames)
+            self.frames.clear()
+            v = frames.mean(axis=0)
+            # Rule "settle within the noise": the standard error of that mean, from the frames' own spread.
+            noise = c.settle_sigmas * math.sqrt(float(frames.var(axis=0, ddof=1).sum()) / len(frames))
         length = float(np.linalg.norm(v)) if v is not None else UNKNOWN_CORRECTION
-        self.last_correction = length
-        settled = 0.0 <= length < c.threshold_m or v is None
+        self.last_correction = max(length - noise, 0.0) if v is not None else length
+        settled = 0.0 <= self.last_correction < c.threshold_m or v is None
         # A primary that relates itself to only part of its swarm must not move the swarm: that part may be astray.
         if settled and whole and self._inter_due(now):
             return self._pose(now, None) + self._measure("inter", (self.assignment.anchor,))
-        move = v is not None and length > c.min_move_m
+        move = v is not None and length > c.min_move_m + noise
         if not self.is_primary and self.known[me]:
-            edge = self.rel[me]  # as measured: a swarm-mate's path sums use measurements, never predictions
+            edge = self.rel[me].tolist()  # as measured: a swarm-mate's path sums use measurements, never predictions
             rel_out = (edge[0], edge[1], edge[2])
         motion = (float(v[0]), float(v[1]), float(v[2])) if move else None
         out = self._pose(now, rel_out, motion=motion)
@@ -381,7 +393,11 @@ class FlsCore:
         if not c.swarm_wide_convergence:
             return True
         threshold = c.threshold_m
-        return all(self.heard) and all(0.0 <= x < threshold for x in self.corrections)
+        if c.blind_members_block:
+            return all(self.heard) and all(0.0 <= x < threshold for x in self.corrections)
+        # Rule "blind members do not block": a member that relates itself to nobody reports no correction
+        # (UNKNOWN_CORRECTION); waiting for it would stall the swarm forever, so only the others are checked.
+        return all(self.heard) and all(x < threshold for x in self.corrections)
 
     def _inter(self, now: float, m: np.ndarray) -> list[Action]:
         """A primary measured its anchor: move the whole swarm by the correction (paper HC/ISR, reference HC/ISR)."""
@@ -504,6 +520,7 @@ class FlsCore:
 
     def _move(self, v: np.ndarray) -> list[Action]:
         self.moving = True
+        self.frames.clear()  # frames taken before a move no longer describe where I am
         self.moves += 1
         self.distance_m += float(np.linalg.norm(v))
         return [Move(np.asarray(v, dtype=float))]
@@ -515,6 +532,7 @@ class FlsCore:
         self.heard = [k == self.me for k in range(n)]
         self.corrections = [0.0] * n
         self.need_fallback = True
+        self.frames.clear()
         self.last_pose = None
         self.last_pose_time = -math.inf
 
@@ -533,12 +551,14 @@ class FlsCore:
     def _fallback_mates(self, count: int) -> tuple[int, ...]:
         """Whom I look for when I cannot relate myself to my whole swarm through my parent: up to `count` swarm-mates
         outside my subtree (and other than my parent), nearest in the ground truth first. Markers carry ids, so
-        whoever the camera frame shows is known by name."""
+        whoever the camera frame shows is known by name. With `descendant_fallbacks` my own subtree is included: a
+        child that cannot see me cuts its subtree off mine, and a primary (whose subtree is the whole swarm) would
+        otherwise have nobody to look for."""
         if count <= 0:
             return ()
         t = self.tree
         excluded = np.zeros(t.size, dtype=bool)
-        excluded[t.subtree(self.me)] = True
+        excluded[self.me if self.config.descendant_fallbacks else t.subtree(self.me)] = True
         if t.parent[self.me] >= 0:
             excluded[t.parent[self.me]] = True
         d = np.linalg.norm(t.targets - t.targets[self.me], axis=1)
