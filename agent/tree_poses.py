@@ -17,6 +17,7 @@ import functools
 
 import numpy as np
 
+LAYOUT_CACHE = 256  # known-edge patterns remembered per swarm tree (each a few kB for a 50-FLS swarm)
 
 @functools.lru_cache(maxsize=4096)
 def swarm_tree(members: tuple[int, ...], parents: tuple[int, ...],
@@ -47,6 +48,9 @@ class SwarmTree:
                 self.ancestor[j, m] = True
                 m, steps = int(self.parent[m]), steps + 1
             self.depth[j] = steps
+        self._layouts: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+        # member -> (inputs, answer) of its last `tree_path_correction`
+        self.last_corrections: dict[int, tuple[tuple, tuple[np.ndarray | None, int, int]]] = {}
 
     def subtree(self, k: int) -> np.ndarray:
         """Local indices of k and its descendants."""
@@ -60,11 +64,24 @@ class SwarmTree:
         Returns (part, p): part[j] = local index of the root of j's part; p[j] = estimated position of j relative
         to that root (metres).
         """
-        cut_depth = np.where(known & (self.parent >= 0), -1, self.depth)
-        part = np.where(self.ancestor, cut_depth[None, :], -1).argmax(axis=1)
-        inside = self.ancestor & (self.depth[None, :] > self.depth[part][:, None])
-        p = -(inside.astype(float) @ np.where(known[:, None], rel, 0.0))
+        part, inside = self._layout(known)
+        p = -(inside @ np.where(known[:, None], rel, 0.0))
         return part, p
+
+    def _layout(self, known: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(part, inside): which part each member is in and, as floats, which known edges lie between it and its
+        part's root. They depend on the known edges only, which repeat from one localization to the next (a settled
+        swarm knows them all), so they are cached per pattern (bounded: cleared when full)."""
+        key = known.tobytes()
+        layout = self._layouts.get(key)
+        if layout is None:
+            if len(self._layouts) >= LAYOUT_CACHE:
+                self._layouts.clear()
+            cut_depth = np.where(known & (self.parent >= 0), -1, self.depth)
+            part = np.where(self.ancestor, cut_depth[None, :], -1).argmax(axis=1)
+            inside = (self.ancestor & (self.depth[None, :] > self.depth[part][:, None])).astype(float)
+            layout = self._layouts[key] = (part, inside)
+        return layout
 
 
 def tree_path_correction(tree: SwarmTree, me: int, rel: np.ndarray, known: np.ndarray,
@@ -74,7 +91,23 @@ def tree_path_correction(tree: SwarmTree, me: int, rel: np.ndarray, known: np.nd
     `rel`/`known` must already hold `me`'s fresh edge to its parent (or not, if it cannot see it). `mates` are extra
     measurements (k, m_me→k) of swarm-mates outside `me`'s part. Returns (v, size of `me`'s own part, number of
     members `me` relates itself to, itself included); v is None when `me` relates itself to nobody else.
+
+    A settled FLS localizes every tick with the same inputs as last time, so the last answer per member is kept on
+    the tree (a pure function of the inputs: exact, and safe to share between cores of the same swarm).
     """
+    key = (rel.tobytes(), known.tobytes(), tuple((k, m.tobytes()) for k, m in mates))
+    last = tree.last_corrections.get(me)
+    if last is not None and last[0] == key:
+        v, own_part, count = last[1]
+        return (None if v is None else v.copy()), own_part, count
+    result = _tree_path_correction(tree, me, rel, known, mates)
+    tree.last_corrections[me] = (key, result)
+    v, own_part, count = result
+    return (None if v is None else v.copy()), own_part, count
+
+
+def _tree_path_correction(tree: SwarmTree, me: int, rel: np.ndarray, known: np.ndarray,
+                          mates: list[tuple[int, np.ndarray]]) -> tuple[np.ndarray | None, int, int]:
     part, p = tree.parts(rel, known)
     d = p - tree.targets
     mine = part == part[me]
