@@ -14,8 +14,8 @@ from sensing.error_models import SensorModel, make_sensor
 
 
 def sensor_for(world: WorldConfig, lens: str) -> SensorModel:
-    """The sensor model of `world` for a plan made for camera `lens` (e.g. "wide"); the simulator's rule, here so the
-    agent (which may not import the orchestrator) and the simulator measure alike."""
+    """The sensor model of `world` for a plan made for camera `lens` (e.g. "wide"): the one rule the simulator and the
+    networked agents share (it lives here because the agent may not import the orchestrator)."""
     if world.sensor == "model":
         return make_sensor("model", camera=lens)
     return make_sensor(world.sensor, camera=lens, visibility="camera" if world.camera_fov else "unlimited",

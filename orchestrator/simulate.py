@@ -20,6 +20,7 @@ import numpy as np
 
 from agent import keys
 from agent.body import Body, make_draws
+from agent.camera_emulation import sensor_for
 from agent.config import CoreConfig, WorldConfig
 from agent.core import FlsCore
 from agent.events import (
@@ -37,7 +38,6 @@ from agent.protocol import Follow, Notify, Pose, Vec3, World, encode
 from orchestrator.assignments import ORIGIN, assignment_for
 from orchestrator.mcap_log import McapLog
 from planner.plan import Plan
-from sensing.error_models import make_sensor
 from swarical import __version__
 
 DELIVER, TIMER, MOVE_DONE, START = range(4)
@@ -70,14 +70,6 @@ class SimSummary:
     messages: int
     moves: int
     virtual_s: float
-
-
-def sensor_for(world: WorldConfig, lens: str):
-    """The sensor model of `world` for a plan made for camera `lens` (e.g. "wide")."""
-    if world.sensor == "model":
-        return make_sensor("model", camera=lens)
-    return make_sensor(world.sensor, camera=lens, visibility="camera" if world.camera_fov else "unlimited",
-                       max_range_m=world.visibility_m)
 
 
 class Simulation:
