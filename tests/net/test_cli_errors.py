@@ -24,35 +24,32 @@ def test_agent_without_a_hub_waits_then_says_so(tmp_path, port):
     assert "Traceback" not in text
 
 
-def test_agent_with_an_id_the_plan_lacks_is_refused_by_name(tmp_path, port, grid25):
+def _agent_refused(tmp_path, hub_args: list[str], agent_args: list[str]) -> tuple[str, str]:
+    """Run a hub and one agent the hub cannot serve: the agent must exit 2, the hub 0 on SIGTERM; both logs back."""
     with reaped() as procs:
-        hub = spawn([*HUB, "serve", str(grid25), "--show", "ids", "--listen", endpoint(port), "--duration", "1",
-                     "--join-timeout", "20"], tmp_path / "hub.log")
+        hub = spawn([*HUB, "serve", *hub_args], tmp_path / "hub.log")
         procs.append(hub)
-        agent = spawn([*AGENT, "--ids", "20-30", "--show", "ids", "--connect", endpoint(port), "--wait", "15"],
-                      tmp_path / "a.log")
+        agent = spawn([*AGENT, *agent_args], tmp_path / "a.log")
         procs.append(agent)
         assert finish(agent, 30) == 2
         hub.send_signal(signal.SIGTERM)
         assert finish(hub, 20) == 0
-    text = _out(tmp_path / "a.log")
+    return _out(tmp_path / "a.log"), _out(tmp_path / "hub.log")
+
+
+def test_agent_with_an_id_the_plan_lacks_is_refused_by_name(tmp_path, port, grid25):
+    text, hub_text = _agent_refused(
+        tmp_path, [str(grid25), "--show", "ids", "--listen", endpoint(port), "--duration", "1", "--join-timeout", "20"],
+        ["--ids", "20-30", "--show", "ids", "--connect", endpoint(port), "--wait", "15"])
     assert "agent: error: FLS 25: the hub refused its assignment: unknown FLS '25': this show's plan has FLS ids 0-24" \
         in text
-    assert "Traceback" not in text + _out(tmp_path / "hub.log")
+    assert "Traceback" not in text + hub_text
 
 
 def test_agent_for_a_show_nobody_serves_waits_then_names_it(tmp_path, port, grid25):
-    with reaped() as procs:
-        hub = spawn([*HUB, "serve", str(grid25), "--show", "real", "--listen", endpoint(port), "--join-timeout", "30"],
-                    tmp_path / "hub.log")
-        procs.append(hub)
-        agent = spawn([*AGENT, "--id", "1", "--show", "other", "--connect", endpoint(port), "--wait", "2"],
-                      tmp_path / "a.log")
-        procs.append(agent)
-        assert finish(agent, 30) == 2
-        hub.send_signal(signal.SIGTERM)
-        assert finish(hub, 20) == 0
-    text = _out(tmp_path / "a.log")
+    text, _ = _agent_refused(
+        tmp_path, [str(grid25), "--show", "real", "--listen", endpoint(port), "--join-timeout", "30"],
+        ["--id", "1", "--show", "other", "--connect", endpoint(port), "--wait", "2"])
     assert "agent: error: no hub serves show 'other' (nothing answered swarical/other/plan/meta within 2 s)" in text
 
 
