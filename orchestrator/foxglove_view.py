@@ -20,7 +20,7 @@ from scipy.spatial import cKDTree
 
 from orchestrator import foxglove_schemas as fs
 from orchestrator.mcap_log import McapLog, read_manifest
-from orchestrator.metrics import Trajectories, compute_metrics, read_trajectories
+from orchestrator.metrics import Trajectories, measure_run, read_run
 from planner.plan import NO_FLS, Plan
 from swarical.errors import UserError
 
@@ -60,8 +60,8 @@ def write_view(log: str | os.PathLike[str], output: str | os.PathLike[str],
     """Write the Foxglove view of the run log `log` to `output` (atomically), positions sampled at `rate_hz`."""
     if not (rate_hz > 0 and math.isfinite(rate_hz)):
         raise UserError(f"--rate {rate_hz}: expected a positive number of samples per second")
-    metrics, plan = compute_metrics(str(log), interval_s=1.0 / rate_hz)
-    trajectories = read_trajectories(str(log), plan.fls_count)
+    plan, trajectories = read_run(str(log))
+    metrics = measure_run(plan, trajectories, interval_s=1.0 / rate_hz)
     colors = swarm_colors(plan.swarm)
     with McapLog(output) as view:
         view.add_manifest({**read_manifest(log), "foxglove_view_of": os.fspath(log), "foxglove_rate_hz": rate_hz})

@@ -150,11 +150,23 @@ def compute_metrics(path: str, interval_s: float = DEFAULT_INTERVAL_S, include_d
     """Metrics of the log at `path`, sampled every `interval_s` virtual (or recorded) seconds."""
     if not (interval_s > 0 and math.isfinite(interval_s)):
         raise UserError(f"--interval {interval_s}: expected a positive number of seconds")
+    plan, tr = read_run(path)
+    return measure_run(plan, tr, interval_s, include_dark, sight_m), plan
+
+
+def read_run(path: str) -> tuple[Plan, Trajectories]:
+    """The plan attached to the log at `path` and every World record in it (one pass over the file)."""
     plan = plan_from_bytes(read_plan_bytes(path), f"{path} (attached plan)")
-    n = plan.fls_count
-    tr = read_trajectories(path, n)
+    tr = read_trajectories(path, plan.fls_count)
     if tr.t.size == 0:
         raise UserError(f"{path}: no world/ messages (nothing to measure positions from)")
+    return plan, tr
+
+
+def measure_run(plan: Plan, tr: Trajectories, interval_s: float = DEFAULT_INTERVAL_S, include_dark: bool = True,
+                sight_m: float = 0.2) -> RunMetrics:
+    """The metrics of trajectories already read (see `read_run`), sampled every `interval_s` seconds."""
+    n = plan.fls_count
     keep = np.ones(n, dtype=bool) if include_dark else ~plan.dark
     truth = plan.positions
     position = np.full((n, 3), np.nan)
@@ -191,4 +203,4 @@ def compute_metrics(path: str, interval_s: float = DEFAULT_INTERVAL_S, include_d
         if both.any():
             gap = np.linalg.norm(position[children[both]] - position[plan.parent[children[both]]], axis=1)
             within[j] = float(np.mean(gap <= sight_m))
-    return RunMetrics(samples, hd, cd2, cd, within, distance, position, tr.counts, tr.malformed), plan
+    return RunMetrics(samples, hd, cd2, cd, within, distance, position, tr.counts, tr.malformed)
