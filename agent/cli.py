@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import signal
 import sys
 from collections.abc import Sequence
 
@@ -21,6 +20,7 @@ from agent.zenoh_config import add_zenoh_arguments, flags_from_args
 from swarical import __version__
 from swarical.cli import run_main
 from swarical.errors import UserError
+from swarical.stop_signals import on_stop_signal
 
 DEFAULT_WAIT_S = 30.0
 
@@ -55,8 +55,7 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--id {args.id}: expected a non-negative FLS id")
     overrides = {"sensor": args.sensor, "reference_mode": args.reference_mode, "lens": args.lens, "seed": args.seed}
     host = AgentHost(flags_from_args(args), args.show, fids, overrides=overrides, wait_s=args.wait)
-    for signum in (signal.SIGTERM, signal.SIGINT):
-        signal.signal(signum, lambda *_: host.stop())
+    on_stop_signal(host.stop)
     with host:
         reason = host.run(duration_s=args.duration)
     summary = {"fids": len(fids), "ended": reason, **host.counts.as_dict(),

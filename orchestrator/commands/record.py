@@ -20,7 +20,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import signal
     import sys
     import threading
     import time
@@ -32,6 +31,7 @@ def run(args: argparse.Namespace) -> int:
     from orchestrator.serve import LEAVE_TIMEOUT_S
     from orchestrator.tap import Tap, TapSample
     from swarical.errors import UserError
+    from swarical.stop_signals import WRITER_STOP_GRACE_S, on_stop_signal
 
     try:
         prefix = keys.show_prefix(args.show)
@@ -39,8 +39,7 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--show: {exc}") from None
     stop = threading.Event()
     stop_seen = threading.Event()
-    for signum in (signal.SIGTERM, signal.SIGINT):
-        signal.signal(signum, lambda *_: stop.set())
+    on_stop_signal(stop.set, grace_s=WRITER_STOP_GRACE_S)
 
     class StopWatcher:
         def on_sample(self, sample: TapSample) -> None:

@@ -46,7 +46,6 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _republish(args: argparse.Namespace) -> int:
-    import signal
     import sys
     import threading
 
@@ -55,10 +54,10 @@ def _republish(args: argparse.Namespace) -> int:
     from orchestrator.mcap_log import read_manifest, read_messages, read_plan_bytes
     from orchestrator.replay import republish
     from swarical.errors import UserError
+    from swarical.stop_signals import on_stop_signal
 
     stop = threading.Event()
-    for signum in (signal.SIGTERM, signal.SIGINT):
-        signal.signal(signum, lambda *_: stop.set())
+    on_stop_signal(stop.set)
     messages = read_messages(args.log)
     show = read_manifest(args.log).get("show")
     try:

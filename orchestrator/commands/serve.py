@@ -41,7 +41,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import signal
     import sys
     import threading
     from pathlib import Path
@@ -52,6 +51,7 @@ def run(args: argparse.Namespace) -> int:
     from orchestrator.plan_source import load_plan_source
     from orchestrator.serve import ShowSettings, serve
     from swarical.errors import UserError
+    from swarical.stop_signals import WRITER_STOP_GRACE_S, on_stop_signal
 
     if args.duration < 0 or args.join_timeout < 0 or args.dispatch_rate < 0 or args.progress <= 0:
         raise UserError("--duration, --join-timeout and --dispatch-rate must be >= 0 and --progress > 0")
@@ -73,8 +73,7 @@ def run(args: argparse.Namespace) -> int:
         record=Path(args.record) if args.record else None, progress_period_s=args.progress,
         manifest={"plan": args.plan, "dispatchers": args.dispatchers})
     stop = threading.Event()
-    for signum in (signal.SIGTERM, signal.SIGINT):
-        signal.signal(signum, lambda *_: stop.set())
+    on_stop_signal(stop.set, grace_s=WRITER_STOP_GRACE_S)
     try:
         from agent.keys import show_prefix
 

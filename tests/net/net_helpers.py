@@ -34,7 +34,9 @@ def spawn(cmd: list[str], log: Path, netns: str | None = None) -> subprocess.Pop
     full = (["ip", "netns", "exec", netns] if netns else []) + cmd
     env = {**os.environ, "PYTHONPATH": str(REPO), "PYTHONUNBUFFERED": "1"}
     out = open(log, "w")  # noqa: SIM115 (closed with the process by the caller's reaper)
-    return subprocess.Popen(full, stdout=out, stderr=subprocess.STDOUT, cwd=REPO, env=env, start_new_session=True)
+    proc = subprocess.Popen(full, stdout=out, stderr=subprocess.STDOUT, cwd=REPO, env=env, start_new_session=True)
+    proc.log = log  # type: ignore[attr-defined]  (finish() quotes it when the process overruns)
+    return proc
 
 
 def finish(proc: subprocess.Popen, timeout_s: float) -> int:
@@ -43,7 +45,8 @@ def finish(proc: subprocess.Popen, timeout_s: float) -> int:
         return proc.wait(timeout=timeout_s)
     except subprocess.TimeoutExpired:
         kill(proc)
-        raise
+        tail = Path(proc.log).read_text(errors="replace")[-4000:] if hasattr(proc, "log") else ""
+        raise AssertionError(f"{proc.args[2:5]} still running after {timeout_s:g} s; its log ends:\n{tail}") from None
 
 
 def kill(proc: subprocess.Popen) -> None:
