@@ -39,6 +39,10 @@ class CoreConfig:
     periodic_tick             reference: an unconditional tick; paper: localize when tick_s passed without doing so
     relocalize_on_pose        paper: a received pose triggers a localization (after debounce_s, not on every message)
     min_move_m                corrections shorter than this are not flown (a move costs a dead-reckoning error)
+    settled_deadband_m        rule "dead band": a member whose last correction was below the threshold flies only a
+                              correction longer than this, and a primary whose swarm was placed against its anchor
+                              once re-places it only for more than this (measurement noise otherwise keeps a
+                              converged swarm flying); the reference has none (0)
     pose_change_m             re-broadcast one's pose only when it changed this much (or heartbeat_s passed)
     fallback_mates            paper mode: an FLS that cannot relate itself to its whole swarm through its parent
                               looks for up to this many other swarm-mates (nearest in the ground truth first)
@@ -57,6 +61,14 @@ class CoreConfig:
     settle_sigmas             rule "settle within the noise": with average_frames > 1 the settle threshold grows by
                               this many standard errors of that mean (the measurement spread the frames show), and
                               a member reports only the part of its correction beyond that noise floor (0: off)
+    sight_astray_mates         rule "seen by others": a member that says it is astray (it sees neither its parent nor
+                              any swarm-mate outside its own subtree) is looked for by the others, and whoever sees
+                              it sends it the vector; it relates itself to the tree through that, as if it had
+                              measured them (a camera's field of view leaves an FLS that deployment put far off
+                              seeing nobody, though others see it)
+    derive_edges              rule "derived edge": a member that cannot see its parent but relates itself to the
+                              parent's part through other swarm-mates broadcasts the edge derived from them (flagged),
+                              so that its primary still relates itself to the whole swarm
     notify_valid_s            paper ISR: a primary localizes against its anchor only this soon after the anchor's
                               notification (the anchor is stationary then); later it waits for the next round
     """
@@ -74,6 +86,7 @@ class CoreConfig:
     relocalize_on_pose: bool = True
     debounce_s: float = 0.1
     min_move_m: float = 1e-4
+    settled_deadband_m: float = 5e-4
     pose_change_m: float = 1e-4
     heartbeat_s: float = 5.0
     fallback_mates: int = 64
@@ -84,6 +97,8 @@ class CoreConfig:
     inter_min_related: float = 1.0
     average_frames: int = 1
     settle_sigmas: float = 0.0
+    sight_astray_mates: bool = True
+    derive_edges: bool = True
 
     def __post_init__(self) -> None:
         _one_of("technique", self.technique, TECHNIQUES)
@@ -95,14 +110,6 @@ class CoreConfig:
             raise ValueError("average_frames must be ≥ 1, settle_sigmas ≥ 0 and inter_min_related in (0, 1]")
 
     @classmethod
-    def noisy_sensor(cls, technique: str = "isr") -> CoreConfig:
-        """Paper mode with the rules for a noisy camera with a field of view (issue 3): four frames averaged, 3
-        standard errors of noise tolerated, descendants as fallbacks, a primary that relates itself to a quarter of its
-        swarm may move it. The 2 mm threshold is chosen by hand (docs/REPRODUCTION.md section 4), not derived."""
-        return cls(technique=technique, threshold_m=2e-3, average_frames=4, settle_sigmas=3.0,
-                   descendant_fallbacks=True, inter_min_related=0.25)
-
-    @classmethod
     def reference(cls, technique: str, sensor_error: bool) -> CoreConfig:
         """The reference implementation's behaviour (SPEC.md 3.7–3.11) for `technique`.
 
@@ -112,7 +119,9 @@ class CoreConfig:
                    convergence="count" if sensor_error else "length", threshold_m=REFERENCE_LENGTH_THRESHOLD_M,
                    converge_moves=5, stop_intra_when_converged=True, swarm_wide_convergence=False,
                    hc_inter_rounds=3, tick_s=0.5, periodic_tick=True, relocalize_on_pose=False, min_move_m=0.0,
-                   pose_change_m=0.0, fallback_mates=0, ping_invisible_anchor=True)
+                   settled_deadband_m=0.0,
+                   pose_change_m=0.0, fallback_mates=0, ping_invisible_anchor=True, sight_astray_mates=False,
+                   derive_edges=False)
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,7 @@ from agent.events import (
     TimerFired,
 )
 from agent.protocol import Assignment, Follow, Message, Notify, Pose, Status
-from agent.tree_poses import neighbour_correction, swarm_tree, tree_path_correction
+from agent.tree_poses import derived_parent_edge, neighbour_correction, swarm_tree, tree_path_correction
 
 __all__ = ["CoreConfig", "FlsCore", "WorldConfig"]
 
@@ -70,6 +70,15 @@ class FlsCore:
         self.corrections = [0.0] * n
         self.landing = [0.0] * n  # when a swarm-mate that announced a move should have landed (virtual seconds)
         self.motion: list[tuple[float, float, float] | None] = [None] * n  # each member's announced move in flight
+        # Rule "seen by others": members that said they are astray, what others saw of me, and whether I am astray.
+        self.astray_mates = [False] * n
+        self.astray = False
+        self.derived = [False] * n  # whose edge, as last reported, was derived rather than measured
+        self.looking_for = -1  # primary: the anchor it cannot see and asks its swarm to look for
+        self.find_fid = -1  # member: what my primary asked us to look for
+        self.anchor_sightings: dict[int, tuple[np.ndarray, float]] = {}  # member k -> (vector k->anchor, when)
+        self.sightings: dict[int, np.ndarray] = {}  # member k -> vector from me to k, from k's camera frame
+        self.landed_at = 0.0
         self.tree_rule = config.intra_rule == "tree_path"
         self.epoch = 0
         self.seq = 0
@@ -77,6 +86,8 @@ class FlsCore:
         self.moves = 0
         self.distance_m = 0.0
         self.last_correction = UNKNOWN_CORRECTION
+        self.settled = False  # my last correction was below the threshold (a dead band holds me there)
+        self.inter_settled = False  # (primary) my swarm has been placed against its anchor at least once
         self.moving = False
         self.measuring: str | None = None
         self.measured_targets: tuple[int, ...] = ()
@@ -89,6 +100,7 @@ class FlsCore:
         self.debounce_armed = False
         self.last_pose: tuple[float, float, float] | None = None
         self.last_pose_time = -math.inf
+        self.last_pose_flags: tuple[bool, bool] | None = None  # (settled, astray) as last broadcast
         self.last_notify_time = -math.inf
         self.last_inter_time = -math.inf
         # Technique state.
@@ -106,10 +118,7 @@ class FlsCore:
             msg = event.message
             if type(msg) is Pose:
                 if not self.tree_rule:  # the reference only needs to know who was heard (the hot path)
-                    k = self.tree.index.get(msg.src)
-                    if k is not None and msg.sid == self.sid and msg.epoch >= self.epoch:
-                        self.heard[k] = True
-                    return []
+                    return self._mark_heard(msg)
                 return self._on_pose(event.now, msg)
             return self._on_message(event.now, msg)
         if kind is MeasuredBatch:
@@ -136,6 +145,7 @@ class FlsCore:
 
     def _on_move_finished(self, now: float) -> list[Action]:
         self.moving = False
+        self.landed_at = now
         self.motion[self.me] = None
         out: list[Action] = []
         if self.state == "deploying":
@@ -184,7 +194,35 @@ class FlsCore:
             return self._localize(now)
         return []
 
-    def _on_pose(self, now: float, msg: Pose) -> list[Action]:
+    @staticmethod
+    def deliver_pose(receivers: list[FlsCore], now: float, msg: Pose) -> list[tuple[int, list[Action]]]:
+        """`handle(MessageReceived(now, msg))` on every receiver in turn, for a bus that hands one broadcast to all
+        swarm-mates at once (the simulator): what depends on the message only (when the sender lands, its move as an
+        array) is worked out once, not once per receiver. Returns (index in `receivers`, actions) for each receiver
+        with actions, in order."""
+        news = FlsCore._pose_news(now, msg)
+        out: list[tuple[int, list[Action]]] = []
+        for i, core in enumerate(receivers):
+            actions = core._on_pose(now, msg, news) if core.tree_rule else core._mark_heard(msg)
+            if actions:
+                out.append((i, actions))
+        return out
+
+    @staticmethod
+    def _pose_news(now: float, msg: Pose) -> tuple[float, np.ndarray | None]:
+        """What a received pose means for every receiver alike: when its sender lands, and its move as an array."""
+        if msg.motion is None:
+            return 0.0, None
+        mx, my, mz = msg.motion
+        return now + flight_time(math.sqrt(mx * mx + my * my + mz * mz)) + LANDING_MARGIN_S, np.array(msg.motion)
+
+    def _mark_heard(self, msg: Pose) -> list[Action]:
+        k = self.tree.index.get(msg.src)
+        if k is not None and msg.sid == self.sid and msg.epoch >= self.epoch:
+            self.heard[k] = True
+        return []
+
+    def _on_pose(self, now: float, msg: Pose, news: tuple[float, np.ndarray | None] | None = None) -> list[Action]:
         k = self.tree.index.get(msg.src)
         if k is None or msg.sid != self.sid or k == self.me or msg.epoch < self.epoch:
             return []
@@ -192,17 +230,27 @@ class FlsCore:
             self._clear_tree(msg.epoch)
         self.heard[k] = True
         self.corrections[k] = msg.correction_m
+        self.astray_mates[k] = msg.astray
+        self.derived[k] = msg.derived
+        if self.tree.parent[k] < 0:
+            self.find_fid = msg.looking_for
+        if msg.sighted_fids:
+            self._take_sightings(now, k, msg)
         if msg.rel is None:
             self.known[k] = False
         else:
-            self.rel[k] = msg.rel
             self.known[k] = True
-            self._add_parent_flight(now, k)
+            self._add_parent_flight(now, k, msg.rel)
         self.motion[k] = msg.motion
         if msg.motion is not None:
-            self._dead_reckon(k, msg.motion)
-            mx, my, mz = msg.motion
-            self.landing[k] = now + flight_time(math.sqrt(mx * mx + my * my + mz * mz)) + LANDING_MARGIN_S
+            if k in self.sightings:  # k moves away from where its frame put me: follow it
+                self.sightings[k] = self.sightings[k] + np.array(msg.motion)
+            if k in self.anchor_sightings:
+                vec, t = self.anchor_sightings[k]
+                self.anchor_sightings[k] = (vec - np.array(msg.motion), t)
+            landing, shift = news if news is not None else self._pose_news(now, msg)
+            self._dead_reckon(k, shift)
+            self.landing[k] = landing
         else:
             self.landing[k] = 0.0
         if self.config.relocalize_on_pose and not self.debounce_armed and self.state == "localizing":
@@ -274,6 +322,12 @@ class FlsCore:
         if self.need_fallback:
             index = self.tree.index
             targets += tuple(f for f in self.fallbacks if self.heard[index[f]] and self.landing[index[f]] <= now)
+        if self.config.sight_astray_mates:
+            members = self.tree.members
+            targets += tuple(members[k] for k, b in enumerate(self.astray_mates)
+                             if b and k != self.me and self.landing[k] <= now and members[k] not in targets)
+            if self.find_fid >= 0 and self.find_fid not in targets:
+                targets += (self.find_fid,)
         if not targets:
             self.measured_targets = ()
             return out + self._intra_tree(now, np.empty((0, 3)))
@@ -308,18 +362,29 @@ class FlsCore:
         parent = self.assignment.parent
         rel_out: tuple[float, float, float] | None = None
         mates = []
+        sighted: list[tuple[int, tuple[float, float, float]]] = []
         for target, m in zip(self.measured_targets, vectors, strict=True):
             seen = not math.isnan(m[0])
+            if target == self.find_fid:  # my primary's anchor, not a swarm-mate
+                if seen:
+                    sighted.append((target, (float(m[0]), float(m[1]), float(m[2]))))
+                continue
+            k = self.tree.index[target]
             if target == parent:
                 self.known[me] = seen
                 if seen:
                     self.rel[me] = m
+            elif seen and self.astray_mates[k]:  # astray: tell it where it is, but do not lean on it
+                sighted.append((target, (float(m[0]), float(m[1]), float(m[2]))))
             elif seen:
-                mates.append((self.tree.index[target], m))
+                mates.append((k, m))
+        mates += self.sightings.items()
         mates.sort(key=lambda km: float(km[1] @ km[1]))  # the nearest first: shortest, most accurate sight line
         v, own_part, related = tree_path_correction(self.tree, me, self.rel, np.array(self.known),
                                                          mates)
         self.need_fallback = own_part < self.tree.size
+        # Astray: I see neither my parent nor anyone outside my subtree, so my subtree and I are cut off.
+        self.astray = not self.is_primary and not self.known[me] and related == own_part
         whole = related >= c.inter_min_related * self.tree.size
         noise = 0.0
         if v is not None and c.average_frames > 1:
@@ -338,12 +403,22 @@ class FlsCore:
         # A primary that relates itself to only part of its swarm must not move the swarm: that part may be astray.
         if settled and whole and self._inter_due(now):
             return self._pose(now, None) + self._measure("inter", (self.assignment.anchor,))
-        move = v is not None and length > c.min_move_m + noise
+        # Rule "dead band": once settled, only a correction beyond the dead band is flown, so that measurement noise
+        # does not keep a converged swarm flying (each move also costs a dead-reckoning error).
+        floor = c.settled_deadband_m if self.settled else c.min_move_m
+        self.settled = settled and v is not None
+        move = v is not None and length > floor + noise
+        derived = False
         if not self.is_primary and self.known[me]:
             edge = self.rel[me].tolist()  # as measured: a swarm-mate's path sums use measurements, never predictions
             rel_out = (edge[0], edge[1], edge[2])
+        elif not self.is_primary and c.derive_edges and mates:
+            measured = np.array(self.known) & ~np.array(self.derived)
+            d = derived_parent_edge(self.tree, me, self.rel, measured, mates)
+            if d is not None:  # before my move, like a measured edge (receivers dead-reckon it by `motion`)
+                rel_out, derived = (float(d[0]), float(d[1]), float(d[2])), True
         motion = (float(v[0]), float(v[1]), float(v[2])) if move else None
-        out = self._pose(now, rel_out, motion=motion)
+        out = self._pose(now, rel_out, motion=motion, sighted=sighted, derived=derived)
         if settled and c.technique == "isr":
             out += self._notify_down(now, internal=False)
         self.motion[me] = motion
@@ -352,34 +427,30 @@ class FlsCore:
             out += self._move(v)
         return out
 
-    def _add_parent_flight(self, now: float, k: int) -> None:
+    def _add_parent_flight(self, now: float, k: int, edge: tuple[float, float, float]) -> None:
         """Rule "edge before the parent's flight": member k measured its parent before that parent's announced move
         ended (k never measures a parent it knows to be in flight, so the two started at the same moment and neither
         knew). The edge is therefore to where the parent was, and the parent's move, whose announcement this member
         has already applied to the edge it just overwrote, must be applied again. Without this, FLSs that localize
-        in lockstep (as a FOLLOW leaves them) lose their parents' moves from the tree and amplify each other."""
+        in lockstep (as a FOLLOW leaves them) lose their parents' moves from the tree and amplify each other.
+        Stores k's reported `edge` with that flight added (one row write: the hot path of every received pose)."""
         up = int(self.tree.parent[k])
-        if up < 0:
-            return
-        flight = self.motion[up] if (up == self.me and self.moving) or now < self.landing[up] else None
-        if flight is not None:
-            edge = self.rel[k]
-            edge[0] += flight[0]
-            edge[1] += flight[1]
-            edge[2] += flight[2]
+        flight = (self.motion[up] if up >= 0 and ((up == self.me and self.moving) or now < self.landing[up])
+                  else None)
+        if flight is None:
+            self.rel[k] = edge
+        else:
+            self.rel[k] = (edge[0] + flight[0], edge[1] + flight[1], edge[2] + flight[2])
 
-    def _dead_reckon(self, k: int, motion) -> None:
-        """Member k starts moving by `motion`: its edge to its parent shortens by it, its children's edges lengthen."""
-        mx, my, mz = motion[0], motion[1], motion[2]
-        edge = self.rel[k]
-        edge[0] -= mx
-        edge[1] -= my
-        edge[2] -= mz
+    def _dead_reckon(self, k: int, motion: np.ndarray) -> None:
+        """Member k starts moving by `motion` (3,): its edge to its parent shortens by it, its children's edges
+        lengthen."""
+        rel = self.rel
+        edge = rel[k]
+        edge -= motion
         for c in self.child_lists[k]:
-            edge = self.rel[c]
-            edge[0] += mx
-            edge[1] += my
-            edge[2] += mz
+            edge = rel[c]
+            edge += motion
 
     def _inter_due(self, now: float) -> bool:
         """Paper HC/ISR: may this primary localize against its anchor now?"""
@@ -402,6 +473,14 @@ class FlsCore:
     def _inter(self, now: float, m: np.ndarray) -> list[Action]:
         """A primary measured its anchor: move the whole swarm by the correction (paper HC/ISR, reference HC/ISR)."""
         c = self.config
+        if math.isnan(m[0]) and c.sight_astray_mates:
+            via = self._anchor_via_mates(now)
+            if via is None:
+                self.looking_for = self.assignment.anchor
+                return self._pose(now, None, force=True)
+            m = via
+        elif c.sight_astray_mates:
+            self.looking_for = -1
         if math.isnan(m[0]):
             if c.ping_invisible_anchor and c.technique == "isr":
                 return [self._publish(Notify(self.fid, self._next_seq(), self.assignment.anchor, "inter"))]
@@ -420,7 +499,8 @@ class FlsCore:
             self.notified = False
             if c.stop_intra_when_converged:
                 self.waiting = False
-        moving = float(np.linalg.norm(v)) > c.min_move_m
+        moving = float(np.linalg.norm(v)) > (c.settled_deadband_m if self.inter_settled else c.min_move_m)
+        self.inter_settled = True
         epoch = self.epoch + 1 if moving else self.epoch
         vec = (float(v[0]), float(v[1]), float(v[2])) if moving else (0.0, 0.0, 0.0)
         out.append(self._publish(Follow(self.fid, self._next_seq(), self.sid, vec, stop, epoch)))
@@ -508,19 +588,54 @@ class FlsCore:
         return out + [self._publish(Notify(self.fid, self._next_seq(), p, "inter")) for p in a.anchored]
 
     def _pose(self, now: float, rel: tuple[float, float, float] | None, force: bool = False,
-              motion: tuple[float, float, float] | None = None) -> list[Action]:
-        """Broadcast my pose to my swarm, unless it says nothing new (unchanged, not moving, heartbeat not due)."""
+              motion: tuple[float, float, float] | None = None,
+              sighted: list[tuple[int, tuple[float, float, float]]] | None = None,
+              derived: bool = False) -> list[Action]:
+        """Broadcast my pose to my swarm, unless it says nothing new (unchanged, not moving, heartbeat not due, no
+        sightings to pass on, still as settled or unsettled and as astray as last said: a primary waits for that)."""
         c = self.config
-        if (not force and motion is None and now - self.last_pose_time < c.heartbeat_s
-                and _close(rel, self.last_pose, c.pose_change_m)):
+        flags = (0.0 <= self.last_correction < c.threshold_m, self.astray)
+        if (not force and motion is None and not sighted and now - self.last_pose_time < c.heartbeat_s
+                and flags == self.last_pose_flags and _close(rel, self.last_pose, c.pose_change_m)):
             return []
-        self.last_pose, self.last_pose_time = rel, now
+        self.last_pose, self.last_pose_time, self.last_pose_flags = rel, now, flags
+        fids = tuple(f for f, _ in sighted) if sighted else ()
+        seen_at = tuple(m for _, m in sighted) if sighted else ()
         return [self._publish(Pose(self.fid, self._next_seq(), self.sid, self.assignment.parent, rel, self.epoch,
-                                   self.last_correction, motion))]
+                                   self.last_correction, motion, derived, self.astray, self.looking_for, fids,
+                                   seen_at))]
+
+    def _take_sightings(self, now: float, k: int, msg: Pose) -> None:
+        """Rule "seen by others": member k's camera saw me, or my anchor. The reverse of its vector to me relates me to
+        k's part of the tree as if I had measured k (only a frame taken after I landed describes where I am); its
+        vector to my anchor, added to where the tree puts k, is my vector to the anchor."""
+        fids, motion = msg.sighted_fids, msg.motion  # k starts `motion` right after the frame
+        if self.fid in fids and not self.moving and now >= self.landed_at + LANDING_MARGIN_S:
+            vec = -np.array(msg.sighted_vectors[fids.index(self.fid)])
+            self.sightings[k] = vec if motion is None else vec + np.array(motion)
+        anchor = self.assignment.anchor
+        if self.is_primary and anchor >= 0 and anchor in fids:
+            vec = np.array(msg.sighted_vectors[fids.index(anchor)])
+            self.anchor_sightings[k] = (vec if motion is None else vec - np.array(motion), now)
+
+    def _anchor_via_mates(self, now: float) -> np.ndarray | None:
+        """My vector to my anchor through the nearest swarm-mate that saw it since it became stationary (ISR: since
+        its notification; HC: within a tick), or None."""
+        since = self.notified_at if self.config.technique == "isr" else now - self.config.tick_s
+        fresh = [(k, vec) for k, (vec, t) in self.anchor_sightings.items() if t >= since]
+        if not fresh:
+            return None
+        part, p = self.tree.parts(self.rel, np.array(self.known))
+        mine = [(k, vec) for k, vec in fresh if part[k] == part[self.me]]
+        if not mine:
+            return None
+        k, vec = min(mine, key=lambda kv: float(kv[1] @ kv[1]))
+        return p[k] - p[self.me] + vec
 
     def _move(self, v: np.ndarray) -> list[Action]:
         self.moving = True
         self.frames.clear()  # frames taken before a move no longer describe where I am
+        self.sightings.clear()  # nor do others' frames of me
         self.moves += 1
         self.distance_m += float(np.linalg.norm(v))
         return [Move(np.asarray(v, dtype=float))]
@@ -531,10 +646,14 @@ class FlsCore:
         n = self.tree.size
         self.heard = [k == self.me for k in range(n)]
         self.corrections = [0.0] * n
+        self.astray_mates = [False] * n
+        self.anchor_sightings.clear()
+        self.settled = False
         self.need_fallback = True
         self.frames.clear()
         self.last_pose = None
         self.last_pose_time = -math.inf
+        self.last_pose_flags = None
 
     def _status(self) -> Publish:
         state = "waiting" if self.waiting else self.state

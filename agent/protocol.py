@@ -14,7 +14,7 @@ from typing import Any, ClassVar
 
 import msgpack
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: Pose says whether its sender is astray and carries sightings of astray mates
 HUB_ID = -1
 
 Vec3 = tuple[float, float, float]
@@ -43,6 +43,13 @@ class Pose(Message):
     against), so a primary can tell when its whole swarm is below the threshold (the paper's inter-swarm trigger).
     `motion` is the move the sender starts right after measuring `rel` (None: it stays): receivers dead-reckon the
     tree with it (the sender's edge shortens by it, its children's lengthen) instead of using stale edges.
+    `derived`: `rel` was not measured but derived through other swarm-mates the sender measured (it cannot see its
+    parent), so the tree stays whole for everybody; no edge is derived from a derived one. `astray`: the sender relates
+    itself to nobody outside its own FLS-subtree (it sees neither its parent nor any other swarm-mate), so it and its
+    subtree cannot tell where the rest of the swarm is. `sighted_fids` / `sighted_vectors`: astray swarm-mates (or the
+    anchor its primary looks for) the sender's camera saw in the same frame, with the measured vector from the sender
+    to each (rule "seen by others"). `looking_for`: a primary that cannot see its anchor names it here (-1: none), so
+    its swarm-mates look for it.
     """
 
     KIND: ClassVar[str] = "pose"
@@ -52,6 +59,11 @@ class Pose(Message):
     epoch: int
     correction_m: float = 0.0
     motion: Vec3 | None = None
+    derived: bool = False
+    astray: bool = False
+    looking_for: int = -1
+    sighted_fids: tuple[int, ...] = ()
+    sighted_vectors: tuple[Vec3, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -249,6 +261,8 @@ def _check_semantics(message: Message) -> None:
         raise ProtocolError(f"notify.scope: {message.scope!r}, expected one of {NOTIFY_SCOPES}")
     if isinstance(message, Control) and message.cmd not in CONTROL_COMMANDS:
         raise ProtocolError(f"control.cmd: {message.cmd!r}, expected one of {CONTROL_COMMANDS}")
+    if isinstance(message, Pose) and len(message.sighted_fids) != len(message.sighted_vectors):
+        raise ProtocolError("pose: sighted_fids and sighted_vectors differ in length")
     if isinstance(message, Assignment):
         n = len(message.members)
         if len(message.member_targets) != n or len(message.member_parents) != n:

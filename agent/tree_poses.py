@@ -129,6 +129,21 @@ def _tree_path_correction(tree: SwarmTree, me: int, rel: np.ndarray, known: np.n
     return total / count, own_part, count
 
 
+def derived_parent_edge(tree: SwarmTree, me: int, rel: np.ndarray, known: np.ndarray,
+                        mates: list[tuple[int, np.ndarray]]) -> np.ndarray | None:
+    """Rule "derived edge": `me` cannot see its parent but measured swarm-mates; through the first (nearest) of them
+    that the known edges connect to the parent, the vector from `me` to its parent is m_me→k + p_parent − p_k.
+    `known` should hold measured edges only, so that no derived edge is derived from another. None if no such mate."""
+    up = int(tree.parent[me])
+    if up < 0:
+        return None
+    part, p = tree.parts(rel, known)
+    for k, m in mates:
+        if part[k] == part[up]:
+            return m + p[up] - p[k]
+    return None
+
+
 def neighbour_correction(tree: SwarmTree, me: int, mates: np.ndarray, measured: np.ndarray) -> np.ndarray | None:
     """The reference's rule (SPEC.md 3.7): mean of (g_me − g_j) + m_me→j over visible mates j, plus a zero for me.
 

@@ -1,15 +1,17 @@
-"""Paper mode with the distance-dependent camera model (issue 3): default rules against `CoreConfig.noisy_sensor`.
+"""Paper mode with the distance-dependent camera model and each camera's field of view (issue 3): the default rules,
+and the same with each of the rules that cope with the field of view and the noise switched off (an ablation).
 
 Prints, per run, the final HD (mm, all FLSs, dark included), the moves per FLS per second over the last 5 virtual
-seconds, and how many FLSs end relating themselves to nobody. One simulation at a time; bounded by --duration.
+seconds, how many FLSs end astray, and the swarms' inter-swarm round counts (epochs). One simulation at a time.
 
-    .venv/bin/python bench/bench_paper_mode_noisy_sensor.py PLAN [--duration 20] [--seed 0] [--technique isr]
+    .venv/bin/python bench/bench_paper_mode_model_sensor.py PLAN [--duration 20] [--seed 0] [--technique isr]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 
 from agent.config import CoreConfig, WorldConfig
 from orchestrator.metrics import hausdorff_chamfer
@@ -17,6 +19,12 @@ from orchestrator.simulate import SimConfig, Simulation
 from planner.plan_file import load_plan
 
 QUIET_WINDOW_S = 5
+ABLATIONS = {
+    "default": {},
+    "no 'seen by others'": {"sight_astray_mates": False},
+    "no 'derived edge'": {"derive_edges": False},
+    "no 'dead band'": {"settled_deadband_m": 0.0},
+}
 
 
 def run(plan, core: CoreConfig, duration_s: float, seed: int) -> dict:
@@ -27,7 +35,7 @@ def run(plan, core: CoreConfig, duration_s: float, seed: int) -> dict:
     window = moves_at[end] - moves_at[end - QUIET_WINDOW_S]
     return {"hd_mm": round(hausdorff_chamfer(sim.positions, plan.positions)[0] * 1e3, 2),
             "moves_per_fls_s": round(window / plan.fls_count / QUIET_WINDOW_S, 3),
-            "unrelated_fls": sum(1 for c in sim.cores if c.last_correction < 0),
+            "astray_fls": sum(1 for c in sim.cores if c.astray),
             "epochs": sorted({c.epoch for c in sim.cores})}
 
 
@@ -39,10 +47,10 @@ def main() -> None:
     parser.add_argument("--technique", default="isr")
     args = parser.parse_args()
     plan = load_plan(args.plan)
-    for name, core in (("paper default", CoreConfig(technique=args.technique)),
-                       ("noisy_sensor", CoreConfig.noisy_sensor(args.technique))):
+    for name, changes in ABLATIONS.items():
+        core = replace(CoreConfig(technique=args.technique), **changes)
         print(json.dumps({"rules": name, "technique": args.technique, "seed": args.seed,
-                          "duration_s": args.duration, **run(plan, core, args.duration, args.seed)}))
+                          "duration_s": args.duration, **run(plan, core, args.duration, args.seed)}), flush=True)
 
 
 if __name__ == "__main__":
