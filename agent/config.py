@@ -39,10 +39,13 @@ class CoreConfig:
     periodic_tick             reference: an unconditional tick; paper: localize when tick_s passed without doing so
     relocalize_on_pose        paper: a received pose triggers a localization (after debounce_s, not on every message)
     min_move_m                corrections shorter than this are not flown (a move costs a dead-reckoning error)
-    settled_deadband_m        rule "dead band": a member whose last correction was below the threshold flies only a
-                              correction longer than this, and a primary whose swarm was placed against its anchor
-                              once re-places it only for more than this (measurement noise otherwise keeps a
-                              converged swarm flying); the reference has none (0)
+    settled_deadband_m        rule "dead band": a member whose last correction was below the threshold flies a
+                              correction shorter than this only when the next frame confirms it (the two differ by
+                              less than half their mean; measurement noise summed along tree paths otherwise keeps a
+                              converged swarm flying, while a real offset shows alike in every frame); reference: 0
+    inter_deadband_m          the same for a primary whose swarm was placed against its anchor once, for the swarm's
+                              correction against the anchor
+    deadband_moves            at most this many confirmed in-band moves until a correction leaves the band again
     pose_change_m             re-broadcast one's pose only when it changed this much (or heartbeat_s passed)
     fallback_mates            paper mode: an FLS that cannot relate itself to its whole swarm through its parent
                               looks for up to this many other swarm-mates (nearest in the ground truth first)
@@ -69,6 +72,10 @@ class CoreConfig:
     derive_edges              rule "derived edge": a member that cannot see its parent but relates itself to the
                               parent's part through other swarm-mates broadcasts the edge derived from them (flagged),
                               so that its primary still relates itself to the whole swarm
+    search_step_m             rule "search": an FLS astray for search_dwell_s flies a zigzag of heights around where
+    search_dwell_s            it believes it is (+step, -step, +2 step, ...), dwelling search_dwell_s at each, until
+    search_reach              it relates itself to a swarm-mate again (step 0: off); the zigzag reaches search_reach
+                              times the length of its deployment flight (tan 5°: as far as dead reckoning can err)
     notify_valid_s            paper ISR: a primary localizes against its anchor only this soon after the anchor's
                               notification (the anchor is stationary then); later it waits for the next round
     """
@@ -87,6 +94,8 @@ class CoreConfig:
     debounce_s: float = 0.1
     min_move_m: float = 1e-4
     settled_deadband_m: float = 5e-4
+    inter_deadband_m: float = 5e-4
+    deadband_moves: int = 1
     pose_change_m: float = 1e-4
     heartbeat_s: float = 5.0
     fallback_mates: int = 64
@@ -99,6 +108,9 @@ class CoreConfig:
     settle_sigmas: float = 0.0
     sight_astray_mates: bool = True
     derive_edges: bool = True
+    search_step_m: float = 0.03
+    search_dwell_s: float = 0.6
+    search_reach: float = 0.0875
 
     def __post_init__(self) -> None:
         _one_of("technique", self.technique, TECHNIQUES)
@@ -119,9 +131,9 @@ class CoreConfig:
                    convergence="count" if sensor_error else "length", threshold_m=REFERENCE_LENGTH_THRESHOLD_M,
                    converge_moves=5, stop_intra_when_converged=True, swarm_wide_convergence=False,
                    hc_inter_rounds=3, tick_s=0.5, periodic_tick=True, relocalize_on_pose=False, min_move_m=0.0,
-                   settled_deadband_m=0.0,
+                   settled_deadband_m=0.0, inter_deadband_m=0.0,
                    pose_change_m=0.0, fallback_mates=0, ping_invisible_anchor=True, sight_astray_mates=False,
-                   derive_edges=False)
+                   derive_edges=False, search_step_m=0.0)
 
 
 @dataclass(frozen=True)

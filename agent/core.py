@@ -53,6 +53,7 @@ class FlsCore:
         self.tree = swarm_tree(a.members, a.member_parents, a.member_targets)
         self.me = self.tree.index[a.fid]
         self.target = np.array(a.target, dtype=float)
+        self.deploy_length_m = float(np.linalg.norm(self.target - np.array(a.dispatcher, dtype=float)))
         self.is_primary = a.parent < 0
         self.in_root_swarm = a.sid == ROOT_SWARM
         self.has_anchor = a.anchor >= 0
@@ -74,6 +75,10 @@ class FlsCore:
         self.astray_mates = [False] * n
         self.astray = False
         self.derived = [False] * n  # whose edge, as last reported, was derived rather than measured
+        # Rule "search": my own zigzag while astray; (primary) my swarm's while nobody in it sees my anchor.
+        reach = config.search_reach * self.deploy_length_m
+        self.search = HeightSearch(config.search_step_m, config.search_dwell_s, reach)
+        self.swarm_search = HeightSearch(config.search_step_m, config.search_dwell_s, reach)
         self.looking_for = -1  # primary: the anchor it cannot see and asks its swarm to look for
         self.find_fid = -1  # member: what my primary asked us to look for
         self.anchor_sightings: dict[int, tuple[np.ndarray, float]] = {}  # member k -> (vector k->anchor, when)
@@ -87,6 +92,9 @@ class FlsCore:
         self.distance_m = 0.0
         self.last_correction = UNKNOWN_CORRECTION
         self.settled = False  # my last correction was below the threshold (a dead band holds me there)
+        # Rule "dead band", for my own corrections and (primary) for my swarm's against its anchor.
+        self.band = DeadBand(config.deadband_moves)
+        self.inter_band = DeadBand(config.deadband_moves)
         self.inter_settled = False  # (primary) my swarm has been placed against its anchor at least once
         self.moving = False
         self.measuring: str | None = None
@@ -380,11 +388,11 @@ class FlsCore:
                 mates.append((k, m))
         mates += self.sightings.items()
         mates.sort(key=lambda km: float(km[1] @ km[1]))  # the nearest first: shortest, most accurate sight line
-        v, own_part, related = tree_path_correction(self.tree, me, self.rel, np.array(self.known),
-                                                         mates)
+        v, own_part, related, with_root = tree_path_correction(self.tree, me, self.rel, np.array(self.known), mates)
         self.need_fallback = own_part < self.tree.size
-        # Astray: I see neither my parent nor anyone outside my subtree, so my subtree and I are cut off.
-        self.astray = not self.is_primary and not self.known[me] and related == own_part
+        # Astray: nothing I see relates me to my primary, so I (and whoever relates to me) cannot tell where the swarm
+        # is (a primary: I relate myself to nobody, my children cannot see me and I see none of them).
+        self.astray = related <= 1 if self.is_primary else not with_root
         whole = related >= c.inter_min_related * self.tree.size
         noise = 0.0
         if v is not None and c.average_frames > 1:
@@ -403,11 +411,23 @@ class FlsCore:
         # A primary that relates itself to only part of its swarm must not move the swarm: that part may be astray.
         if settled and whole and self._inter_due(now):
             return self._pose(now, None) + self._measure("inter", (self.assignment.anchor,))
-        # Rule "dead band": once settled, only a correction beyond the dead band is flown, so that measurement noise
-        # does not keep a converged swarm flying (each move also costs a dead-reckoning error).
-        floor = c.settled_deadband_m if self.settled else c.min_move_m
+        # Rule "dead band": once settled, a correction inside the dead band is flown only when the next frame confirms
+        # it, so that measurement noise does not keep a converged swarm flying (each move costs a dead-reckoning error)
+        # while a real offset, which every frame shows alike, is still corrected.
+        in_band = self.settled and v is not None and length <= c.settled_deadband_m
         self.settled = settled and v is not None
-        move = v is not None and length > floor + noise
+        move = v is not None and length > c.min_move_m + noise
+        if in_band and move:
+            v, move = self.band.confirm(v)
+        else:
+            self.band.frame = None
+            if not self.settled:
+                self.band.moves = 0
+        step = self.search.step(now) if self.astray and not self.moving else None
+        if step is not None:
+            v, move = step, True
+        elif not self.astray:
+            self.search.reset()
         derived = False
         if not self.is_primary and self.known[me]:
             edge = self.rel[me].tolist()  # as measured: a swarm-mate's path sums use measurements, never predictions
@@ -473,19 +493,24 @@ class FlsCore:
     def _inter(self, now: float, m: np.ndarray) -> list[Action]:
         """A primary measured its anchor: move the whole swarm by the correction (paper HC/ISR, reference HC/ISR)."""
         c = self.config
+        search = None
         if math.isnan(m[0]) and c.sight_astray_mates:
             via = self._anchor_via_mates(now)
-            if via is None:
+            if via is not None:
+                m = via
+            else:  # nobody sees my anchor: ask my swarm to look, and move the swarm to the next height of a search
                 self.looking_for = self.assignment.anchor
-                return self._pose(now, None, force=True)
-            m = via
+                search = self.swarm_search.step(now)
+                if search is None:
+                    return self._pose(now, None, force=True)
         elif c.sight_astray_mates:
             self.looking_for = -1
-        if math.isnan(m[0]):
+            self.swarm_search.reset()
+        if search is None and math.isnan(m[0]):
             if c.ping_invisible_anchor and c.technique == "isr":
                 return [self._publish(Notify(self.fid, self._next_seq(), self.assignment.anchor, "inter"))]
             return []
-        v = m - self.anchor_offset
+        v = search if search is not None else m - self.anchor_offset
         self.last_inter_time = now
         out: list[Action] = []
         stop = True
@@ -499,8 +524,16 @@ class FlsCore:
             self.notified = False
             if c.stop_intra_when_converged:
                 self.waiting = False
-        moving = float(np.linalg.norm(v)) > (c.settled_deadband_m if self.inter_settled else c.min_move_m)
-        self.inter_settled = True
+        length = float(np.linalg.norm(v))
+        moving = length > c.min_move_m
+        if search is None and self.inter_settled and length <= c.inter_deadband_m:
+            if moving:
+                v, moving = self.inter_band.confirm(v)
+        else:
+            self.inter_band.frame = None
+            if moving:
+                self.inter_band.moves = 0
+        self.inter_settled = self.inter_settled or search is None
         epoch = self.epoch + 1 if moving else self.epoch
         vec = (float(v[0]), float(v[1]), float(v[2])) if moving else (0.0, 0.0, 0.0)
         out.append(self._publish(Follow(self.fid, self._next_seq(), self.sid, vec, stop, epoch)))
@@ -609,14 +642,12 @@ class FlsCore:
         """Rule "seen by others": member k's camera saw me, or my anchor. The reverse of its vector to me relates me to
         k's part of the tree as if I had measured k (only a frame taken after I landed describes where I am); its
         vector to my anchor, added to where the tree puts k, is my vector to the anchor."""
-        fids, motion = msg.sighted_fids, msg.motion  # k starts `motion` right after the frame
+        fids = msg.sighted_fids  # as of the frame: `_on_pose` then applies the move k announced with it, if any
         if self.fid in fids and not self.moving and now >= self.landed_at + LANDING_MARGIN_S:
-            vec = -np.array(msg.sighted_vectors[fids.index(self.fid)])
-            self.sightings[k] = vec if motion is None else vec + np.array(motion)
+            self.sightings[k] = -np.array(msg.sighted_vectors[fids.index(self.fid)])
         anchor = self.assignment.anchor
         if self.is_primary and anchor >= 0 and anchor in fids:
-            vec = np.array(msg.sighted_vectors[fids.index(anchor)])
-            self.anchor_sightings[k] = (vec if motion is None else vec - np.array(motion), now)
+            self.anchor_sightings[k] = (np.array(msg.sighted_vectors[fids.index(anchor)]), now)
 
     def _anchor_via_mates(self, now: float) -> np.ndarray | None:
         """My vector to my anchor through the nearest swarm-mate that saw it since it became stationary (ISR: since
@@ -634,6 +665,7 @@ class FlsCore:
 
     def _move(self, v: np.ndarray) -> list[Action]:
         self.moving = True
+        self.band.frame = None
         self.frames.clear()  # frames taken before a move no longer describe where I am
         self.sightings.clear()  # nor do others' frames of me
         self.moves += 1
@@ -684,6 +716,61 @@ class FlsCore:
         d[excluded] = np.inf
         order = [k for k in np.argsort(d, kind="stable")[:count] if np.isfinite(d[k])]
         return tuple(t.members[k] for k in order)
+
+
+class DeadBand:
+    """Rule "dead band": a correction inside the band is flown only when the next one confirms it (they differ by less
+    than half their mean; then their mean is flown), and at most `limit` times until a correction leaves the band.
+    A real offset shows alike in every frame and goes away once flown; noise does not repeat, and the inconsistency
+    of a distance-dependent bias around the tree's loops comes back however often it is flown."""
+
+    def __init__(self, limit: int) -> None:
+        self.limit = limit
+        self.frame: np.ndarray | None = None  # the last in-band correction, awaiting confirmation
+        self.moves = 0  # confirmed in-band moves since a correction last left the band
+
+    def confirm(self, v: np.ndarray) -> tuple[np.ndarray, bool]:
+        """(vector, fly it?) for an in-band correction `v`."""
+        last, self.frame = self.frame, v
+        if last is None or self.moves >= self.limit:
+            return v, False
+        mean = (v + last) / 2.0
+        if float(np.linalg.norm(v - last)) < 0.5 * float(np.linalg.norm(mean)):
+            self.frame = None
+            self.moves += 1
+            return mean, True
+        return v, False
+
+
+class HeightSearch:
+    """Rule "search": while lost, fly a zigzag of heights around where I was when I got lost (+s, -s, +2s, -2s, ... as
+    far as `reach`, then back), dwelling `dwell_s` at each height. The cameras' fields of view are bands of elevation,
+    so a change of height brings FLSs into view (mine of them, or theirs of me). A step of 0 switches it off."""
+
+    def __init__(self, step_m: float, dwell_s: float, reach_m: float) -> None:
+        self.step_m, self.dwell_s, self.reach_m = step_m, dwell_s, reach_m
+        self.reset()
+
+    def reset(self) -> None:
+        self.since: float | None = None  # lost since (the last step)
+        self.k = 0
+        self.z = 0.0
+
+    def step(self, now: float) -> np.ndarray | None:
+        """The move to the next height if it is due, else None."""
+        if self.step_m <= 0:
+            return None
+        if self.since is None:
+            self.since = now
+        if now - self.since < self.dwell_s:
+            return None
+        self.since = now
+        self.k += 1
+        z = self.step_m * ((self.k + 1) // 2) * (1 if self.k % 2 else -1)
+        if abs(z) > self.reach_m:
+            self.k, z = 0, 0.0
+        dz, self.z = z - self.z, z
+        return np.array([0.0, 0.0, dz])
 
 
 def _close(a: tuple[float, float, float] | None, b: tuple[float, float, float] | None, tol: float) -> bool:

@@ -36,6 +36,7 @@ class SwarmTree:
         self.size = n
         self.targets = np.asarray(targets, dtype=float).reshape(n, 3)
         self.parent = np.array([self.index.get(p, -1) for p in parents], dtype=np.int64)
+        self.root = int(np.flatnonzero(self.parent < 0)[0])  # the swarm's primary
         self.children = [np.flatnonzero(self.parent == k) for k in range(n)]
         self.depth = np.zeros(n, dtype=np.int64)
         # ancestor[j, m]: m is j or an ancestor of j.
@@ -85,12 +86,13 @@ class SwarmTree:
 
 
 def tree_path_correction(tree: SwarmTree, me: int, rel: np.ndarray, known: np.ndarray,
-                         mates: list[tuple[int, np.ndarray]]) -> tuple[np.ndarray | None, int, int]:
+                         mates: list[tuple[int, np.ndarray]]) -> tuple[np.ndarray | None, int, int, bool]:
     """The paper's mean correction of member `me`, from the known edges and `me`'s own measurements of swarm-mates.
 
     `rel`/`known` must already hold `me`'s fresh edge to its parent (or not, if it cannot see it). `mates` are extra
     measurements (k, m_me→k) of swarm-mates outside `me`'s part. Returns (v, size of `me`'s own part, number of
-    members `me` relates itself to, itself included); v is None when `me` relates itself to nobody else.
+    members `me` relates itself to, itself included, whether the tree's root is among them); v is None when `me`
+    relates itself to nobody else.
 
     A settled FLS localizes every tick with the same inputs as last time, so the last answer per member is kept on
     the tree (a pure function of the inputs: exact, and safe to share between cores of the same swarm).
@@ -98,16 +100,16 @@ def tree_path_correction(tree: SwarmTree, me: int, rel: np.ndarray, known: np.nd
     key = (rel.tobytes(), known.tobytes(), tuple((k, m.tobytes()) for k, m in mates))
     last = tree.last_corrections.get(me)
     if last is not None and last[0] == key:
-        v, own_part, count = last[1]
-        return (None if v is None else v.copy()), own_part, count
+        v, own_part, count, with_root = last[1]
+        return (None if v is None else v.copy()), own_part, count, with_root
     result = _tree_path_correction(tree, me, rel, known, mates)
     tree.last_corrections[me] = (key, result)
-    v, own_part, count = result
-    return (None if v is None else v.copy()), own_part, count
+    v, own_part, count, with_root = result
+    return (None if v is None else v.copy()), own_part, count, with_root
 
 
 def _tree_path_correction(tree: SwarmTree, me: int, rel: np.ndarray, known: np.ndarray,
-                          mates: list[tuple[int, np.ndarray]]) -> tuple[np.ndarray | None, int, int]:
+                          mates: list[tuple[int, np.ndarray]]) -> tuple[np.ndarray | None, int, int, bool]:
     part, p = tree.parts(rel, known)
     d = p - tree.targets
     mine = part == part[me]
@@ -124,9 +126,10 @@ def _tree_path_correction(tree: SwarmTree, me: int, rel: np.ndarray, known: np.n
         c = int(theirs.sum())
         total = total + d[theirs].sum(axis=0) + c * (m - p[k] + tree.targets[me])
         count += c
+    with_root = int(part[tree.root]) in used
     if count <= 1:
-        return None, own_part, count
-    return total / count, own_part, count
+        return None, own_part, count, with_root
+    return total / count, own_part, count, with_root
 
 
 def derived_parent_edge(tree: SwarmTree, me: int, rel: np.ndarray, known: np.ndarray,

@@ -96,15 +96,23 @@ def test_a_child_that_cannot_see_its_parent_broadcasts_the_edge_derived_from_a_m
     assert _published(_frame(off, 1.2, {0: (-0.14, 0.0, 0.0)}))[-1].rel is None
 
 
-def test_a_settled_fls_does_not_fly_a_correction_inside_the_dead_band_but_an_unsettled_one_does():
+def test_a_settled_fls_flies_an_in_band_correction_only_once_the_next_frame_confirms_it_and_only_once():
     member, _ = _landed(1)
     member.handle(MessageReceived(1.1, Pose(0, 1, 0, -1, None, 0, 0.0)))
-    # First frame: 0.6 mm off (over the 0.5 mm threshold): unsettled, it flies the half it is responsible for.
-    first = [a for a in _frame(member, 1.2, {0: (-0.0706, 0.0, 0.0)}) if isinstance(a, Move)]
-    member.handle(MoveFinished(1.4))
-    # Then 0.3 mm (0.15 mm correction): settled now, and inside the dead band, so it stays.
-    second = [a for a in _frame(member, 1.6, {0: (-0.0703, 0.0, 0.0)}) if isinstance(a, Move)]
-    assert len(first) == 1 and second == []
-    fresh, _ = _landed(1)
-    fresh.handle(MessageReceived(1.1, Pose(0, 1, 0, -1, None, 0, 0.0)))
-    assert [a for a in _frame(fresh, 1.2, {0: (-0.0703, 0.0, 0.0)}) if isinstance(a, Move)]  # unsettled: flies it
+
+    def moves(now: float, parent: tuple[float, float, float]) -> list:
+        out = [a for a in _frame(member, now, {0: parent}) if isinstance(a, Move)]
+        if out:
+            member.handle(MoveFinished(now + 0.1))
+        return out
+
+    # 0.6 mm off (a 0.3 mm correction: its half): not settled before, so it flies it at once, and is settled now.
+    assert len(moves(1.2, (-0.0706, 0.0, 0.0))) == 1
+    # A 0.15 mm correction, inside the band: kept for the next frame, not flown.
+    assert moves(1.6, (-0.0703, 0.0, 0.0)) == []
+    # The next frame says 0.15 mm in another direction (noise): they disagree, nothing is flown...
+    assert moves(2.0, (-0.0703, 0.0003, 0.0)) == []
+    confirmed = moves(2.4, (-0.0703, 0.0003, 0.0))  # ...and the one after agrees with it: their mean is flown
+    assert len(confirmed) == 1 and np.allclose(confirmed[0].vector, (-0.00015, 0.00015, 0.0))
+    # Once only, until a correction leaves the band.
+    assert moves(2.8, (-0.0703, 0.0003, 0.0)) == [] and moves(3.2, (-0.0703, 0.0003, 0.0)) == []

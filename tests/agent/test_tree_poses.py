@@ -36,11 +36,11 @@ def test_tree_path_correction_equals_the_mean_of_per_path_corrections():
         rel = x[par] - x
         known = tree.parent >= 0
         for i in range(tree.size):
-            v, own, related = tree_path_correction(tree, i, rel, known, [])
+            v, own, related, with_root = tree_path_correction(tree, i, rel, known, [])
             expect = np.mean([_path_sum(tree, rel, i, j) - (tree.targets[j] - tree.targets[i])
                               for j in range(tree.size)], axis=0)
             np.testing.assert_allclose(v, expect, atol=1e-12)
-            assert own == related == tree.size
+            assert own == related == tree.size and with_root
 
 
 def test_an_fls_cut_off_from_its_parent_relates_itself_through_a_measured_mate():
@@ -53,10 +53,12 @@ def test_an_fls_cut_off_from_its_parent_relates_itself_through_a_measured_mate()
     known[i] = False  # i cannot see its parent
     parts, _p = tree.parts(rel, known)
     outside = [k for k in range(tree.size) if parts[k] != parts[i]]
-    v, own, related = tree_path_correction(tree, i, rel, known, [(outside[0], x[outside[0]] - x[i])])
+    alone = tree_path_correction(tree, i, rel, known, [])
+    v, own, related, with_root = tree_path_correction(tree, i, rel, known, [(outside[0], x[outside[0]] - x[i])])
     e = x - tree.targets
     np.testing.assert_allclose(v, e.mean(axis=0) - e[i], atol=1e-12)  # the whole swarm is reached again
-    assert own < tree.size and related == tree.size
+    assert own < tree.size and related == tree.size and with_root
+    assert not alone[3]  # on its own it does not reach the primary (the root): it is astray
 
 
 def test_reference_rule_averages_visible_mates_plus_a_zero_for_itself():

@@ -1,11 +1,10 @@
 """Paper mode with the distance-dependent camera model and each camera's field of view, on our own line-of-sight chess
 plan (454 FLSs, G = 50): the swarm reaches about the HD the sensor's error implies and goes quiet (docs/REPRODUCTION.md
-section 4). Without the rules "seen by others" and "derived edge" the field of view leaves FLSs that deployment put
-far off cut off from their swarms, and swarms that never localize against their anchors."""
+section 4). Without the rules "seen by others", "derived edge" and "search" the field of view leaves FLSs that
+deployment put far off cut off from their swarms, and swarms that never localize against their anchors."""
 
 from dataclasses import replace
 
-import numpy as np
 from sim_helpers import DATA
 
 from agent.config import CoreConfig, WorldConfig
@@ -14,11 +13,12 @@ from orchestrator.shrink_model import estimated_hd_m
 from orchestrator.simulate import SimConfig, Simulation
 from planner.pipeline import PlanRequest, plan_from_input
 
-DURATION_S = 16.0
+DURATION_S = 20.0
 
 
-def _chess_408():
-    return plan_from_input(PlanRequest(input=str(DATA / "pointclouds" / "chess_408.xyz"), axes="zxy", scale=1.36,
+def _our_plan(name: str, scale: float):
+    """Our planner's line-of-sight plan of a paper cloud (`hub plan CLOUD --axes zxy --scale S --group 50`)."""
+    return plan_from_input(PlanRequest(input=str(DATA / "pointclouds" / f"{name}.xyz"), axes="zxy", scale=scale,
                                        group=50)).plan
 
 
@@ -31,11 +31,17 @@ def _run(plan, core: CoreConfig) -> tuple[float, float]:
     return hausdorff_chamfer(sim.positions, plan.positions)[0], quiet
 
 
-def test_the_model_sensor_swarm_reaches_the_sensors_own_hd_and_goes_quiet_and_needs_the_sight_rules():
-    plan = _chess_408()
+def test_the_model_sensor_chess_swarm_reaches_the_sensors_own_hd_and_goes_quiet():
+    plan = _our_plan("chess_408", 1.36)
     hd_m, moves_per_fls_s = _run(plan, CoreConfig())
     # The sensor's mean range error at 7 cm (0.37 %) alone implies ~2.9 mm (the paper's shrink model).
-    implied = estimated_hd_m(plan.positions, 0.37)
-    assert hd_m < 1.5 * implied and moves_per_fls_s < 0.3
-    blind_hd_m, _ = _run(plan, replace(CoreConfig(), sight_astray_mates=False, derive_edges=False))
-    assert blind_hd_m > 3 * hd_m and np.isfinite(blind_hd_m)
+    assert hd_m < 1.5 * estimated_hd_m(plan.positions, 0.37)
+    assert moves_per_fls_s < 0.5  # without the dead band: ~10 (bench/bench_paper_mode_model_sensor.py)
+
+
+def test_on_the_skateboard_the_field_of_view_rules_make_the_difference():
+    plan = _our_plan("skateboard_1372", 3.4)
+    hd_m, _ = _run(plan, CoreConfig())
+    without_m, _ = _run(plan, replace(CoreConfig(), sight_astray_mates=False, derive_edges=False, search_step_m=0.0))
+    assert hd_m < 1.5 * estimated_hd_m(plan.positions, 0.37)
+    assert without_m > 10 * hd_m  # FLSs that see nobody keep their deployment error (tens of centimetres)
