@@ -1,14 +1,16 @@
 """Simulator speed: wall time to simulate the skateboard (1412 FLSs) for 60 virtual seconds, and how it grows with
-the number of FLSs (built-in grids planned by the planner, up to ≥ 10,000 FLSs). Prints one line per run.
+the number of FLSs (built-in grids planned by the planner, up to ≥ 10,000 FLSs). Prints one line per run, with the
+load average (the machine is shared: compare runs made back to back).
 
-    .venv/bin/python bench/bench_simulator.py                       # everything (a few minutes)
-    .venv/bin/python bench/bench_simulator.py --skip-growth
-    .venv/bin/python bench/bench_simulator.py --sizes 1000 4000 10000 --growth-duration 10
+    .venv/bin/python bench/bench_simulator.py                       # everything (~6 minutes on a loaded machine)
+    .venv/bin/python bench/bench_simulator.py --skip-growth --techniques isr hc rsf
+    .venv/bin/python bench/bench_simulator.py --skip-skateboard --sizes 1000 3000 10000 --growth-duration 10
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -34,6 +36,7 @@ def grid(target_fls: int):
 
 def run(label: str, plan, core: CoreConfig, world: WorldConfig, duration: float, log: bool) -> None:
     t0 = time.perf_counter()
+    cpu0 = time.process_time()
     with tempfile.TemporaryDirectory() as tmp:
         if log:
             with McapLog(Path(tmp) / "run.mcap") as mcap:
@@ -41,28 +44,33 @@ def run(label: str, plan, core: CoreConfig, world: WorldConfig, duration: float,
         else:
             summary = Simulation(plan, core, world, SimConfig(duration_s=duration), None).run()
     wall = time.perf_counter() - t0
-    print(f"{label:34s} fls={plan.fls_count:6d} virtual={duration:5.0f}s wall={wall:7.2f}s "
+    cpu = time.process_time() - cpu0
+    print(f"{label:36s} fls={plan.fls_count:6d} virtual={duration:5.0f}s wall={wall:7.2f}s cpu={cpu:7.2f}s "
           f"speed={duration / wall:6.2f}x realtime events={summary.events:9d} messages={summary.messages:8d} "
-          f"moves={summary.moves:7d}", flush=True)
+          f"moves={summary.moves:7d} load={os.getloadavg()[0]:.2f}", flush=True)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--duration", type=float, default=60.0)
+    parser.add_argument("--duration", type=float, default=60.0, help="skateboard runs, virtual s (default 60)")
+    parser.add_argument("--model-duration", type=float, default=20.0,
+                        help="skateboard with the model sensor, virtual s (default 20; 0: skip)")
+    parser.add_argument("--techniques", nargs="+", choices=("isr", "hc", "rsf"), default=["isr"])
     parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 3000, 10000])
-    parser.add_argument("--growth-duration", type=float, default=20.0)
+    parser.add_argument("--growth-duration", type=float, default=10.0, help="grid runs, virtual s (default 10)")
     parser.add_argument("--skip-growth", action="store_true")
     parser.add_argument("--skip-skateboard", action="store_true")
     args = parser.parse_args()
     if not args.skip_skateboard:
         plan = skateboard()
-        for technique in ("isr", "hc", "rsf"):
+        for technique in args.techniques:
             run(f"skateboard {technique} default +mcap", plan, CoreConfig(technique=technique), WorldConfig(),
                 args.duration, True)
         run("skateboard isr reference +mcap", plan, CoreConfig.reference("isr", True),
             WorldConfig.reference("reference"), args.duration, True)
-        run("skateboard isr reference no-log", plan, CoreConfig.reference("isr", True),
-            WorldConfig.reference("reference"), args.duration, False)
+        if args.model_duration > 0:
+            run("skateboard isr default model +mcap", plan, CoreConfig(), WorldConfig(sensor="model"),
+                args.model_duration, True)
     if not args.skip_growth:
         for n in args.sizes:
             g = grid(n)

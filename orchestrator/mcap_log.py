@@ -15,12 +15,16 @@ from __future__ import annotations
 
 import json
 import os
+import struct
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
 
+from mcap._chunk_builder import ChunkBuilder
+from mcap.opcode import Opcode
 from mcap.reader import make_reader
+from mcap.records import MessageIndex, Statistics
 from mcap.writer import CompressionType, Writer
 
 from swarical import __version__
@@ -34,6 +38,9 @@ PLAN_MEDIA_TYPE = "application/x-swarical-plan"
 MANIFEST = "manifest"
 JSON_ENCODING = "json"
 JSON_SCHEMA_ENCODING = "jsonschema"
+# A message record: opcode, record length, then channel id, sequence, log time, publish time and the payload.
+_MESSAGE_HEAD = struct.Struct("<BQHIQQ")
+_MESSAGE_FIELDS_LEN = 22
 
 
 @dataclass(frozen=True)
@@ -56,6 +63,14 @@ class McapLog:
         self._stream: BinaryIO = open(self._tmp, "wb")  # noqa: SIM115 (closed in close/abort)
         self._writer = Writer(self._stream, compression=CompressionType.ZSTD)
         self._writer.start(profile=PROFILE, library=f"swarical/{__version__}")
+        # `Writer.add_message` costs ~10 µs a message (a record object, five struct calls, two seeks) and a simulation
+        # writes up to half a million. `write` appends the very same record to the writer's open chunk and keeps the
+        # writer's statistics and message index the same way (test_mcap_log checks the file is byte for byte what
+        # add_message writes), through the writer's private state: mcap 1.6's `Writer` internals.
+        self._chunk = self._writer._Writer__chunk_builder
+        self._statistics = self._writer._Writer__statistics
+        self._chunk_size = self._writer._Writer__chunk_size
+        self._finish_chunk = self._writer._Writer__finalize_chunk
         self._channels: dict[str, int] = {}
         self._sequence = 0
         self.messages = 0
@@ -66,8 +81,23 @@ class McapLog:
             channel = self._writer.register_channel(topic=key, message_encoding=ENCODING, schema_id=0)
             self._channels[key] = channel
         self._sequence += 1
-        self._writer.add_message(channel_id=channel, log_time=log_ns, data=payload, publish_time=publish_ns,
-                                 sequence=self._sequence)
+        stats = self._statistics
+        _widen(stats, stats.message_count == 0, log_ns)
+        stats.channel_message_counts[channel] += 1
+        stats.message_count += 1
+        chunk = self._chunk
+        _widen(chunk, chunk.num_messages == 0, log_ns)
+        buffer = chunk.record_writer._buffer
+        index = chunk.message_indices.get(channel)
+        if index is None:
+            index = chunk.message_indices[channel] = MessageIndex(channel_id=channel, records=[])
+        index.records.append((log_ns, buffer.tell()))
+        chunk.num_messages += 1
+        buffer.write(_MESSAGE_HEAD.pack(Opcode.MESSAGE, _MESSAGE_FIELDS_LEN + len(payload), channel, self._sequence,
+                                        log_ns, publish_ns))
+        buffer.write(payload)
+        if buffer.tell() > self._chunk_size:
+            self._finish_chunk()
         self.messages += 1
 
     def add_json_channel(self, topic: str, schema_name: str, schema: dict) -> None:
@@ -105,6 +135,14 @@ class McapLog:
             self.close()
         else:
             self.abort()
+
+
+def _widen(span: Statistics | ChunkBuilder, first: bool, log_ns: int) -> None:
+    """Stretch the message time range of the file's statistics or of the open chunk to cover `log_ns`."""
+    if first or log_ns < span.message_start_time:
+        span.message_start_time = log_ns
+    if log_ns > span.message_end_time:
+        span.message_end_time = log_ns
 
 
 def _open(path: str | os.PathLike[str]) -> BinaryIO:

@@ -1,11 +1,12 @@
 """The discrete-event simulator: the real FLS cores on a virtual clock, with bodies, cameras and an in-memory bus.
 
 One heap of timed entries drives everything: a broadcast is one entry that fans out to its receivers when it is
-delivered (after `latency_s`, each receiver losing it with probability `loss`), timers and flight ends are one entry
-each. A camera frame (`MeasureBatch`) is answered at once with one vectorised sensor call. Every message is encoded
-with the protocol codec and logged on its Zenoh key in the one MCAP layout (`orchestrator.mcap_log`), together with
-the bodies' `World` truth at the start and end of every move, so metrics read simulated and recorded runs alike.
-Same inputs and seed, same file contents.
+delivered (after `latency_s`, each receiver losing it with probability `loss`; a Pose is handed to all its receivers
+in one `FlsCore.deliver_pose` call), timers and flight ends are one entry each. A camera frame (`MeasureBatch`) is
+answered at once with one vectorised sensor call, FLS k's noise drawn from `camera_rng(seed, k)` as the networked
+agents draw it. Every message is encoded with the protocol codec and logged on its Zenoh key in the one MCAP layout
+(`orchestrator.mcap_log`), together with the bodies' `World` truth at the start and end of every move, so metrics read
+simulated and recorded runs alike. Same inputs and seed, same file contents.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import numpy as np
 
 from agent import keys
 from agent.body import Body, make_draws
-from agent.camera_emulation import sensor_for
+from agent.camera_emulation import camera_rng, sensor_for
 from agent.config import CoreConfig, WorldConfig
 from agent.core import FlsCore
 from agent.events import (
@@ -40,7 +41,7 @@ from orchestrator.mcap_log import McapLog
 from planner.plan import Plan
 from swarical import __version__
 
-DELIVER, TIMER, MOVE_DONE, START = range(4)
+DELIVER, POSE, TIMER, MOVE_DONE, START = range(5)  # POSE: a Pose to all its receivers at once
 NS = 1_000_000_000
 
 
@@ -84,13 +85,19 @@ class Simulation:
         self.bodies = [Body(fid, a.dispatcher, draws, world.dr_angle_deg) for fid, a in enumerate(self.assignments)]
         self.positions = np.array([a.dispatcher for a in self.assignments], dtype=float)
         self.sensor = sensor_for(world, plan.sensor.camera)
-        self.cap = world.visibility_m
+        # The world's cap on what a camera sees; the exact and reference sensors already apply it (`sensor_for` gives
+        # them it as their range), so only the others need it applied again.
+        self.cap = None if getattr(self.sensor, "max_range_m", None) == world.visibility_m else world.visibility_m
         self.cameras = plan.camera.astype(np.int8)
-        streams = np.random.SeedSequence(sim.seed).spawn(2)
-        self.sensor_rng = np.random.default_rng(streams[0])
-        self.loss_rng = np.random.default_rng(streams[1])
+        # FLS k's camera draws from `camera_rng(seed, k)`, as the networked agents' do: one seed, the same noise
+        # whether the show is simulated or flown over Zenoh (made when k first measures).
+        self.camera_rngs: list[np.random.Generator | None] = [None] * n
+        self.loss_rng = np.random.default_rng(np.random.SeedSequence(sim.seed).spawn(2)[1])
         self.mates = [tuple(int(f) for f in plan.members(a.sid) if f != a.fid) for a in self.assignments]
+        self.mate_cores = [[self.cores[f] for f in mates] for mates in self.mates]
         self.world_seq = [0] * n
+        self.world_keys = [keys.key_for(sim.show, World(fid, 0, (0.0, 0.0, 0.0), False)) for fid in range(n)]
+        self.keys: dict[tuple, str] = {}  # (message type, src, sid or dest) -> key
         self.timer_tokens: dict[tuple[int, str], int] = {}
         self.heap: list[tuple] = []
         self.counter = 0
@@ -111,19 +118,28 @@ class Simulation:
         end = self.sim.duration_s
         cores = self.cores
         heap = self.heap
-        next_report = 1.0
+        pop = heapq.heappop
+        carry_out = self._carry_out
+        deliver_pose = FlsCore.deliver_pose
+        next_report = 1.0 if progress is not None else math.inf
         while heap and heap[0][0] <= end:
-            t, _, kind, who, what = heapq.heappop(heap)
+            t, _, kind, who, what = pop(heap)
             self.now = t
-            if progress is not None and t >= next_report:
+            if t >= next_report:
                 progress(t)
                 next_report = math.floor(t) + 1.0
+            if kind == POSE:
+                self.events += len(who)
+                message, receivers = what
+                for i, actions in deliver_pose(receivers, t, message):
+                    carry_out(who[i], actions)
+                continue
             if kind == DELIVER:
                 for fid in who:
                     self.events += 1
                     actions = cores[fid].handle(what)
                     if actions:
-                        self._carry_out(fid, actions)
+                        carry_out(fid, actions)
                 continue
             self.events += 1
             if kind == TIMER:
@@ -138,7 +154,7 @@ class Simulation:
                 event = MoveFinished(t)
             else:
                 event = Started(t)
-            self._carry_out(who, cores[who].handle(event))
+            carry_out(who, cores[who].handle(event))
         if progress is not None:
             progress(end)
         self.now = end
@@ -168,8 +184,11 @@ class Simulation:
                 raise TypeError(f"FLS {fid}: unsupported action {action!r}")
 
     def _measure(self, fid: int, targets: tuple[int, ...]) -> np.ndarray:
-        true = self.positions[list(targets)] - self.positions[fid]
-        measured, _visible = self.sensor.measure(true, self.cameras[fid], self.sensor_rng)
+        true = np.take(self.positions, targets, axis=0) - self.positions[fid]
+        rng = self.camera_rngs[fid]
+        if rng is None:
+            rng = self.camera_rngs[fid] = camera_rng(self.sim.seed, fid)
+        measured, _visible = self.sensor.measure(true, self.cameras[fid], rng)
         if self.cap is not None:
             far = np.einsum("ij,ij->i", true, true) > self.cap * self.cap
             measured[far] = np.nan
@@ -185,7 +204,10 @@ class Simulation:
     def _world(self, fid: int, now: float, moving: bool) -> None:
         self.world_seq[fid] += 1
         p = self.bodies[fid].position
-        self._log(World(fid, self.world_seq[fid], p, moving), now, now)
+        self.messages += 1
+        if self.log is not None:
+            ns = round(now * NS)
+            self.log.write(self.world_keys[fid], encode(World(fid, self.world_seq[fid], p, moving)), ns, ns)
 
     def _publish(self, fid: int, message, now: float) -> None:
         arrival = now + self.sim.latency_s
@@ -197,17 +219,26 @@ class Simulation:
             receivers = (message.dest,) if 0 <= message.dest < len(self.cores) and message.dest != fid else ()
         else:
             return
-        if self.sim.loss > 0.0 and receivers:
+        lossy = self.sim.loss > 0.0 and receivers
+        if lossy:
             kept = self.loss_rng.random(len(receivers)) >= self.sim.loss
             receivers = tuple(r for r, k in zip(receivers, kept, strict=True) if k)
         if receivers:
-            self._push(arrival, DELIVER, receivers, MessageReceived(arrival, message))
+            if kind is Pose:
+                cores = [self.cores[r] for r in receivers] if lossy else self.mate_cores[fid]
+                self._push(arrival, POSE, receivers, (message, cores))
+            else:
+                self._push(arrival, DELIVER, receivers, MessageReceived(arrival, message))
 
     def _log(self, message, sent: float, received: float) -> None:
         self.messages += 1
         if self.log is not None:
-            self.log.write(keys.key_for(self.sim.show, message), encode(message), round(received * NS),
-                           round(sent * NS))
+            kind = type(message)
+            which = (kind, message.src, message.sid if kind is Pose or kind is Follow else getattr(message, "dest", 0))
+            key = self.keys.get(which)
+            if key is None:
+                key = self.keys[which] = keys.key_for(self.sim.show, message)
+            self.log.write(key, encode(message), round(received * NS), round(sent * NS))
 
 
 def manifest(plan_digest: str, core: CoreConfig, world: WorldConfig, sim: SimConfig) -> dict[str, str]:

@@ -35,3 +35,34 @@ def test_reading_a_file_that_is_not_mcap_names_it(tmp_path):
         list(read_messages(path))
     with pytest.raises(UserError, match="no such MCAP file"):
         list(read_messages(tmp_path / "missing.mcap"))
+
+
+def test_write_puts_the_same_bytes_in_the_file_as_the_mcap_writers_add_message(tmp_path):
+    """`McapLog.write` bypasses `Writer.add_message` for speed; the file must not tell the difference."""
+    import random
+
+    from mcap.writer import CompressionType, Writer
+
+    from orchestrator.mcap_log import ENCODING, PROFILE
+    from swarical import __version__
+
+    rng = random.Random(3)
+    records = [(f"swarical/t/k/{rng.randrange(7)}", rng.randbytes(rng.randrange(1, 3000)), rng.randrange(10**12))
+               for _ in range(2000)]  # ~3 MB: several chunks, log times out of order
+    ours = tmp_path / "ours.mcap"
+    with McapLog(ours) as log:
+        for key, payload, t in records:
+            log.write(key, payload, log_ns=t, publish_ns=t // 2)
+    theirs = tmp_path / "theirs.mcap"
+    with open(theirs, "wb") as stream:
+        writer = Writer(stream, compression=CompressionType.ZSTD)
+        writer.start(profile=PROFILE, library=f"swarical/{__version__}")
+        channels: dict[str, int] = {}
+        for sequence, (key, payload, t) in enumerate(records, start=1):
+            if key not in channels:
+                channels[key] = writer.register_channel(topic=key, message_encoding=ENCODING, schema_id=0)
+            writer.add_message(channel_id=channels[key], log_time=t, data=payload, publish_time=t // 2,
+                               sequence=sequence)
+        writer.finish()
+    assert ours.read_bytes() == theirs.read_bytes()
+    assert [m.payload for m in read_messages(ours)] == [p for _, p, _ in sorted(records, key=lambda r: r[2])]

@@ -1,13 +1,22 @@
 """The simulator end to end through the CLI: it converges, it is deterministic, it survives loss, it logs the one
 MCAP layout that metrics read."""
 
+import copy
 import json
 
+import numpy as np
 import pytest
+from sim_helpers import two_swarm_plan
 
-from agent.protocol import decode
+from agent.camera_emulation import EmulatedCamera, sensor_for
+from agent.config import CoreConfig, WorldConfig
+from agent.core import FlsCore
+from agent.events import MessageReceived
+from agent.protocol import Pose, decode
 from orchestrator.cli import main
 from orchestrator.mcap_log import read_manifest, read_messages
+from orchestrator.simulate import SimConfig, Simulation
+from planner.plan import CAMERA_TYPES
 
 
 def _simulate(plan, out, *extra):
@@ -97,3 +106,62 @@ def test_hub_help_lists_the_simulator_commands(capsys):
     assert stop.value.code == 0
     out = capsys.readouterr().out
     assert all(name in out for name in ("simulate", "metrics", "estimate-hd", "report"))
+
+
+def _state(value):
+    """A core's state as plain, comparable values (numpy arrays as lists, recursively)."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, dict):
+        return {k: _state(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_state(v) for v in value]
+    if hasattr(value, "__dict__"):  # the core's small rule helpers (agent.core.DeadBand, HeightSearch)
+        return {type(value).__name__: _state(vars(value))}
+    return value
+
+
+def _core_state(core):
+    return {name: _state(v) for name, v in vars(core).items() if name not in ("tree", "assignment", "config")}
+
+
+def test_the_batched_pose_delivery_leaves_every_receiver_as_handling_the_pose_one_by_one_does():
+    """The simulator hands a Pose to all swarm-mates at once (`FlsCore.deliver_pose`); it must be `handle` per
+    receiver in all but speed, from the mid-deployment states of a real run (swarm-mates in flight)."""
+    plan = two_swarm_plan(8)
+    sim = Simulation(plan, CoreConfig(), WorldConfig(), SimConfig(duration_s=2.2, seed=1), None)
+    sim.run()
+    mates = [sim.cores[f] for f in range(1, 8)]  # swarm 0 but its root; FLS 3 sends
+    moving = [c.fid for c in mates if c.moving]
+    assert moving, "the snapshot should hold swarm-mates in flight"
+    base = mates[2]
+    poses = [Pose(3, 900, 0, 2, (0.07, 0.001, -0.002), base.epoch, 0.004, (0.003, -0.001, 0.002)),
+             Pose(3, 901, 0, 2, None, base.epoch, -1.0, (0.001, 0.0, 0.0)),
+             Pose(3, 902, 0, 2, (0.069, 0.0, 0.0), base.epoch, 0.0005, None),
+             Pose(3, 903, 0, 2, (0.07, 0.0, 0.0), base.epoch + 1, 0.0, None)]  # a newer epoch: the tree restarts
+    now = sim.now
+    for pose in poses:
+        one_by_one = copy.deepcopy(mates)
+        batched = copy.deepcopy(mates)
+        expected = [core.handle(MessageReceived(now, pose)) for core in one_by_one]
+        got = dict(FlsCore.deliver_pose(batched, now, pose))
+        assert [got.get(i, []) for i in range(len(mates))] == expected
+        assert [_core_state(c) for c in batched] == [_core_state(c) for c in one_by_one]
+        now += 0.01
+
+
+def test_the_simulators_camera_draws_for_fls_k_come_from_the_agents_camera_stream_of_k():
+    """A simulated and a networked run of one seed draw FLS k's camera noise from the same stream,
+    `camera_rng(seed, k)`: the simulator measures what the agents' `EmulatedCamera` measures."""
+    plan = two_swarm_plan(8)
+    world = WorldConfig(sensor="model")
+    sim = Simulation(plan, CoreConfig(), world, SimConfig(duration_s=1.0, seed=11), None)
+    sim.positions = plan.positions + np.random.default_rng(5).normal(0.0, 0.004, plan.positions.shape)
+    camera = EmulatedCamera(sensor_for(world, plan.sensor.camera), 11, world.visibility_m)
+    for fid, targets in ((3, (2, 4, 5)), (3, (2, 4)), (9, (8, 10)), (0, (1,))):  # FLS 3 twice: its stream goes on
+        ours = sim._measure(fid, targets)
+        theirs = camera.measure(fid, sim.positions[fid], sim.positions[list(targets)], CAMERA_TYPES[plan.camera[fid]])
+        np.testing.assert_array_equal(ours, theirs)
+        true = sim.positions[list(targets)] - sim.positions[fid]
+        seen = ~np.isnan(ours[:, 0])
+        assert seen.any() and not np.allclose(ours[seen], true[seen], rtol=0, atol=1e-7)  # noisy, not exact
