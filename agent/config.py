@@ -7,7 +7,7 @@ The core reads only `CoreConfig`; the runtimes (simulator, Zenoh node) read `Wor
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 
 from agent.body import DEAD_RECKONING_DEG, DR_RNG_POLICIES
 
@@ -37,6 +37,10 @@ class CoreConfig:
     hc_inter_rounds           consecutive inter-swarm localizations of an HC primary (reference: 3)
     tick_s                    the re-localization period
     periodic_tick             reference: an unconditional tick; paper: localize when tick_s passed without doing so
+    quiet_tick_max_s          rule "quiet back-off": a settled FLS whose frame gave exactly the same correction as the
+                              last one doubles its tick, up to this (any received pose still makes it localize at
+                              once); tick_s (the paper's 500 ms) switches it off. Only an exact camera repeats
+                              itself, so it matters in simulations with the exact sensor (where it halves the time)
     relocalize_on_pose        paper: a received pose triggers a localization (after debounce_s, not on every message)
     min_move_m                corrections shorter than this are not flown (a move costs a dead-reckoning error)
     settled_deadband_m        rule "dead band": a member whose last correction was below the threshold flies a
@@ -89,6 +93,7 @@ class CoreConfig:
     swarm_wide_convergence: bool = True
     hc_inter_rounds: int = 1
     tick_s: float = 0.5
+    quiet_tick_max_s: float = 2.0
     periodic_tick: bool = False
     relocalize_on_pose: bool = True
     debounce_s: float = 0.1
@@ -116,6 +121,8 @@ class CoreConfig:
         _one_of("technique", self.technique, TECHNIQUES)
         _one_of("intra_rule", self.intra_rule, INTRA_RULES)
         _one_of("convergence", self.convergence, CONVERGENCE_TESTS)
+        if self.quiet_tick_max_s < self.tick_s:
+            raise ValueError("quiet_tick_max_s must be ≥ tick_s")
         if self.tick_s <= 0 or self.debounce_s < 0 or self.hc_inter_rounds < 1 or self.converge_moves < 1:
             raise ValueError("tick_s must be > 0, debounce_s ≥ 0, hc_inter_rounds and converge_moves ≥ 1")
         if self.average_frames < 1 or self.settle_sigmas < 0 or not 0.0 < self.inter_min_related <= 1.0:
@@ -131,9 +138,31 @@ class CoreConfig:
                    convergence="count" if sensor_error else "length", threshold_m=REFERENCE_LENGTH_THRESHOLD_M,
                    converge_moves=5, stop_intra_when_converged=True, swarm_wide_convergence=False,
                    hc_inter_rounds=3, tick_s=0.5, periodic_tick=True, relocalize_on_pose=False, min_move_m=0.0,
-                   settled_deadband_m=0.0, inter_deadband_m=0.0,
+                   settled_deadband_m=0.0, inter_deadband_m=0.0, quiet_tick_max_s=0.5,
                    pose_change_m=0.0, fallback_mates=0, ping_invisible_anchor=True, sight_astray_mates=False,
                    derive_edges=False, search_step_m=0.0)
+
+
+def with_options(config: CoreConfig, options: list[str]) -> CoreConfig:
+    """`config` with `NAME=VALUE` options applied (the command lines' `--core`), each checked against the field's type;
+    ValueError names what is wrong."""
+    types = {f.name: str(f.type) for f in fields(CoreConfig)}
+    changes: dict[str, object] = {}
+    for option in options:
+        name, sep, text = option.partition("=")
+        if not sep or name not in types:
+            raise ValueError(f"--core {option!r}: expected NAME=VALUE with NAME one of {', '.join(types)}")
+        kind = types[name]
+        try:
+            if kind == "bool":
+                if text.lower() not in ("true", "false", "1", "0"):
+                    raise ValueError
+                changes[name] = text.lower() in ("true", "1")
+            else:
+                changes[name] = {"int": int, "float": float, "str": str}[kind](text)
+        except ValueError:
+            raise ValueError(f"--core {option!r}: {name} takes a {kind}") from None
+    return replace(config, **changes)
 
 
 @dataclass(frozen=True)

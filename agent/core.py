@@ -109,6 +109,10 @@ class FlsCore:
         self.last_pose: tuple[float, float, float] | None = None
         self.last_pose_time = -math.inf
         self.last_pose_flags: tuple[bool, bool] | None = None  # (settled, astray) as last broadcast
+        self.tick_delay = config.tick_s  # rule "quiet back-off": grows while frames repeat themselves exactly
+        self.last_v: np.ndarray | None = None
+        self.last_sighted: list[tuple[int, tuple[float, float, float]]] = []  # sightings as last broadcast
+        self.find_asked = False  # my primary asked (again) for its anchor since I last reported it
         self.last_notify_time = -math.inf
         self.last_inter_time = -math.inf
         # Technique state.
@@ -240,8 +244,9 @@ class FlsCore:
         self.corrections[k] = msg.correction_m
         self.astray_mates[k] = msg.astray
         self.derived[k] = msg.derived
-        if self.tree.parent[k] < 0:
+        if k == self.tree.root:
             self.find_fid = msg.looking_for
+            self.find_asked = self.find_asked or msg.looking_for >= 0
         if msg.sighted_fids:
             self._take_sightings(now, k, msg)
         if msg.rel is None:
@@ -303,7 +308,7 @@ class FlsCore:
         if self.measuring is not None:
             return []
         c = self.config
-        out: list[Action] = [] if c.periodic_tick else [StartTimer(TICK, c.tick_s)]
+        out: list[Action] = [] if c.periodic_tick else [StartTimer(TICK, self.tick_delay)]
         if c.technique == "rsf":
             return out + self._rsf_round(now)
         if c.stop_intra_when_converged and self.waiting:
@@ -387,7 +392,10 @@ class FlsCore:
             elif seen:
                 mates.append((k, m))
         mates += self.sightings.items()
-        mates.sort(key=lambda km: float(km[1] @ km[1]))  # the nearest first: shortest, most accurate sight line
+        if len(mates) > 1:  # the nearest first: shortest, most accurate sight line
+            seen = np.array([m for _, m in mates])
+            order = np.argsort(np.einsum("ij,ij->i", seen, seen), kind="stable")
+            mates = [mates[i] for i in order]
         v, own_part, related, with_root = tree_path_correction(self.tree, me, self.rel, np.array(self.known), mates)
         self.need_fallback = own_part < self.tree.size
         # Astray: nothing I see relates me to my primary, so I (and whoever relates to me) cannot tell where the swarm
@@ -423,6 +431,12 @@ class FlsCore:
             self.band.frame = None
             if not self.settled:
                 self.band.moves = 0
+        # Rule "quiet back-off": settled, and this frame gave exactly the last one's answer: look again later. Not for
+        # primaries and anchors, whose ticks pace the inter-swarm rounds (ISR's root swarm notifies every 500 ms).
+        same = v is not None and not move and self.last_v is not None and np.array_equal(v, self.last_v)
+        quiet = settled and same and not self.is_primary and not self.assignment.anchored
+        self.tick_delay = min(2.0 * self.tick_delay, c.quiet_tick_max_s) if quiet else c.tick_s
+        self.last_v = v
         step = self.search.step(now) if self.astray and not self.moving else None
         if step is not None:
             v, move = step, True
@@ -624,14 +638,18 @@ class FlsCore:
               motion: tuple[float, float, float] | None = None,
               sighted: list[tuple[int, tuple[float, float, float]]] | None = None,
               derived: bool = False) -> list[Action]:
-        """Broadcast my pose to my swarm, unless it says nothing new (unchanged, not moving, heartbeat not due, no
-        sightings to pass on, still as settled or unsettled and as astray as last said: a primary waits for that)."""
+        """Broadcast my pose to my swarm, unless it says nothing new (unchanged, not moving, heartbeat not due, no new
+        sightings to pass on nor a request for them, still as settled or unsettled and as astray as last said: a
+        primary waits for that). Every pose makes every swarm-mate localize, so silence is worth keeping."""
         c = self.config
         flags = (0.0 <= self.last_correction < c.threshold_m, self.astray)
-        if (not force and motion is None and not sighted and now - self.last_pose_time < c.heartbeat_s
+        news = bool(sighted) and (self.find_asked or not _same_sightings(sighted, self.last_sighted, c.pose_change_m))
+        if (not force and motion is None and not news and now - self.last_pose_time < c.heartbeat_s
                 and flags == self.last_pose_flags and _close(rel, self.last_pose, c.pose_change_m)):
             return []
         self.last_pose, self.last_pose_time, self.last_pose_flags = rel, now, flags
+        if sighted:
+            self.last_sighted, self.find_asked = sighted, False
         fids = tuple(f for f, _ in sighted) if sighted else ()
         seen_at = tuple(m for _, m in sighted) if sighted else ()
         return [self._publish(Pose(self.fid, self._next_seq(), self.sid, self.assignment.parent, rel, self.epoch,
@@ -771,6 +789,11 @@ class HeightSearch:
             self.k, z = 0, 0.0
         dz, self.z = z - self.z, z
         return np.array([0.0, 0.0, dz])
+
+
+def _same_sightings(a: list[tuple[int, tuple[float, float, float]]], b: list[tuple[int, tuple[float, float, float]]],
+                    tol: float) -> bool:
+    return len(a) == len(b) and all(fa == fb and _close(va, vb, tol) for (fa, va), (fb, vb) in zip(a, b, strict=True))
 
 
 def _close(a: tuple[float, float, float] | None, b: tuple[float, float, float] | None, tol: float) -> bool:

@@ -97,7 +97,8 @@ def tree_path_correction(tree: SwarmTree, me: int, rel: np.ndarray, known: np.nd
     A settled FLS localizes every tick with the same inputs as last time, so the last answer per member is kept on
     the tree (a pure function of the inputs: exact, and safe to share between cores of the same swarm).
     """
-    key = (rel.tobytes(), known.tobytes(), tuple((k, m.tobytes()) for k, m in mates))
+    key = (rel.tobytes(), known.tobytes(), tuple(k for k, _ in mates),
+           np.array([m for _, m in mates]).tobytes() if mates else b"")
     last = tree.last_corrections.get(me)
     if last is not None and last[0] == key:
         v, own_part, count, with_root = last[1]

@@ -24,6 +24,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="one-way message latency, seconds (default 0.001)")
     parser.add_argument("--dr-rng", choices=("independent", "shared_per_move_index"),
                         help="dead-reckoning draws (default: independent; shared in --reference-mode)")
+    parser.add_argument("--sight", metavar="M", type=float,
+                        help="see swarm-mates and anchors only within M metres (default: 0.08 in --reference-mode, "
+                        "the reference's SWEET_RANGE[1]; 0.29, the wide camera's range, otherwise)")
+    parser.add_argument("--core", metavar="NAME=VALUE", action="append", default=[],
+                        help="set one option of the FLS core (agent/config.py CoreConfig), e.g. --core "
+                        "quiet_tick_max_s=0.5 for the paper's 500 ms tick; repeatable")
     parser.add_argument("--show", default="sim", help="show name, the key prefix (default sim)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -35,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
 
     from tqdm import tqdm
 
-    from agent.config import CoreConfig, WorldConfig
+    from agent.config import CoreConfig, WorldConfig, with_options
     from orchestrator.mcap_log import McapLog
     from orchestrator.simulate import SimConfig, Simulation, manifest
     from planner.plan_file import load_plan, plan_digest, plan_to_bytes
@@ -52,6 +58,11 @@ def run(args: argparse.Namespace) -> int:
             core, world = CoreConfig(technique=args.technique), WorldConfig(sensor=args.sensor)
         if args.dr_rng:
             world = dataclasses.replace(world, dr_rng=args.dr_rng)
+        if args.sight is not None:
+            if not args.sight > 0:
+                raise ValueError(f"--sight {args.sight:g}: expected a positive number of metres")
+            world = dataclasses.replace(world, visibility_m=args.sight)
+        core = with_options(core, args.core)
     except ValueError as exc:
         raise UserError(str(exc)) from None
     with McapLog(args.output) as log:

@@ -111,3 +111,14 @@ def test_an_edge_measured_while_its_parent_starts_a_move_is_counted_relative_to_
     # measured after the parent landed, the edge is taken as it is
     core.handle(MessageReceived(1.5, Pose(2, 2, 0, 1, (-0.06, 0.0, 0.0), 0, 0.0)))
     np.testing.assert_allclose(core.rel[k], [-0.06, 0.0, 0.0], atol=1e-12)
+
+
+def test_core_options_from_the_command_line_are_typed_and_checked():
+    from agent.config import with_options
+
+    config = with_options(CoreConfig(), ["quiet_tick_max_s=0.5", "derive_edges=false", "fallback_mates=3"])
+    assert (config.quiet_tick_max_s, config.derive_edges, config.fallback_mates) == (0.5, False, 3)
+    for bad, says in (("nope=1", "NAME one of"), ("tick_s=fast", "takes a float"), ("derive_edges=maybe", "bool"),
+                      ("tick_s", "NAME=VALUE"), ("quiet_tick_max_s=0.1", "≥ tick_s")):
+        with pytest.raises(ValueError, match=says):
+            with_options(CoreConfig(), [bad])

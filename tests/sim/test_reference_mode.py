@@ -2,6 +2,8 @@
 and 5° dead reckoning with shared draws. The reference's fixed point is the ground truth shrunk by 1/(1+e(7 cm)),
 whose HD is 18.86 mm (SPEC.md 5.2)."""
 
+from dataclasses import replace
+
 import numpy as np
 from sim_helpers import SKATEBOARD, reference_plan
 
@@ -19,10 +21,14 @@ def test_shrunk_skateboard_is_the_papers_observed_hd():
     assert round(hd * 1e3, 2) == FIXED_POINT_MM
 
 
-def test_reference_mode_isr_levels_off_near_the_papers_fixed_point():
+def _reference_isr_tail(sight_m: float | None) -> np.ndarray:
+    """HD (mm) every virtual second over 40-60 s of reference-mode ISR with the bias, seed 0."""
     plan = reference_plan(*SKATEBOARD)
-    sim = Simulation(plan, CoreConfig.reference("isr", sensor_error=True), WorldConfig.reference("reference"),
-                     SimConfig(duration_s=60.0, seed=0), None)
+    world = WorldConfig.reference("reference")
+    if sight_m is not None:
+        world = replace(world, visibility_m=sight_m)
+    sim = Simulation(plan, CoreConfig.reference("isr", sensor_error=True), world, SimConfig(duration_s=60.0, seed=0),
+                     None)
     series = []
 
     def sample(t):
@@ -30,6 +36,16 @@ def test_reference_mode_isr_levels_off_near_the_papers_fixed_point():
             series.append(hausdorff_chamfer(sim.positions, plan.positions)[0] * 1e3)
 
     sim.run(sample)
-    tail = np.array(series)
+    return np.array(series)
+
+
+def test_reference_mode_isr_levels_off_near_the_papers_fixed_point():
+    tail = _reference_isr_tail(None)
     assert tail.max() - tail.min() < 0.5  # levelled off over the last 20 virtual seconds
-    assert abs(tail.mean() - FIXED_POINT_MM) < 1.0  # measured 18.2 mm: 0.66 mm below the fixed point (see report)
+    # Measured 18.2 mm: the reference's own rules at 8 cm sight reach no closer in 60 s (docs/REPRODUCTION.md 2).
+    assert abs(tail.mean() - FIXED_POINT_MM) < 1.0
+
+
+def test_reference_mode_with_the_cameras_sight_levels_off_at_the_fixed_point():
+    tail = _reference_isr_tail(0.29)  # the wide camera's range instead of the reference's 8 cm (a named departure)
+    assert tail.max() - tail.min() < 0.5 and abs(tail.mean() - FIXED_POINT_MM) < 0.5
