@@ -22,7 +22,7 @@ def sensor_for(world: WorldConfig, lens: str) -> SensorModel:
                        max_range_m=world.visibility_m)
 
 
-CAMERA_STREAM = 0  # the simulator's camera stream is SeedSequence(seed).spawn(2)[0]; FLS fid uses its child fid
+CAMERA_STREAM = 0  # FLS fid's camera draws from spawn key (0, fid); its dead reckoning uses (fid,) (agent.body)
 
 
 def camera_rng(seed: int, fid: int) -> np.random.Generator:

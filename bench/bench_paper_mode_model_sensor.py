@@ -23,7 +23,9 @@ ABLATIONS = {
     "default": {},
     "no 'seen by others'": {"sight_astray_mates": False},
     "no 'derived edge'": {"derive_edges": False},
-    "no 'dead band'": {"settled_deadband_m": 0.0},
+    "no 'search'": {"search_step_m": 0.0},
+    "none of these three": {"sight_astray_mates": False, "derive_edges": False, "search_step_m": 0.0},
+    "no 'dead band'": {"settled_deadband_m": 0.0, "inter_deadband_m": 0.0},
 }
 
 
@@ -45,9 +47,12 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=20.0)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--technique", default="isr")
+    parser.add_argument("--only", nargs="*", choices=list(ABLATIONS), help="run only these rows")
     args = parser.parse_args()
     plan = load_plan(args.plan)
     for name, changes in ABLATIONS.items():
+        if args.only and name not in args.only:
+            continue
         core = replace(CoreConfig(technique=args.technique), **changes)
         print(json.dumps({"rules": name, "technique": args.technique, "seed": args.seed,
                           "duration_s": args.duration, **run(plan, core, args.duration, args.seed)}), flush=True)

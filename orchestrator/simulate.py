@@ -43,6 +43,9 @@ from swarical import __version__
 
 DELIVER, POSE, TIMER, MOVE_DONE, START = range(5)  # POSE: a Pose to all its receivers at once
 NS = 1_000_000_000
+# The bus's message-loss draws. FLS k's dead reckoning draws from spawn key (k,), its camera from (0, k)
+# (agent.camera_emulation): a key of two elements starting with 1 collides with neither.
+LOSS_STREAM = (1, 0)
 
 
 @dataclass(frozen=True)
@@ -92,7 +95,7 @@ class Simulation:
         # FLS k's camera draws from `camera_rng(seed, k)`, as the networked agents' do: one seed, the same noise
         # whether the show is simulated or flown over Zenoh (made when k first measures).
         self.camera_rngs: list[np.random.Generator | None] = [None] * n
-        self.loss_rng = np.random.default_rng(np.random.SeedSequence(sim.seed).spawn(2)[1])
+        self.loss_rng = np.random.default_rng(np.random.SeedSequence(sim.seed, spawn_key=LOSS_STREAM))
         self.mates = [tuple(int(f) for f in plan.members(a.sid) if f != a.fid) for a in self.assignments]
         self.mate_cores = [[self.cores[f] for f in mates] for mates in self.mates]
         self.world_seq = [0] * n
