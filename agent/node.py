@@ -62,6 +62,7 @@ from agent.realtime_body import WORLD_PERIOD_S, RealtimeBody
 from agent.wire import publish_time_attachment
 
 IDLE_POLL_S = 0.05
+_WAKE = ("", b"")  # put by `stop()` to wake a loop blocked on the inbox
 DRAIN_BATCH = 1000  # samples (or due timers) handled before the hub's commands get their turn again
 LATENESS_SAMPLES = 100_000  # the most recent timer firings kept for the lateness figures
 
@@ -163,20 +164,28 @@ class FlsNode:
             if self._local:
                 wait = 0.0
             with contextlib.suppress(queue.Empty):
-                self._on_payload(*self._inbox.get(timeout=wait))
+                item = self._inbox.get(timeout=wait)
+                if item is not _WAKE:
+                    self._on_payload(*item)
             for _ in range(DRAIN_BATCH):
                 if not self._local:
                     break
                 self._route(self._local.popleft())
             for _ in range(DRAIN_BATCH):  # what is already there, then the timers, then the commands again
                 try:
-                    self._on_payload(*self._inbox.get_nowait())
+                    item = self._inbox.get_nowait()
                 except queue.Empty:
                     break
+                if item is not _WAKE:
+                    self._on_payload(*item)
             self._fire_due_timers()
 
     def stop(self) -> None:
+        """End `run` at its next turn; safe from a signal handler. The wake-up item matters: CPython 3.11's
+        `SimpleQueue.get(timeout)`, interrupted by a signal near the end of its timeout, goes on with a negative
+        timeout, which means "wait for ever", so without a `put` an idle node would never see the stop (seen in CI)."""
         self._stop.set()
+        self._inbox.put(_WAKE)  # SimpleQueue.put is reentrant: fine inside a signal handler
 
     def close(self) -> None:
         """Undeclare the subscriber and tokens (the hub sees every FLS leave); the session stays the caller's."""
