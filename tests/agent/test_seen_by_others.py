@@ -116,3 +116,21 @@ def test_a_settled_fls_flies_an_in_band_correction_only_once_the_next_frame_conf
     assert len(confirmed) == 1 and np.allclose(confirmed[0].vector, (-0.00015, 0.00015, 0.0))
     # Once only, until a correction leaves the band.
     assert moves(2.8, (-0.0703, 0.0003, 0.0)) == [] and moves(3.2, (-0.0703, 0.0003, 0.0)) == []
+
+
+def test_the_height_search_zigzags_within_its_reach_and_slows_down_after_each_fruitless_cycle():
+    from agent.core import HeightSearch
+
+    search = HeightSearch(step_m=0.03, dwell_s=0.5, reach_m=0.07)
+    heights, times, now = [], [], 0.0
+    assert search.step(now) is None  # lost just now: dwell first
+    while len(heights) < 10:
+        now += 0.05
+        step = search.step(now)
+        if step is not None:
+            heights.append(round(search.z, 3))
+            times.append(round(now, 2))
+            assert step[0] == step[1] == 0.0
+    assert heights[:5] == [0.03, -0.03, 0.06, -0.06, 0.0]  # ±3, ±6 cm, then back (±9 cm is beyond the reach)
+    gaps = np.diff(times)
+    assert np.allclose(gaps[:4], 0.5, atol=0.06) and np.allclose(gaps[5:9], 1.0, atol=0.06)  # the second cycle: 2×
