@@ -256,12 +256,12 @@ class FlsCore:
             self._add_parent_flight(now, k, msg.rel)
         self.motion[k] = msg.motion
         if msg.motion is not None:
+            landing, shift = news if news is not None else self._pose_news(now, msg)
             if k in self.sightings:  # k moves away from where its frame put me: follow it
-                self.sightings[k] = self.sightings[k] + np.array(msg.motion)
+                self.sightings[k] = self.sightings[k] + shift
             if k in self.anchor_sightings:
                 vec, t = self.anchor_sightings[k]
-                self.anchor_sightings[k] = (vec - np.array(msg.motion), t)
-            landing, shift = news if news is not None else self._pose_news(now, msg)
+                self.anchor_sightings[k] = (vec - shift, t)
             self._dead_reckon(k, shift)
             self.landing[k] = landing
         else:
@@ -393,8 +393,8 @@ class FlsCore:
                 mates.append((k, m))
         mates += self.sightings.items()
         if len(mates) > 1:  # the nearest first: shortest, most accurate sight line
-            seen = np.array([m for _, m in mates])
-            order = np.argsort(np.einsum("ij,ij->i", seen, seen), kind="stable")
+            found = np.array([m for _, m in mates])
+            order = np.argsort(np.einsum("ij,ij->i", found, found), kind="stable")
             mates = [mates[i] for i in order]
         v, own_part, related, with_root = tree_path_correction(self.tree, me, self.rel, np.array(self.known), mates)
         self.need_fallback = own_part < self.tree.size
