@@ -4,6 +4,10 @@ Truth lives here, never in the core. A move of commanded displacement v (length 
 in direction by up to the dead-reckoning angle α (5°): ṽ = v + s(sin φ î + cos φ ĵ), φ ~ U[0, 2π), s ~ U[0, L tan α],
 actual = L ṽ/|ṽ|. Flights follow a trapezoidal velocity profile (2 m/s², 2 m/s, as the reference).
 
+A body flies in one of two ways: it jumps to its destination when the flight time has passed (the simulator, as the
+reference does), or (`interpolate=True`, the networked emulation against the wall clock) it is found along the
+profile at any instant in between, so the truth a camera sees shows the FLS where it would be.
+
 The random draws (φ, s/L) come from a `DrawSource`: `IndependentDraws` (each FLS its own seeded stream, the
 default) or `SharedDraws` (the k-th move of every FLS uses the same draws, as the reference on Linux where forked
 processes inherit one numpy RNG state).
@@ -27,6 +31,23 @@ def flight_time(length_m: float, accel: float = ACCELERATION_M_S2, vmax: float =
     if length_m <= vmax * vmax / accel:
         return 2.0 * math.sqrt(length_m / accel)
     return 2.0 * vmax / accel + (length_m - vmax * vmax / accel) / vmax
+
+
+def distance_flown(t: float, length_m: float, accel: float = ACCELERATION_M_S2, vmax: float = MAX_SPEED_M_S) -> float:
+    """Metres covered `t` seconds into a rest-to-rest flight of `length_m` (the profile of `flight_time`)."""
+    total = flight_time(length_m, accel, vmax)
+    if t <= 0.0:
+        return 0.0
+    if t >= total:
+        return length_m
+    peak = min(vmax, math.sqrt(length_m * accel))  # the speed reached (triangle profile when the cap is not reached)
+    ramp = peak / accel
+    if t <= ramp:
+        return 0.5 * accel * t * t
+    remaining = total - t
+    if remaining <= ramp:
+        return length_m - 0.5 * accel * remaining * remaining
+    return 0.5 * accel * ramp * ramp + peak * (t - ramp)
 
 
 def perturb(v: tuple[float, float, float], phi: float, u: float,
@@ -91,20 +112,26 @@ def make_draws(policy: str, seed: int, fls_count: int) -> DrawSource:
 
 @dataclass
 class Body:
-    """One FLS's true state: where it is, whether it is flying, how far it has flown (commanded lengths, metres)."""
+    """One FLS's true state: where it rests (`position`), whether it is flying, how far it has flown (commanded
+    lengths, metres)."""
 
     fid: int
     position: tuple[float, float, float]
     draws: DrawSource
     angle_deg: float = DEAD_RECKONING_DEG
+    interpolate: bool = False
     moves: int = 0
     distance_m: float = 0.0
     moving: bool = False
     destination: tuple[float, float, float] = field(default=(0.0, 0.0, 0.0))
+    started_at: float = 0.0
 
-    def start_move(self, v: tuple[float, float, float]) -> float:
-        """Begin flying commanded `v`; returns the flight time. The position jumps at `finish_move` (as the
-        reference does)."""
+    def start_move(self, v: tuple[float, float, float], now: float = 0.0) -> float:
+        """Begin flying commanded `v` at time `now`; returns the flight time. The resting position becomes the
+        destination at `finish_move`; a new command in flight first ends the old flight where it was headed."""
+        if self.moving:
+            self.finish_move()
+        self.started_at = now
         phi, u = self.draws.draw(self.fid, self.moves)
         dx, dy, dz = perturb(v, phi, u, self.angle_deg)
         x, y, z = self.position
@@ -119,3 +146,15 @@ class Body:
         self.position = self.destination
         self.moving = False
         return self.position
+
+    def position_at(self, now: float) -> tuple[float, float, float]:
+        """Where the body truly is at `now`: its resting position, or (interpolating) along its flight."""
+        if not (self.moving and self.interpolate):
+            return self.position
+        (x0, y0, z0), (x1, y1, z1) = self.position, self.destination
+        dx, dy, dz = x1 - x0, y1 - y0, z1 - z0
+        length = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if length == 0.0:
+            return self.position
+        f = distance_flown(now - self.started_at, length) / length
+        return (x0 + f * dx, y0 + f * dy, z0 + f * dz)

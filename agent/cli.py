@@ -43,6 +43,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help=f"seconds to wait for the hub and its plan (default {DEFAULT_WAIT_S:g})")
     parser.add_argument("--duration", type=float, help="leave after this many seconds even if the hub never stops")
     parser.add_argument("--report", help="write what this process sent, received and dropped as JSON here")
+    parser.add_argument("--flight-log", metavar="DIR",
+                        help="write every input of every hosted FLS core, with its answer, to DIR/agent-<first id>"
+                             ".mcap (for `hub replay --redrive DIR`)")
     add_zenoh_arguments(parser, default_mode="client")
     return parser
 
@@ -54,7 +57,8 @@ def run(args: argparse.Namespace) -> int:
     if args.id is not None and args.id < 0:
         raise UserError(f"--id {args.id}: expected a non-negative FLS id")
     overrides = {"sensor": args.sensor, "reference_mode": args.reference_mode, "lens": args.lens, "seed": args.seed}
-    host = AgentHost(flags_from_args(args), args.show, fids, overrides=overrides, wait_s=args.wait)
+    host = AgentHost(flags_from_args(args), args.show, fids, overrides=overrides, wait_s=args.wait,
+                     flight_log=args.flight_log)
     on_stop_signal(host.stop)
     with host:
         reason = host.run(duration_s=args.duration)

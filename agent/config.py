@@ -80,6 +80,8 @@ class CoreConfig:
     search_dwell_s            it believes it is (+step, -step, +2 step, ...), dwelling search_dwell_s at each, until
     search_reach              it relates itself to a swarm-mate again (step 0: off); the zigzag reaches search_reach
                               times the length of its deployment flight (tan 5°: as far as dead reckoning can err)
+    parent_flight             rule "edge before the parent's flight": an edge a member measured while its parent's
+                              announced move was still under way gets that move added again (agent.rules.parent_flight)
     notify_valid_s            paper ISR: a primary localizes against its anchor only this soon after the anchor's
                               notification (the anchor is stationary then); later it waits for the next round
     """
@@ -116,6 +118,7 @@ class CoreConfig:
     search_step_m: float = 0.03
     search_dwell_s: float = 0.6
     search_reach: float = 0.0875
+    parent_flight: bool = True
 
     def __post_init__(self) -> None:
         _one_of("technique", self.technique, TECHNIQUES)

@@ -11,16 +11,19 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Sequence
+from dataclasses import replace
+from pathlib import Path
 
 from agent import keys
 from agent.body import make_draws
 from agent.camera_emulation import EmulatedCamera, sensor_for
-from agent.config import CoreConfig
 from agent.core import FlsCore
 from agent.id_ranges import format_ids
 from agent.node import FlsNode, NodeCounts
 from agent.protocol import Assignment, PlanMeta, ProtocolError, decode
+from agent.runtime.flight_log import FlightLog
 from agent.show_config import InvalidShowConfig, ShowConfig, from_meta, with_overrides
+from agent.tree_poses import SwarmTrees
 from agent.zenoh_config import ZenohFlags, open_session
 from swarical.errors import UserError
 
@@ -31,8 +34,10 @@ class AgentHost:
     """Context manager owning the session; `run()` returns why it ended ("stopped by the hub", ...)."""
 
     def __init__(self, flags: ZenohFlags, show: str, fids: Sequence[int], *, overrides: dict[str, object],
-                 wait_s: float) -> None:
-        """`overrides`: the agent's own --sensor, --reference-mode, --lens, --seed (None: take the hub's)."""
+                 wait_s: float, flight_log: str | None = None) -> None:
+        """`overrides`: the agent's own --sensor, --reference-mode, --lens, --seed (None: take the hub's);
+        `flight_log`: a folder for this process's flight log (agent.runtime.flight_log)."""
+        self._flight_log_dir = flight_log
         try:
             keys.show_prefix(show)
         except ValueError as exc:
@@ -80,8 +85,12 @@ class AgentHost:
         # from its own stream of that seed (agent.camera_emulation.camera_rng), whichever process hosts it.
         world = config.world()
         camera = EmulatedCamera(sensor_for(world, config.lens), config.seed, world.visibility_m)
+        flight_log = None
+        if self._flight_log_dir is not None:
+            flight_log = FlightLog(Path(self._flight_log_dir) / f"agent-{min(self._fids)}.mcap")
         self._node = FlsNode(self._session, self._show, assignments, self._make_core, camera,
-                             draws=make_draws(world.dr_rng, config.seed, meta.fls))
+                             draws=make_draws(world.dr_rng, config.seed, meta.fls), fls_count=meta.fls,
+                             flight_log=flight_log)
         self._node.counts.dropped.update(self.counts.dropped)  # what fetching the plan already dropped
         self.counts = self._node.counts
         self._node.start()
@@ -92,11 +101,11 @@ class AgentHost:
             return "ended by signal"
         return "stopped by the hub" if self._node.stopped else "ended after --duration"
 
-    def _make_core(self, assignment: Assignment, technique: str) -> FlsCore:
+    def _make_core(self, assignment: Assignment, technique: str, trees: SwarmTrees) -> FlsCore:
+        """The show's core options (from `plan/meta`, with this agent's overrides), with the technique of the hub's
+        deploy command."""
         assert self.config is not None
-        if self.config.reference_mode:
-            return FlsCore(assignment, CoreConfig.reference(technique, sensor_error=self.config.sensor != "none"))
-        return FlsCore(assignment, CoreConfig(technique=technique))
+        return FlsCore(assignment, replace(self.config.core_config(), technique=technique), trees)
 
     # ---- fetching the plan --------------------------------------------------------------------------------------
     def _fetch_meta(self) -> tuple[PlanMeta, ShowConfig]:

@@ -162,6 +162,9 @@ class PlanMeta(Message):
     reference_mode: bool = False  # behave as the public reference implementation
     lens: str = "wide"  # the camera the sensor models (default at the hub: the plan's)
     seed: int = 0  # the show's seed; each FLS derives its own streams from it and its fid
+    core_options: str = ""  # `--core NAME=VALUE` options of the FLS core, comma-separated (agent.config.with_options)
+    sight_m: float = 0.0  # `--sight`: see nothing farther (0: the mode's default)
+    dr_rng: str = ""  # `--dr-rng`: dead-reckoning draws ("": the mode's default)
 
 
 MESSAGE_TYPES: dict[str, type[Message]] = {

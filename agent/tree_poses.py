@@ -13,21 +13,14 @@ parent) relates itself to k's whole part the same way: ρ̂_ij = m_ik + p_j − 
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 
 LAYOUT_CACHE = 256  # known-edge patterns remembered per swarm tree (each a few kB for a 50-FLS swarm)
 
-@functools.lru_cache(maxsize=4096)
-def swarm_tree(members: tuple[int, ...], parents: tuple[int, ...],
-               targets: tuple[tuple[float, float, float], ...]) -> SwarmTree:
-    """The (immutable) tree of a swarm, built once and shared by every member hosted in one process."""
-    return SwarmTree(members, parents, np.array(targets, dtype=float))
-
 
 class SwarmTree:
-    """A swarm's FLS-tree in local indices 0..n-1 (the order of the assignment's `members`). Treat as read-only."""
+    """A swarm's FLS-tree in local indices 0..n-1 (the order of the assignment's `members`). Read-only once built, so
+    every member hosted in one process may share it (`SwarmTrees`)."""
 
     def __init__(self, members: tuple[int, ...], parents: tuple[int, ...], targets: np.ndarray) -> None:
         self.members = members
@@ -49,13 +42,22 @@ class SwarmTree:
                 self.ancestor[j, m] = True
                 m, steps = int(self.parent[m]), steps + 1
             self.depth[j] = steps
-        self._layouts: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
-        # member -> (inputs, answer) of its last `tree_path_correction`
-        self.last_corrections: dict[int, tuple[tuple, tuple[np.ndarray | None, int, int]]] = {}
+        self.ancestor.setflags(write=False)
+        self.targets.setflags(write=False)
 
     def subtree(self, k: int) -> np.ndarray:
         """Local indices of k and its descendants."""
         return np.flatnonzero(self.ancestor[:, k])
+
+
+class TreeLayouts:
+    """A swarm tree with a memo of its layouts: which part each member is in for a pattern of known edges. The memo is
+    a pure function of the pattern, so the cores of one swarm may share one `TreeLayouts` (the runtime owns it and
+    passes it in, `SwarmTrees`); nothing else in it changes."""
+
+    def __init__(self, tree: SwarmTree) -> None:
+        self.tree = tree
+        self._layouts: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
 
     def parts(self, rel: np.ndarray, known: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Connected parts of the tree given the known edges, and positions within each part.
@@ -78,15 +80,42 @@ class SwarmTree:
         if layout is None:
             if len(self._layouts) >= LAYOUT_CACHE:
                 self._layouts.clear()
-            cut_depth = np.where(known & (self.parent >= 0), -1, self.depth)
-            part = np.where(self.ancestor, cut_depth[None, :], -1).argmax(axis=1)
-            inside = (self.ancestor & (self.depth[None, :] > self.depth[part][:, None])).astype(float)
+            t = self.tree
+            cut_depth = np.where(known & (t.parent >= 0), -1, t.depth)
+            part = np.where(t.ancestor, cut_depth[None, :], -1).argmax(axis=1)
+            inside = (t.ancestor & (t.depth[None, :] > t.depth[part][:, None])).astype(float)
             layout = self._layouts[key] = (part, inside)
         return layout
 
 
-def tree_path_correction(tree: SwarmTree, me: int, rel: np.ndarray, known: np.ndarray,
-                         mates: list[tuple[int, np.ndarray]]) -> tuple[np.ndarray | None, int, int, bool]:
+class SwarmTrees:
+    """The runtime's registry of swarm trees: one read-only `SwarmTree` and one shared `TreeLayouts` memo per swarm,
+    built when its first member's core is made (a process hosting 50 members of a swarm builds it once)."""
+
+    def __init__(self) -> None:
+        self._trees: dict[tuple, TreeLayouts] = {}
+
+    def get(self, members: tuple[int, ...], parents: tuple[int, ...],
+            targets: tuple[tuple[float, float, float], ...]) -> TreeLayouts:
+        key = (members, parents, targets)
+        layouts = self._trees.get(key)
+        if layouts is None:
+            layouts = self._trees[key] = TreeLayouts(SwarmTree(members, parents, np.array(targets, dtype=float)))
+        return layouts
+
+
+class CorrectionMemo:
+    """One core's last `tree_path_correction` inputs and answer: a settled FLS localizes every tick with the same
+    inputs as last time, so the answer is reused (exact: a pure function of the inputs). Per core, never shared."""
+
+    def __init__(self) -> None:
+        self.key: tuple | None = None
+        self.answer: tuple[np.ndarray | None, int, int, bool] | None = None
+
+
+def tree_path_correction(layouts: TreeLayouts, me: int, rel: np.ndarray, known: np.ndarray,
+                         mates: list[tuple[int, np.ndarray]],
+                         memo: CorrectionMemo | None = None) -> tuple[np.ndarray | None, int, int, bool]:
     """The paper's mean correction of member `me`, from the known edges and `me`'s own measurements of swarm-mates.
 
     `rel`/`known` must already hold `me`'s fresh edge to its parent (or not, if it cannot see it). `mates` are extra
@@ -94,24 +123,26 @@ def tree_path_correction(tree: SwarmTree, me: int, rel: np.ndarray, known: np.nd
     members `me` relates itself to, itself included, whether the tree's root is among them); v is None when `me`
     relates itself to nobody else.
 
-    A settled FLS localizes every tick with the same inputs as last time, so the last answer per member is kept on
-    the tree (a pure function of the inputs: exact, and safe to share between cores of the same swarm).
+    With a `memo` (the caller's own), the answer for the same inputs as last time is reused.
     """
-    key = (rel.tobytes(), known.tobytes(), tuple(k for k, _ in mates),
-           np.array([m for _, m in mates]).tobytes() if mates else b"")
-    last = tree.last_corrections.get(me)
-    if last is not None and last[0] == key:
-        v, own_part, count, with_root = last[1]
-        return (None if v is None else v.copy()), own_part, count, with_root
-    result = _tree_path_correction(tree, me, rel, known, mates)
-    tree.last_corrections[me] = (key, result)
+    if memo is None:
+        result = _tree_path_correction(layouts, me, rel, known, mates)
+    else:
+        key = (rel.tobytes(), known.tobytes(), tuple(k for k, _ in mates),
+               np.array([m for _, m in mates]).tobytes() if mates else b"")
+        if memo.key == key and memo.answer is not None:
+            result = memo.answer
+        else:
+            result = memo.answer = _tree_path_correction(layouts, me, rel, known, mates)
+            memo.key = key
     v, own_part, count, with_root = result
     return (None if v is None else v.copy()), own_part, count, with_root
 
 
-def _tree_path_correction(tree: SwarmTree, me: int, rel: np.ndarray, known: np.ndarray,
+def _tree_path_correction(layouts: TreeLayouts, me: int, rel: np.ndarray, known: np.ndarray,
                           mates: list[tuple[int, np.ndarray]]) -> tuple[np.ndarray | None, int, int, bool]:
-    part, p = tree.parts(rel, known)
+    tree = layouts.tree
+    part, p = layouts.parts(rel, known)
     d = p - tree.targets
     mine = part == part[me]
     count = int(mine.sum())
@@ -131,21 +162,6 @@ def _tree_path_correction(tree: SwarmTree, me: int, rel: np.ndarray, known: np.n
     if count <= 1:
         return None, own_part, count, with_root
     return total / count, own_part, count, with_root
-
-
-def derived_parent_edge(tree: SwarmTree, me: int, rel: np.ndarray, known: np.ndarray,
-                        mates: list[tuple[int, np.ndarray]]) -> np.ndarray | None:
-    """Rule "derived edge": `me` cannot see its parent but measured swarm-mates; through the first (nearest) of them
-    that the known edges connect to the parent, the vector from `me` to its parent is m_me→k + p_parent − p_k.
-    `known` should hold measured edges only, so that no derived edge is derived from another. None if no such mate."""
-    up = int(tree.parent[me])
-    if up < 0:
-        return None
-    part, p = tree.parts(rel, known)
-    for k, m in mates:
-        if part[k] == part[up]:
-            return m + p[up] - p[k]
-    return None
 
 
 def neighbour_correction(tree: SwarmTree, me: int, mates: np.ndarray, measured: np.ndarray) -> np.ndarray | None:

@@ -160,7 +160,7 @@ def recorder(work: Path, count: int) -> None:
     rec.send_signal(2)
     rec.wait(timeout=60)
     router.close()
-    from orchestrator.mcap_log import read_messages
+    from swarical.mcap_log import read_messages
 
     times = [m.log_ns for m in read_messages(out)]
     span_s = (max(times) - min(times)) / 1e9

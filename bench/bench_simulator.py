@@ -16,9 +16,9 @@ import time
 from pathlib import Path
 
 from agent.config import CoreConfig, WorldConfig
-from orchestrator.mcap_log import McapLog
 from orchestrator.simulate import SimConfig, Simulation
 from planner.pipeline import PlanRequest, plan_from_input
+from swarical.mcap_log import McapLog
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "reference-plans"
 

@@ -19,10 +19,10 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from orchestrator import foxglove_schemas as fs
-from orchestrator.mcap_log import McapLog, read_manifest
 from orchestrator.metrics import Trajectories, measure_run, read_run
 from planner.plan import NO_FLS, Plan
 from swarical.errors import UserError
+from swarical.mcap_log import McapLog, read_manifest
 
 FRAME = "show"
 DEFAULT_RATE_HZ = 10.0

@@ -19,10 +19,10 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from agent.protocol import ProtocolError, World, decode
-from orchestrator.mcap_log import read_messages, read_plan_bytes
 from planner.plan import Plan
 from planner.plan_file import plan_from_bytes
 from swarical.errors import UserError
+from swarical.mcap_log import read_messages, read_plan_bytes
 
 DEFAULT_INTERVAL_S = 0.25
 CONVERGENCE_BAND = 0.05

@@ -1,4 +1,4 @@
-"""The recorder: every sample of a show into one MCAP file (the layout of orchestrator.mcap_log), off Zenoh's threads.
+"""The recorder: every sample of a show into one MCAP file (the layout of swarical.mcap_log), off Zenoh's threads.
 
 Samples arrive on Zenoh's threads and go into an unbounded queue; one writer thread (the mcap writer is not
 thread-safe) drains it. On close the recorder writes the manifest with what it saw and what it could not write, so a
@@ -11,8 +11,8 @@ import os
 import queue
 import threading
 
-from orchestrator.mcap_log import McapLog
 from orchestrator.tap import TapSample
+from swarical.mcap_log import McapLog
 
 _CLOSE = None
 

@@ -17,9 +17,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from agent.wire import publish_time_attachment
-from orchestrator.mcap_log import LoggedMessage
 from orchestrator.tap import ALIVE_DELETE, ALIVE_PUT
 from swarical.files import atomic_output
+from swarical.mcap_log import LoggedMessage
 
 
 @dataclass(frozen=True)

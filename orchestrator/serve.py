@@ -39,7 +39,6 @@ class ShowSettings:
     plan_bytes: bytes
     plan_digest: str
     flags: ZenohFlags
-    technique: str
     dispatchers: tuple[Vec3, ...]
     rate_hz: float
     duration_s: float
@@ -67,7 +66,7 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
     plan = settings.plan
     prefix = keys.show_prefix(settings.show)
     meta = PlanMeta(src=-1, seq=0, show=settings.show, fls=plan.fls_count, swarms=plan.swarm_count,
-                    digest=settings.plan_digest, technique=settings.technique, **settings.config.as_dict())
+                    digest=settings.plan_digest, **settings.config.meta_fields())
 
     def assignment_of(fid: int) -> Assignment:
         return assignment_for(plan, fid, settings.dispatchers)
@@ -77,7 +76,7 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
     recorder = None
     if settings.record is not None:
         recorder = Recorder(settings.record, settings.plan_bytes, {
-            "show": settings.show, "plan_digest": settings.plan_digest, "technique": settings.technique,
+            "show": settings.show, "plan_digest": settings.plan_digest, "technique": settings.config.technique,
             "rate_hz": str(settings.rate_hz), "duration_s": str(settings.duration_s),
             "plan_seed": str(plan.seed), "started_unix_ns": str(time.time_ns()), **settings.config.manifest(),
             **settings.manifest})
@@ -85,7 +84,7 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
     session = open_session(settings.flags)
     tap = Tap(session, settings.show, [s for s in (presence, live, recorder) if s is not None])
     service = Dissemination(session, settings.show, meta, settings.plan_bytes, plan.fls_count, assignment_of)
-    control = ShowControl(session, settings.show, settings.technique, settings.rate_hz)
+    control = ShowControl(session, settings.show, settings.config.technique, settings.rate_hz)
     counts = None
     try:
         if recorder is not None:
@@ -106,7 +105,7 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
                         f"missing {format_ids(missing)}")
         if not stop.is_set():
             control.send("deploy")
-            printer.say(f"deployed: {len(presence.alive())} FLS(s), technique {settings.technique}, "
+            printer.say(f"deployed: {len(presence.alive())} FLS(s), technique {settings.config.technique}, "
                         f"{settings.duration_s:g} s")
             end = time.monotonic() + settings.duration_s
             while not stop.wait(min(0.2, max(0.0, end - time.monotonic()))) and time.monotonic() < end:

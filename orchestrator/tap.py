@@ -2,7 +2,7 @@
 
 The tap subscribes to `swarical/<show>/**` and to the show's liveliness tokens (with history, so FLSs that joined
 before the hub are seen at once) and hands each sample to every sink as a `TapSample`. Liveliness changes become
-samples on `<prefix>/alive/<fid>` with the payload `b"put"` or `b"delete"` (the MCAP layout of orchestrator.mcap_log).
+samples on `<prefix>/alive/<fid>` with the payload `b"put"` or `b"delete"` (the MCAP layout of swarical.mcap_log).
 Sinks run on Zenoh's threads: they must return quickly (queue the work, or update a small table).
 """
 

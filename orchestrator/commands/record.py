@@ -81,7 +81,7 @@ def _fetch_plan(session, show: str, recorder, stop) -> None:
 
     from agent import keys
     from agent.protocol import PlanMeta, ProtocolError, decode
-    from agent.show_config import SHOW_FIELDS
+    from agent.show_config import InvalidShowConfig, from_meta
 
     deadline = time.monotonic() + PLAN_WAIT_S
     while time.monotonic() < deadline and not stop.is_set():
@@ -94,8 +94,11 @@ def _fetch_plan(session, show: str, recorder, stop) -> None:
                     except ProtocolError:
                         meta = None
                     if isinstance(meta, PlanMeta):
-                        recorder.add_manifest(plan_digest=meta.digest, technique=meta.technique, fls=str(meta.fls),
-                                              **{name: str(getattr(meta, name)) for name in SHOW_FIELDS})
+                        try:
+                            show_manifest = from_meta(meta).manifest()
+                        except InvalidShowConfig:
+                            show_manifest = {}
+                        recorder.add_manifest(plan_digest=meta.digest, fls=str(meta.fls), **show_manifest)
                 return
         time.sleep(0.2)
     print(f"hub: warning: nothing answered {keys.plan_file(show)} within {PLAN_WAIT_S:g} s; recording without the "

@@ -7,11 +7,18 @@ import argparse
 from agent.zenoh_config import add_zenoh_arguments
 
 HELP = ("recompute a recording's metrics and plots; --republish plays it back onto Zenoh at its original timing; "
-        "--foxglove writes a Foxglove-viewable MCAP")
+        "--foxglove writes a Foxglove-viewable MCAP; --redrive DIR feeds flight logs to fresh FLS cores")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("log", metavar="RUN.mcap", help="a recording (hub serve --record, hub record) or simulation")
+    parser.add_argument("log", metavar="RUN.mcap", nargs="?",
+                        help="a recording (hub serve --record, hub record) or simulation")
+    parser.add_argument("--redrive", metavar="DIR",
+                        help="instead: feed the flight logs in DIR (agent/hub simulate --flight-log) to fresh cores "
+                        "and compare what they answer with what the originals did")
+    parser.add_argument("--core", metavar="NAME=VALUE", action="append", default=[],
+                        help="with --redrive: change one option of the re-driven cores; repeatable")
+    parser.add_argument("--json", action="store_true", help="with --redrive: print the comparison as JSON")
     parser.add_argument("-o", "--output", help="directory for the metrics and plots (default: RUN.replay/)")
     parser.add_argument("--republish", action="store_true", help="publish the recorded messages onto Zenoh instead")
     parser.add_argument("--foxglove", metavar="VIEW.mcap",
@@ -27,6 +34,10 @@ def run(args: argparse.Namespace) -> int:
 
     from swarical.errors import UserError
 
+    if args.redrive is not None:
+        return _redrive(args)
+    if args.log is None:
+        raise UserError("expected a recording RUN.mcap, or --redrive DIR")
     if not args.speed > 0:
         raise UserError(f"--speed {args.speed}: expected a positive factor")
     if args.republish and args.foxglove:
@@ -51,9 +62,9 @@ def _republish(args: argparse.Namespace) -> int:
 
     from agent import keys
     from agent.zenoh_config import flags_from_args, open_session
-    from orchestrator.mcap_log import read_manifest, read_messages, read_plan_bytes
     from orchestrator.replay import republish
     from swarical.errors import UserError
+    from swarical.mcap_log import read_manifest, read_messages, read_plan_bytes
     from swarical.stop_signals import on_stop_signal
 
     stop = threading.Event()
@@ -83,4 +94,28 @@ def _foxglove(args: argparse.Namespace) -> int:
     print(summary.output)
     print(f"hub: wrote the Foxglove view of {args.log}: {summary.fls_count} FLSs, {summary.samples} samples over "
           f"{summary.duration_s:.1f} s, {summary.messages} messages", file=sys.stderr)
+    return 0
+
+
+def _redrive(args: argparse.Namespace) -> int:
+    import json
+    import sys
+
+    from orchestrator.redrive import redrive
+    from swarical.errors import UserError
+
+    if args.log is not None:
+        raise UserError(f"{args.log}: --redrive takes a folder of flight logs, not a recording")
+    try:
+        report = redrive(args.redrive, args.core)
+    except FileNotFoundError as exc:
+        raise UserError(str(exc)) from None
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    if args.json:
+        print(json.dumps(report.as_dict()))
+    print(f"hub: re-drove {report.fls} FLS(s), {report.events} inputs, {report.outputs} outputs: {report.differing} "
+          f"input(s) of {report.fls_differing} FLS(s) answered differently", file=sys.stderr)
+    if report.first_difference is not None:
+        print(f"hub: first difference: {report.first_difference}", file=sys.stderr)
     return 0

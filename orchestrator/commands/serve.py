@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import argparse
 
+from agent.show_config import add_show_arguments
 from agent.zenoh_config import add_zenoh_arguments
 
 HELP = "serve a plan over Zenoh and run the show with `agent` processes (router on tcp/127.0.0.1:7447 by default)"
-
-TECHNIQUES = ("hc", "isr", "rsf")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -20,22 +19,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--expect", type=int, help="FLSs to wait for before deploying (default: all of the plan)")
     parser.add_argument("--join-timeout", type=float, default=60.0,
                         help="seconds to wait for them; then say who is missing and deploy those present (default 60)")
-    parser.add_argument("--technique", choices=TECHNIQUES, default="isr", help="localization technique (default isr)")
     parser.add_argument("--dispatchers", default="0,0,0",
                         help="dispatcher positions in metres, 'x,y,z;x,y,z;...' (default: one at the origin)")
     parser.add_argument("--dispatch-rate", type=float, default=0.0,
                         help="FLSs each dispatcher launches per second (default 0: all at once, as the simulator)")
-    show = parser.add_argument_group("the show's sensing and behaviour (every agent flies with these)")
-    show.add_argument("--sensor", default="none",
-                      help="emulated cameras' sensor model: none (exact), reference (+1.13537 %%) or model "
-                           "(SENSING.md) (default none)")
-    show.add_argument("--reference-mode", action="store_true",
-                      help="agents behave as the public reference implementation (its rules, 8 cm visibility, shared "
-                           "dead-reckoning draws)")
-    show.add_argument("--lens", help="the camera the sensor models: preset or calibration file (default: the plan's)")
-    show.add_argument("--seed", type=int, default=0,
-                      help="the show's seed: each FLS draws dead reckoning and camera error from its own stream of it "
-                           "(default 0)")
+    add_show_arguments(parser)
     parser.add_argument("--progress", type=float, default=1.0, help="seconds between progress lines (default 1)")
     add_zenoh_arguments(parser, default_mode="router")
 
@@ -45,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
     import threading
     from pathlib import Path
 
-    from agent.show_config import InvalidShowConfig, ShowConfig
+    from agent.show_config import from_args
     from agent.zenoh_config import flags_from_args
     from orchestrator.dispatch import parse_dispatchers
     from orchestrator.plan_source import load_plan_source
@@ -57,17 +45,13 @@ def run(args: argparse.Namespace) -> int:
         raise UserError("--duration, --join-timeout and --dispatch-rate must be >= 0 and --progress > 0")
     source = load_plan_source(args.plan)
     plan = source.plan
-    try:
-        config = ShowConfig(sensor=args.sensor, reference_mode=args.reference_mode,
-                            lens=plan.sensor.camera if args.lens is None else args.lens, seed=args.seed)
-    except InvalidShowConfig as exc:
-        raise UserError(f"--{exc}") from None
+    config = from_args(args, plan.sensor.camera)
     expect = plan.fls_count if args.expect is None else args.expect
     if not 0 <= expect <= plan.fls_count:
         raise UserError(f"--expect {args.expect}: the plan has {plan.fls_count} FLSs")
     settings = ShowSettings(
         show=args.show, plan=plan, plan_bytes=source.plan_bytes, plan_digest=source.digest,
-        flags=flags_from_args(args), technique=args.technique, dispatchers=parse_dispatchers(args.dispatchers),
+        flags=flags_from_args(args), dispatchers=parse_dispatchers(args.dispatchers),
         rate_hz=args.dispatch_rate, config=config,
         duration_s=args.duration, expect=expect, join_timeout_s=args.join_timeout,
         record=Path(args.record) if args.record else None, progress_period_s=args.progress,

@@ -5,7 +5,7 @@ import pytest
 from tiny_plans import two_swarm_plan
 
 from agent.config import CoreConfig
-from agent.core import FlsCore
+from agent.core import FlsCore, Phase
 from agent.events import (
     MeasureBatch,
     MeasuredBatch,
@@ -70,7 +70,7 @@ def test_reference_mode_makes_five_moves_then_waits():
         if any(isinstance(a, Move) for a in out):
             moves += 1
             core.handle(MoveFinished(1.6 + k))
-    assert moves == 5 and core.waiting
+    assert moves == 5 and core.phase is Phase.WAITING
     assert any(isinstance(a, Publish) and isinstance(a.message, Status) and a.message.state == "waiting" for a in seen)
 
 
@@ -78,7 +78,7 @@ def test_a_follow_moves_the_member_and_clears_its_tree():
     _plan, core, _out = _deployed(2, CoreConfig())
     core.handle(MessageReceived(1.1, Pose(1, 1, 0, 0, (-0.07, 0.0, 0.0), 0, 0.0)))
     out = core.handle(MessageReceived(1.2, Follow(0, 5, 0, (0.01, 0.0, 0.0), True, 1)))
-    assert _kinds(out) == ["Move"] and core.epoch == 1 and not any(core.known)
+    assert _kinds(out) == ["Move"] and core.epoch == 1 and not any(core.view.known)
     assert core.handle(MessageReceived(1.3, Follow(0, 4, 0, (0.02, 0.0, 0.0), True, 1))) == []  # stale epoch
 
 
@@ -107,10 +107,10 @@ def test_an_edge_measured_while_its_parent_starts_a_move_is_counted_relative_to_
     k = core.tree.index[2]
     core.handle(MessageReceived(1.1, Pose(1, 1, 0, 0, (-0.07, 0.0, 0.0), 0, 0.0, (0.01, 0.0, 0.0))))
     core.handle(MessageReceived(1.1, Pose(2, 1, 0, 1, (-0.07, 0.0, 0.0), 0, 0.0)))
-    np.testing.assert_allclose(core.rel[k], [-0.06, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(core.view.rel[k], [-0.06, 0.0, 0.0], atol=1e-12)
     # measured after the parent landed, the edge is taken as it is
     core.handle(MessageReceived(1.5, Pose(2, 2, 0, 1, (-0.06, 0.0, 0.0), 0, 0.0)))
-    np.testing.assert_allclose(core.rel[k], [-0.06, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(core.view.rel[k], [-0.06, 0.0, 0.0], atol=1e-12)
 
 
 def test_core_options_from_the_command_line_are_typed_and_checked():

@@ -54,7 +54,7 @@ def test_a_sighting_taken_before_the_astray_fls_landed_is_ignored():
     lost, _ = _landed(2)
     stale = Pose(0, 5, 0, -1, None, 0, 0.0, sighted_fids=(2,), sighted_vectors=((0.15, 0.0, 0.0),))
     lost.handle(MessageReceived(1.005, stale))  # within the landing margin: measured while it was still flying
-    assert lost.sightings == {}
+    assert lost.sightings.of_me == {}
 
 
 def _settled_swarm_1_primary() -> FlsCore:
@@ -119,7 +119,7 @@ def test_a_settled_fls_flies_an_in_band_correction_only_once_the_next_frame_conf
 
 
 def test_the_height_search_zigzags_within_its_reach_and_slows_down_after_each_fruitless_cycle():
-    from agent.core import HeightSearch
+    from agent.rules.search import HeightSearch
 
     search = HeightSearch(step_m=0.03, dwell_s=0.5, reach_m=0.07)
     heights, times, now = [], [], 0.0

@@ -2,13 +2,13 @@
 
 import numpy as np
 
-from agent.tree_poses import SwarmTree, neighbour_correction, tree_path_correction
+from agent.tree_poses import SwarmTree, TreeLayouts, neighbour_correction, tree_path_correction
 
 
 def _random_tree(n, rng):
     parents = [-1] + [int(rng.integers(0, k)) for k in range(1, n)]
-    return SwarmTree(tuple(range(100, 100 + n)), tuple(p + 100 if p >= 0 else -1 for p in parents),
-                     rng.normal(size=(n, 3)) * 0.1)
+    return TreeLayouts(SwarmTree(tuple(range(100, 100 + n)), tuple(p + 100 if p >= 0 else -1 for p in parents),
+                                 rng.normal(size=(n, 3)) * 0.1))
 
 
 def _path_sum(tree, rel, i, j):
@@ -30,13 +30,14 @@ def _path_sum(tree, rel, i, j):
 def test_tree_path_correction_equals_the_mean_of_per_path_corrections():
     rng = np.random.default_rng(5)
     for _ in range(20):
-        tree = _random_tree(int(rng.integers(2, 30)), rng)
+        layouts = _random_tree(int(rng.integers(2, 30)), rng)
+        tree = layouts.tree
         x = tree.targets + rng.normal(size=tree.targets.shape) * 0.03
         par = np.maximum(tree.parent, 0)
         rel = x[par] - x
         known = tree.parent >= 0
         for i in range(tree.size):
-            v, own, related, with_root = tree_path_correction(tree, i, rel, known, [])
+            v, own, related, with_root = tree_path_correction(layouts, i, rel, known, [])
             expect = np.mean([_path_sum(tree, rel, i, j) - (tree.targets[j] - tree.targets[i])
                               for j in range(tree.size)], axis=0)
             np.testing.assert_allclose(v, expect, atol=1e-12)
@@ -45,16 +46,17 @@ def test_tree_path_correction_equals_the_mean_of_per_path_corrections():
 
 def test_an_fls_cut_off_from_its_parent_relates_itself_through_a_measured_mate():
     rng = np.random.default_rng(8)
-    tree = _random_tree(12, rng)
+    layouts = _random_tree(12, rng)
+    tree = layouts.tree
     x = tree.targets + rng.normal(size=tree.targets.shape) * 0.03
     rel = x[np.maximum(tree.parent, 0)] - x
     known = tree.parent >= 0
     i = int(np.flatnonzero(tree.parent >= 0)[-1])
     known[i] = False  # i cannot see its parent
-    parts, _p = tree.parts(rel, known)
+    parts, _p = layouts.parts(rel, known)
     outside = [k for k in range(tree.size) if parts[k] != parts[i]]
-    alone = tree_path_correction(tree, i, rel, known, [])
-    v, own, related, with_root = tree_path_correction(tree, i, rel, known, [(outside[0], x[outside[0]] - x[i])])
+    alone = tree_path_correction(layouts, i, rel, known, [])
+    v, own, related, with_root = tree_path_correction(layouts, i, rel, known, [(outside[0], x[outside[0]] - x[i])])
     e = x - tree.targets
     np.testing.assert_allclose(v, e.mean(axis=0) - e[i], atol=1e-12)  # the whole swarm is reached again
     assert own < tree.size and related == tree.size and with_root

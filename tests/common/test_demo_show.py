@@ -4,7 +4,7 @@ import json
 
 from orchestrator.cli import main
 from orchestrator.demo import id_ranges
-from orchestrator.mcap_log import read_messages
+from swarical.mcap_log import read_messages
 
 
 def test_id_ranges_cover_every_fls_once_in_contiguous_blocks():

@@ -18,10 +18,10 @@ from orchestrator.foxglove_view import (
     decode_point_cloud,
     positions_at,
 )
-from orchestrator.mcap_log import McapLog
 from orchestrator.metrics import compute_metrics, read_trajectories
 from planner.plan import NO_FLS
 from planner.plan_file import load_plan
+from swarical.mcap_log import McapLog
 
 DATA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data"
 RATE_HZ = 5.0

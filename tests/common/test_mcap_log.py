@@ -2,8 +2,8 @@
 
 import pytest
 
-from orchestrator.mcap_log import McapLog, read_manifest, read_messages, read_plan_bytes
 from swarical.errors import UserError
+from swarical.mcap_log import McapLog, read_manifest, read_messages, read_plan_bytes
 
 
 def test_messages_plan_and_manifest_round_trip(tmp_path):
@@ -43,8 +43,8 @@ def test_write_puts_the_same_bytes_in_the_file_as_the_mcap_writers_add_message(t
 
     from mcap.writer import CompressionType, Writer
 
-    from orchestrator.mcap_log import ENCODING, PROFILE
     from swarical import __version__
+    from swarical.mcap_log import ENCODING, PROFILE
 
     rng = random.Random(3)
     records = [(f"swarical/t/k/{rng.randrange(7)}", rng.randbytes(rng.randrange(1, 3000)), rng.randrange(10**12))

@@ -1,10 +1,10 @@
 """`hub metrics` samples the whole run, including the quiet time after the last move."""
 
 from agent.protocol import Status, World, encode
-from orchestrator.mcap_log import McapLog
 from orchestrator.metrics import compute_metrics
 from planner.pipeline import PlanRequest, plan_from_input
 from planner.plan_file import plan_to_bytes
+from swarical.mcap_log import McapLog
 
 
 def test_series_runs_to_the_last_message_even_when_nobody_moved_at_the_end(tmp_path):

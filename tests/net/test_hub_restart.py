@@ -8,7 +8,7 @@ import time
 from net_helpers import HUB, endpoint, finish, read_report, reaped, spawn, spawn_agents, wait_for_text
 
 from agent.protocol import decode
-from orchestrator.mcap_log import read_messages
+from swarical.mcap_log import read_messages
 
 SHOW = "restart"
 RANGES = ("0-11", "12-24")

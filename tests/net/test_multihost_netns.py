@@ -20,7 +20,7 @@ from net_helpers import AGENT, HUB, finish, read_report, reaped, spawn, wait_for
 
 from agent import keys
 from agent.protocol import decode
-from orchestrator.mcap_log import read_messages
+from swarical.mcap_log import read_messages
 
 pytestmark = pytest.mark.netns
 SHOW = "multihost"

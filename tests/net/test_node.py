@@ -44,6 +44,7 @@ class ToyCore:
     def __init__(self, assignment: Assignment, technique: str) -> None:
         self.a = assignment
         self.seq = 0
+        self.config = None
         self.heard: list[int] = []
 
     def handle(self, event):
@@ -72,7 +73,7 @@ def test_node_flies_in_real_time_routes_by_swarm_and_stops_on_the_hubs_command()
     session = open_session(ZenohFlags(mode="client", connect=(endpoint(port),)))
     cores: dict[int, ToyCore] = {}
 
-    def factory(a, technique):
+    def factory(a, technique, _trees):
         cores[a.fid] = ToyCore(a, technique)
         return cores[a.fid]
 

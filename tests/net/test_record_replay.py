@@ -10,7 +10,7 @@ from collections import Counter
 from net_helpers import HUB, REPO, endpoint, finish, read_report, reaped, spawn, spawn_agents, wait_for_text
 
 from agent.zenoh_config import ZenohFlags, open_session
-from orchestrator.mcap_log import read_messages, read_plan_bytes
+from swarical.mcap_log import read_messages, read_plan_bytes
 
 SHOW = "replay"
 

@@ -15,8 +15,8 @@ from agent import keys
 from agent.camera_emulation import EmulatedCamera
 from agent.protocol import SCHEMA_VERSION, PlanMeta, encode
 from agent.zenoh_config import ZenohFlags, open_session
-from orchestrator.mcap_log import read_manifest
 from sensing.error_models import make_sensor
+from swarical.mcap_log import read_manifest
 
 SHOW = "cfg"
 

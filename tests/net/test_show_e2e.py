@@ -17,10 +17,10 @@ from net_helpers import HUB, endpoint, finish, read_report, reaped, spawn, spawn
 from agent.config import CoreConfig, WorldConfig
 from agent.id_ranges import parse_ids
 from agent.protocol import decode
-from orchestrator.mcap_log import McapLog, read_manifest, read_messages, read_plan_bytes
 from orchestrator.metrics import compute_metrics
 from orchestrator.simulate import SimConfig, Simulation
 from planner.plan_file import load_plan, plan_from_bytes
+from swarical.mcap_log import McapLog, read_manifest, read_messages, read_plan_bytes
 
 SHOW = "e2e"
 RANGES = ("0-40", "41-80", "81-120")

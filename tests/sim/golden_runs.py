@@ -50,7 +50,7 @@ def make_plan(which: str, folder: Path) -> Path:
 
 
 def stream_digest(log: Path) -> str:
-    from orchestrator.mcap_log import read_messages
+    from swarical.mcap_log import read_messages
 
     h = hashlib.sha256()
     for m in read_messages(log):

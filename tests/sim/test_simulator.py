@@ -14,9 +14,9 @@ from agent.core import FlsCore
 from agent.events import MessageReceived
 from agent.protocol import Pose, decode
 from orchestrator.cli import main
-from orchestrator.mcap_log import read_manifest, read_messages
 from orchestrator.simulate import SimConfig, Simulation
 from planner.plan import CAMERA_TYPES
+from swarical.mcap_log import read_manifest, read_messages
 
 
 def _simulate(plan, out, *extra):
@@ -159,10 +159,10 @@ def test_the_simulators_camera_draws_for_fls_k_come_from_the_agents_camera_strea
     plan = two_swarm_plan(8)
     world = WorldConfig(sensor="model")
     sim = Simulation(plan, CoreConfig(), world, SimConfig(duration_s=1.0, seed=11), None)
-    sim.positions = plan.positions + np.random.default_rng(5).normal(0.0, 0.004, plan.positions.shape)
+    sim.kernel.positions[:] = plan.positions + np.random.default_rng(5).normal(0.0, 0.004, plan.positions.shape)
     camera = EmulatedCamera(sensor_for(world, plan.sensor.camera), 11, world.visibility_m)
     for fid, targets in ((3, (2, 4, 5)), (3, (2, 4)), (9, (8, 10)), (0, (1,))):  # FLS 3 twice: its stream goes on
-        ours = sim._measure(fid, targets)
+        ours = sim.kernel.measure(fid, targets, 0.0)
         theirs = camera.measure(fid, sim.positions[fid], sim.positions[list(targets)], CAMERA_TYPES[plan.camera[fid]])
         np.testing.assert_array_equal(ours, theirs)
         true = sim.positions[list(targets)] - sim.positions[fid]

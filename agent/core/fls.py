@@ -1,0 +1,655 @@
+"""The FLS core: one FLS's localization state machine, sans-IO (events in, actions out; docs/ARCHITECTURE.md).
+
+It knows its assignment (its target, its swarm's FLS-tree and targets, its anchor or the primaries it anchors) and
+what its camera measures and its swarm-mates send. It never sees a clock, a socket or a true position, so the
+simulator, the Zenoh node and `hub replay --redrive` host the very same object (agent.runtime.kernel).
+
+Read `states.py` first (phases and transitions), then `handle` below (which event goes where), then
+`agent/techniques/base.py` (where techniques differ) and `agent/rules/` (the named rules, one file each).
+
+One localization: measure (one camera frame, `MeasureBatch`), compute a correction (`agent.tree_poses`), publish the
+pose, move. The technique decides when a primary localizes against its anchor and moves its swarm (`Follow`), and who
+notifies whom; `CoreConfig` (agent.config) holds every option, reference-mode departures and rules alike.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from agent.body import flight_time
+from agent.config import CoreConfig
+from agent.core.states import IN_SHOW, Look, Phase, transition
+from agent.core.swarm_view import SwarmView
+from agent.events import (
+    Action,
+    Event,
+    MeasureBatch,
+    Measured,
+    MeasuredBatch,
+    MessageReceived,
+    Move,
+    MoveFinished,
+    Publish,
+    Started,
+    StartTimer,
+    TimerFired,
+)
+from agent.protocol import Assignment, Follow, Message, Notify, Pose, Status
+from agent.rules.blind_members import swarm_settled
+from agent.rules.dead_band import DeadBand
+from agent.rules.derived_edge import derived_parent_edge
+from agent.rules.fallback_mates import fallback_mates
+from agent.rules.frame_average import FrameAverager
+from agent.rules.parent_flight import edge_with_parent_flight
+from agent.rules.quiet_backoff import next_tick
+from agent.rules.search import HeightSearch
+from agent.rules.seen_by_others import Sighted, Sightings, same_sightings
+from agent.techniques import make_technique
+from agent.tree_poses import CorrectionMemo, SwarmTrees, neighbour_correction, tree_path_correction
+from agent.vectors import Vec, close
+
+ROOT_SWARM = 0
+TICK, DEBOUNCE = "tick", "debounce"
+UNKNOWN_CORRECTION = -1.0
+LANDING_MARGIN_S = 0.02
+
+PoseNews = tuple[float, np.ndarray | None]  # (when the sender lands, its announced move as an array)
+
+
+class FlsCore:
+    """One FLS. `handle(event)` returns the actions the runtime must carry out, in order.
+
+    `trees`: the runtime's registry of swarm trees (read-only trees and a shared layout memo per swarm); a core made
+    without one builds its own.
+    """
+
+    def __init__(self, assignment: Assignment, config: CoreConfig, trees: SwarmTrees | None = None) -> None:
+        a = assignment
+        self.assignment = a
+        self.config = config
+        self.technique = make_technique(config.technique)
+        self.fid, self.sid = a.fid, a.sid
+        self.layouts = (trees if trees is not None else SwarmTrees()).get(a.members, a.member_parents,
+                                                                          a.member_targets)
+        self.tree = self.layouts.tree
+        self.me = self.tree.index[a.fid]
+        self.memo = CorrectionMemo()
+        self.target = np.array(a.target, dtype=float)
+        self.deploy_length_m = float(np.linalg.norm(self.target - np.array(a.dispatcher, dtype=float)))
+        self.is_primary = a.parent < 0
+        self.in_root_swarm = a.sid == ROOT_SWARM
+        self.has_anchor = a.anchor >= 0
+        self.anchor_offset = (np.array(a.anchor_target, dtype=float) - self.target
+                              if a.anchor_target is not None else None)
+        self.parent_offset = (self.tree.targets[self.tree.index[a.parent]] - self.target if a.parent >= 0 else None)
+        self.fallbacks = fallback_mates(self.tree, self.me, config.fallback_mates, config.descendant_fallbacks)
+        self.tree_rule = config.intra_rule == "tree_path"
+        # The phase and the two facets of the hardware (states.py).
+        self.phase = Phase.IDLE
+        self.moving = False
+        self.looking: Look | None = None
+        self.measured_targets: tuple[int, ...] = ()
+        # What I know of my swarm in this epoch, and what others' frames said of me (rule "seen by others").
+        self.epoch = 0
+        self.view = SwarmView(self.tree, self.me)
+        self.sightings = Sightings()
+        self.astray = False  # nothing I see relates me to my primary
+        self.looking_for = -1  # primary: the anchor it cannot see and asks its swarm to look for
+        self.find_fid = -1  # member: what my primary asked us to look for
+        self.find_asked = False  # my primary asked (again) for its anchor since I last reported it
+        # My own record.
+        self.seq = 0
+        self.moves = 0
+        self.distance_m = 0.0
+        self.landed_at = 0.0
+        self.last_correction = UNKNOWN_CORRECTION
+        self.settled = False  # my last correction was below the threshold (a dead band holds me there)
+        self.intra_moves = 0  # reference: moves since I last converged (the 5-move count)
+        # Intents: what to do once the body lands or the camera is free.
+        self.pending_localize = False
+        self.pending_follow: list[np.ndarray] = []
+        self.after_move_notify = False
+        self.need_fallback = True
+        self.debounce_armed = False
+        # Rules with state of their own.
+        reach = config.search_reach * self.deploy_length_m
+        self.search = HeightSearch(config.search_step_m, config.search_dwell_s, reach)
+        self.swarm_search = HeightSearch(config.search_step_m, config.search_dwell_s, reach)  # primary: my swarm's
+        self.band = DeadBand(config.deadband_moves)
+        self.inter_band = DeadBand(config.deadband_moves)
+        self.inter_settled = False  # (primary) my swarm has been placed against its anchor at least once
+        self.averager = FrameAverager(config.average_frames, config.settle_sigmas)
+        self.tick_delay = config.tick_s  # rule "quiet back-off"
+        self.last_v: np.ndarray | None = None
+        # What I last broadcast (a pose that says nothing new is not sent).
+        self.last_pose: Vec | None = None
+        self.last_pose_time = -math.inf
+        self.last_pose_flags: tuple[bool, bool] | None = None  # (settled, astray) as last broadcast
+        self.last_sighted: Sighted = []
+        # Inter-swarm rounds.
+        self.notified = False
+        self.notified_at = -math.inf
+        self.notify_pending = False
+        self.last_notify_time = -math.inf
+        self.last_inter_time = -math.inf
+
+    @property
+    def state(self) -> str:
+        """The phase as the status messages say it."""
+        return self.phase.value
+
+    # ---- dispatch: which event goes where ---------------------------------------------------------------------
+    def handle(self, event: Event) -> list[Action]:
+        kind = type(event)
+        if kind is MessageReceived:
+            msg = event.message
+            if type(msg) is Pose:
+                if not self.tree_rule:  # the reference only needs to know who was heard (the hot path)
+                    return self._mark_heard(msg)
+                return self._on_pose(event.now, msg)
+            return self._on_message(event.now, msg)
+        if kind is MeasuredBatch:
+            return self._on_frame(event.now, event.vectors)
+        if kind is TimerFired:
+            return self._on_timer(event.now, event.name)
+        if kind is MoveFinished:
+            return self._on_move_finished(event.now)
+        if kind is Started:
+            return self._on_started(event.now)
+        if kind is Measured:
+            vectors = np.full((1, 3), np.nan) if event.vector is None else np.asarray(event.vector).reshape(1, 3)
+            return self._on_frame(event.now, vectors)
+        raise TypeError(f"not an FLS core event: {event!r}")
+
+    def _on_message(self, now: float, msg: Message) -> list[Action]:
+        kind = type(msg)
+        if kind is Pose:
+            return self._on_pose(now, msg)
+        if kind is Follow:
+            if msg.sid == self.sid and msg.src != self.fid:
+                return self._on_follow(now, msg)
+            return []
+        if kind is Notify and msg.dest == self.fid:
+            if msg.scope == "internal":
+                return self.technique.on_internal_notify(self, now, msg.src)
+            self.notified = True
+            self.notified_at = now
+            return self._localize(now)
+        return []
+
+    # ---- phases -------------------------------------------------------------------------------------------------
+    def _on_started(self, now: float) -> list[Action]:
+        if self.phase is not Phase.IDLE:
+            return []
+        self.phase = transition(self.phase, "started")
+        out: list[Action] = [self._status()]
+        out += self.move(self.target - np.array(self.assignment.dispatcher, dtype=float))
+        return out
+
+    def _on_move_finished(self, now: float) -> list[Action]:
+        self.moving = False
+        self.landed_at = now
+        self.view.motion[self.me] = None
+        out: list[Action] = []
+        if self.phase is Phase.DEPLOYING:
+            self.phase = transition(self.phase, "landed")
+            out.append(self._status())
+            out.append(StartTimer(TICK, self.config.tick_s))
+            self.pending_localize = True
+        if self.pending_follow:
+            v = np.sum(self.pending_follow, axis=0)
+            self.pending_follow.clear()
+            self.pending_localize = True
+            return out + self.move(v)
+        if self.after_move_notify:
+            self.after_move_notify = False
+            out += self.notify_down(now, internal=True, force=True)
+        if self.pending_localize:
+            self.pending_localize = False
+            out += self._localize(now)
+        return out
+
+    def release(self) -> None:
+        """Leave reference waiting mode (the FOLLOW that ends it came, or I localized against my anchor)."""
+        if self.phase is Phase.WAITING:
+            self.phase = transition(self.phase, "released")
+
+    def _on_timer(self, now: float, name: str) -> list[Action]:
+        if name == DEBOUNCE:
+            self.debounce_armed = False
+            return self._localize(now)
+        if name != TICK:
+            return []
+        out: list[Action] = []
+        if self.config.periodic_tick:
+            out.append(StartTimer(TICK, self.config.tick_s))
+        return out + self._localize(now)
+
+    # ---- what swarm-mates send ----------------------------------------------------------------------------------
+    @staticmethod
+    def deliver_pose(receivers: list[FlsCore], now: float, msg: Pose) -> list[tuple[int, list[Action]]]:
+        """`handle(MessageReceived(now, msg))` on every receiver in turn, for a runtime that hands one broadcast to
+        several swarm-mates at once: what depends on the message only (when the sender lands, its move as an array)
+        is worked out once, not once per receiver. Returns (index in `receivers`, actions) for each receiver with
+        actions, in order."""
+        news = FlsCore._pose_news(now, msg)
+        out: list[tuple[int, list[Action]]] = []
+        for i, core in enumerate(receivers):
+            actions = core._on_pose(now, msg, news) if core.tree_rule else core._mark_heard(msg)
+            if actions:
+                out.append((i, actions))
+        return out
+
+    @staticmethod
+    def _pose_news(now: float, msg: Pose) -> PoseNews:
+        if msg.motion is None:
+            return 0.0, None
+        mx, my, mz = msg.motion
+        return now + flight_time(math.sqrt(mx * mx + my * my + mz * mz)) + LANDING_MARGIN_S, np.array(msg.motion)
+
+    def _mark_heard(self, msg: Pose) -> list[Action]:
+        k = self.tree.index.get(msg.src)
+        if k is not None and msg.sid == self.sid and msg.epoch >= self.epoch:
+            self.view.heard[k] = True
+        return []
+
+    def _on_pose(self, now: float, msg: Pose, news: PoseNews | None = None) -> list[Action]:
+        k = self.tree.index.get(msg.src)
+        if k is None or msg.sid != self.sid or k == self.me or msg.epoch < self.epoch:
+            return []
+        if msg.epoch > self.epoch:  # we missed our primary's FOLLOW; start this epoch's tree afresh
+            self._new_epoch(msg.epoch)
+        view = self.view
+        view.heard[k] = True
+        view.corrections[k] = msg.correction_m
+        view.astray_mates[k] = msg.astray
+        view.derived[k] = msg.derived
+        if k == self.tree.root:
+            self.find_fid = msg.looking_for
+            self.find_asked = self.find_asked or msg.looking_for >= 0
+        if msg.sighted_fids:
+            mine_valid = not self.moving and now >= self.landed_at + LANDING_MARGIN_S
+            anchor = self.assignment.anchor if self.is_primary else -1
+            self.sightings.take(now, k, msg, self.fid, mine_valid, anchor)
+        if msg.rel is None:
+            view.known[k] = False
+        else:
+            view.known[k] = True
+            view.rel[k] = self._with_parent_flight(now, k, msg.rel)
+        view.motion[k] = msg.motion
+        if msg.motion is not None:
+            landing, shift = news if news is not None else self._pose_news(now, msg)
+            self.sightings.follow_move(k, shift)
+            view.dead_reckon(k, shift)
+            view.landing[k] = landing
+        else:
+            view.landing[k] = 0.0
+        if self.config.relocalize_on_pose and not self.debounce_armed and self.phase in IN_SHOW:
+            self.debounce_armed = True
+            return [StartTimer(DEBOUNCE, self.config.debounce_s)]
+        return []
+
+    def _with_parent_flight(self, now: float, k: int, edge: Vec) -> Vec:
+        """Rule "edge before the parent's flight" (agent.rules.parent_flight) for member k's reported `edge`."""
+        if not self.config.parent_flight:
+            return edge
+        up = int(self.tree.parent[k])
+        view = self.view
+        in_flight = up >= 0 and ((up == self.me and self.moving) or now < view.landing[up])
+        return edge_with_parent_flight(edge, view.motion[up] if in_flight else None)
+
+    def _on_follow(self, now: float, msg: Follow) -> list[Action]:
+        if msg.epoch <= self.epoch:
+            self.notify_pending = True  # a round passed without a move (the paper's ISR cascade goes on)
+            return []
+        self._new_epoch(msg.epoch)
+        out: list[Action] = []
+        starts_round = self.technique.follow_starts_round
+        if starts_round:
+            self.notify_pending = True
+            if self.config.stop_intra_when_converged and msg.stop:
+                self.release()
+                self.intra_moves = 0
+                out += self.notify_down(now, internal=False, force=True)
+        v = np.array(msg.vector, dtype=float)
+        if self.moving or self.phase not in IN_SHOW:
+            self.pending_follow.append(v)
+            return out
+        self.pending_localize = starts_round
+        return out + self.move(v)
+
+    # ---- localization -----------------------------------------------------------------------------------------
+    def _localize(self, now: float) -> list[Action]:
+        if self.phase not in IN_SHOW or self.moving:
+            self.pending_localize = self.phase is not Phase.IDLE
+            return []
+        if self.looking is not None:
+            return []
+        c = self.config
+        out: list[Action] = [] if c.periodic_tick else [StartTimer(TICK, self.tick_delay)]
+        taken = self.technique.round(self, now)
+        if taken is not None:
+            return out + taken
+        if c.stop_intra_when_converged and self.phase is Phase.WAITING:
+            return out + self.technique.waiting_round(self, now)
+        if not self.tree_rule:
+            members = self.tree.members
+            targets = tuple(members[k] for k, h in enumerate(self.view.heard) if h and k != self.me)
+            if not targets:
+                return out + self._pose(now, None, force=True)
+            return out + self.measure(Look.INTRA_REF, targets)
+        return out + self._look_at_swarm(now)
+
+    def _look_at_swarm(self, now: float) -> list[Action]:
+        """Paper: a frame of my parent, plus (when my parent alone does not relate me to my whole swarm) the fallback
+        mates, plus (rule "seen by others") astray mates and my primary's anchor. Never a swarm-mate still on its way
+        or in flight: its edge would mix where it was with where it is going."""
+        view = self.view
+        targets: tuple[int, ...] = ()
+        if not self.is_primary:
+            up = self.tree.parent[self.me]
+            wait = view.landing[up] - now
+            if wait > 0:
+                self.debounce_armed = True
+                return [StartTimer(DEBOUNCE, wait)]
+            if view.heard[up]:  # heard in this epoch: it has reached the show and flown its swarm's last FOLLOW
+                targets = (self.assignment.parent,)
+            else:
+                view.known[self.me] = False
+        if self.need_fallback:
+            index = self.tree.index
+            targets += tuple(f for f in self.fallbacks if view.heard[index[f]] and view.landing[index[f]] <= now)
+        if self.config.sight_astray_mates:
+            members = self.tree.members
+            targets += tuple(members[k] for k, b in enumerate(view.astray_mates)
+                             if b and k != self.me and view.landing[k] <= now and members[k] not in targets)
+            if self.find_fid >= 0 and self.find_fid not in targets:
+                targets += (self.find_fid,)
+        if not targets:
+            self.measured_targets = ()
+            return self._intra_tree(now, np.empty((0, 3)))
+        return self.measure(Look.INTRA_TREE, targets)
+
+    def measure(self, look: Look, targets: tuple[int, ...]) -> list[Action]:
+        """Take one camera frame of `targets` for `look`."""
+        self.looking = look
+        self.measured_targets = targets
+        return [MeasureBatch(targets)]
+
+    def _on_frame(self, now: float, vectors: np.ndarray) -> list[Action]:
+        look, self.looking = self.looking, None
+        if look is None or self.phase not in IN_SHOW:
+            return []
+        if self.moving:  # a FOLLOW started a move meanwhile: this frame is stale
+            self.pending_localize = True
+            return []
+        if look is Look.INTRA_TREE:
+            return self._intra_tree(now, vectors)
+        if look is Look.INTRA_REF:
+            return self._intra_reference(now, vectors)
+        if look is Look.INTER:
+            return self._inter(now, vectors[0])
+        return self.technique.on_parent_frame(self, now, vectors[0])
+
+    def _sort_frame(self, vectors: np.ndarray) -> tuple[list[tuple[int, np.ndarray]], Sighted]:
+        """A frame's rows: my edge to my parent (into my view), the swarm-mates I relate myself through (nearest
+        first, others' sightings of me included) and what I pass on to others (astray mates, my primary's anchor)."""
+        me, parent, view = self.me, self.assignment.parent, self.view
+        mates = []
+        sighted: Sighted = []
+        for target, m in zip(self.measured_targets, vectors, strict=True):
+            seen = not math.isnan(m[0])
+            if target == self.find_fid:  # my primary's anchor, not a swarm-mate
+                if seen:
+                    sighted.append((target, (float(m[0]), float(m[1]), float(m[2]))))
+                continue
+            k = self.tree.index[target]
+            if target == parent:
+                view.known[me] = seen
+                if seen:
+                    view.rel[me] = m
+            elif seen and view.astray_mates[k]:  # astray: tell it where it is, but do not lean on it
+                sighted.append((target, (float(m[0]), float(m[1]), float(m[2]))))
+            elif seen:
+                mates.append((k, m))
+        mates += self.sightings.of_me.items()
+        if len(mates) > 1:  # the nearest first: shortest, most accurate sight line
+            found = np.array([m for _, m in mates])
+            order = np.argsort(np.einsum("ij,ij->i", found, found), kind="stable")
+            mates = [mates[i] for i in order]
+        return mates, sighted
+
+    def _intra_tree(self, now: float, vectors: np.ndarray) -> list[Action]:
+        """Paper: tree-path sums, then (primaries, anchors) the technique's inter-swarm step."""
+        c = self.config
+        me, view = self.me, self.view
+        mates, sighted = self._sort_frame(vectors)
+        v, own_part, related, with_root = tree_path_correction(self.layouts, me, view.rel, np.array(view.known),
+                                                               mates, self.memo)
+        self.need_fallback = own_part < self.tree.size
+        # Astray: nothing I see relates me to my primary, so I (and whoever relates to me) cannot tell where the swarm
+        # is (a primary: I relate myself to nobody, my children cannot see me and I see none of them).
+        self.astray = related <= 1 if self.is_primary else not with_root
+        whole = related >= c.inter_min_related * self.tree.size
+        noise = 0.0
+        if v is not None and self.averager.active:
+            averaged = self.averager.add(v)
+            if averaged is None:  # rule "average before moving": look again, do not move yet
+                self.debounce_armed = True
+                return [StartTimer(DEBOUNCE, c.debounce_s)]
+            v, noise = averaged
+        length = float(np.linalg.norm(v)) if v is not None else UNKNOWN_CORRECTION
+        self.last_correction = max(length - noise, 0.0) if v is not None else length
+        settled = 0.0 <= self.last_correction < c.threshold_m or v is None
+        # A primary that relates itself to only part of its swarm must not move the swarm: that part may be astray.
+        if settled and whole and self._inter_due(now):
+            return self._pose(now, None) + self.measure(Look.INTER, (self.assignment.anchor,))
+        v, move = self._dead_band(v, length, noise, settled)
+        self._quiet_backoff(v, move, settled)
+        step = self.search.step(now) if self.astray and not self.moving else None
+        if step is not None:
+            v, move = step, True
+        elif not self.astray:
+            self.search.reset()
+        rel_out, derived = self._edge_to_report(mates)
+        motion = (float(v[0]), float(v[1]), float(v[2])) if move else None
+        out = self._pose(now, rel_out, motion=motion, sighted=sighted, derived=derived)
+        if settled:
+            out += self.technique.on_settled(self, now)
+        view.motion[me] = motion
+        if move:
+            view.dead_reckon(me, v)
+            out += self.move(v)
+        return out
+
+    def _dead_band(self, v: np.ndarray | None, length: float, noise: float,
+                   settled: bool) -> tuple[np.ndarray | None, bool]:
+        """Whether to fly correction `v`. Rule "dead band": once settled, a correction inside the band is flown only
+        when the next frame confirms it, so that measurement noise does not keep a converged swarm flying (each move
+        costs a dead-reckoning error) while a real offset, which every frame shows alike, is still corrected."""
+        c = self.config
+        in_band = self.settled and v is not None and length <= c.settled_deadband_m
+        self.settled = settled and v is not None
+        move = v is not None and length > c.min_move_m + noise
+        if in_band and move:
+            v, move = self.band.confirm(v)
+        else:
+            self.band.frame = None
+            if not self.settled:
+                self.band.moves = 0
+        return v, move
+
+    def _quiet_backoff(self, v: np.ndarray | None, move: bool, settled: bool) -> None:
+        """Rule "quiet back-off": settled, and this frame gave exactly the last one's answer: look again later. Not for
+        primaries and anchors, whose ticks pace the inter-swarm rounds (ISR's root swarm notifies every 500 ms)."""
+        same = v is not None and not move and self.last_v is not None and np.array_equal(v, self.last_v)
+        quiet = settled and same and not self.is_primary and not self.assignment.anchored
+        self.tick_delay = next_tick(self.config.tick_s, self.config.quiet_tick_max_s, self.tick_delay, quiet)
+        self.last_v = v
+
+    def _edge_to_report(self, mates: list[tuple[int, np.ndarray]]) -> tuple[Vec | None, bool]:
+        """My edge to my parent as I broadcast it: as measured (a swarm-mate's path sums use measurements, never
+        predictions), or (rule "derived edge") derived through swarm-mates when I cannot see my parent; flagged."""
+        view = self.view
+        if self.is_primary:
+            return None, False
+        if view.known[self.me]:
+            edge = view.rel[self.me].tolist()
+            return (edge[0], edge[1], edge[2]), False
+        if self.config.derive_edges and mates:
+            measured = np.array(view.known) & ~np.array(view.derived)
+            d = derived_parent_edge(self.layouts, self.me, view.rel, measured, mates)
+            if d is not None:  # before my move, like a measured edge (receivers dead-reckon it by `motion`)
+                return (float(d[0]), float(d[1]), float(d[2])), True
+        return None, False
+
+    def _inter_due(self, now: float) -> bool:
+        """Paper HC/ISR: may this primary localize against its anchor now?"""
+        c = self.config
+        if not (self.is_primary and self.has_anchor):
+            return False
+        if not self.technique.inter_due(self, now):
+            return False
+        if not c.swarm_wide_convergence:
+            return True
+        return swarm_settled(self.view.heard, self.view.corrections, c.threshold_m, c.blind_members_block)
+
+    def _inter(self, now: float, m: np.ndarray) -> list[Action]:
+        """A primary measured its anchor: move the whole swarm by the correction (paper HC/ISR, reference HC/ISR)."""
+        c = self.config
+        search = None
+        if math.isnan(m[0]) and c.sight_astray_mates:
+            via = self.sightings.anchor_via_mates(self.layouts, self.me, self.view.rel, np.array(self.view.known),
+                                                  self.technique.anchor_fresh_since(self, now))
+            if via is not None:
+                m = via
+            else:  # nobody sees my anchor: ask my swarm to look, and move the swarm to the next height of a search
+                self.looking_for = self.assignment.anchor
+                search = self.swarm_search.step(now)
+                if search is None:
+                    return self._pose(now, None, force=True)
+        elif c.sight_astray_mates:
+            self.looking_for = -1
+            self.swarm_search.reset()
+        if search is None and math.isnan(m[0]):
+            if c.ping_invisible_anchor and self.technique.pings_invisible_anchor:
+                return [Publish(Notify(self.fid, self._next_seq(), self.assignment.anchor, "inter"))]
+            return []
+        v = search if search is not None else m - self.anchor_offset
+        self.last_inter_time = now
+        out: list[Action] = []
+        stop = self.technique.after_anchor_measured(self)
+        length = float(np.linalg.norm(v))
+        moving = length > c.min_move_m
+        if search is None and self.inter_settled and length <= c.inter_deadband_m:
+            if moving:
+                v, moving = self.inter_band.confirm(v)
+        else:
+            self.inter_band.frame = None
+            if moving:
+                self.inter_band.moves = 0
+        self.inter_settled = self.inter_settled or search is None
+        epoch = self.epoch + 1 if moving else self.epoch
+        vec = (float(v[0]), float(v[1]), float(v[2])) if moving else (0.0, 0.0, 0.0)
+        out.append(Publish(Follow(self.fid, self._next_seq(), self.sid, vec, stop, epoch)))
+        self.notify_pending = True
+        ended = self.technique.after_follow_sent(self, now, moving)
+        if ended is not None:
+            return out + ended
+        if moving:
+            self._new_epoch(epoch)
+            self.pending_localize = self.technique.follow_starts_round
+            out += self.move(v)
+        return out
+
+    # ---- reference mode (visible-neighbour averaging, waiting mode) -------------------------------------------------
+    def _intra_reference(self, now: float, vectors: np.ndarray) -> list[Action]:
+        c = self.config
+        mates = np.array([self.tree.index[k] for k in self.measured_targets], dtype=np.int64)
+        v = neighbour_correction(self.tree, self.me, mates, vectors)
+        out: list[Action] = []
+        if v is not None:
+            length = float(np.linalg.norm(v))
+            self.last_correction = length
+            converged = (self.intra_moves >= c.converge_moves if c.convergence == "count"
+                         else length <= c.threshold_m)
+            if converged:
+                self.phase = transition(self.phase, "converged")
+                self.intra_moves = 0
+                out.append(self._status())
+            else:
+                self.intra_moves += 1
+                out += self.move(v)
+        return self._pose(now, None, force=True) + out
+
+    # ---- acting -------------------------------------------------------------------------------------------------
+    def notify_down(self, now: float, internal: bool, force: bool = False) -> list[Action]:
+        """Notify the primaries I anchor (inter) and, for RSF rounds, my FLS-tree children (internal)."""
+        a = self.assignment
+        out: list[Action] = []
+        if internal:
+            out += [Publish(Notify(self.fid, self._next_seq(), child, "internal")) for child in a.children]
+        if not a.anchored:
+            return out
+        if not force and not internal:
+            # Paper ISR: the root swarm's anchors notify whenever converged (at most once a tick), the others once
+            # per round of their own swarm.
+            if self.in_root_swarm:
+                if now - self.last_notify_time < self.config.tick_s:
+                    return out
+            elif not self.notify_pending:
+                return out
+        self.notify_pending = False
+        self.last_notify_time = now
+        return out + [Publish(Notify(self.fid, self._next_seq(), p, "inter")) for p in a.anchored]
+
+    def _pose(self, now: float, rel: Vec | None, force: bool = False, motion: Vec | None = None,
+              sighted: Sighted | None = None, derived: bool = False) -> list[Action]:
+        """Broadcast my pose to my swarm, unless it says nothing new (unchanged, not moving, heartbeat not due, no new
+        sightings to pass on nor a request for them, still as settled or unsettled and as astray as last said: a
+        primary waits for that). Every pose makes every swarm-mate localize, so silence is worth keeping."""
+        c = self.config
+        flags = (0.0 <= self.last_correction < c.threshold_m, self.astray)
+        news = bool(sighted) and (self.find_asked or not same_sightings(sighted, self.last_sighted, c.pose_change_m))
+        if (not force and motion is None and not news and now - self.last_pose_time < c.heartbeat_s
+                and flags == self.last_pose_flags and close(rel, self.last_pose, c.pose_change_m)):
+            return []
+        self.last_pose, self.last_pose_time, self.last_pose_flags = rel, now, flags
+        if sighted:
+            self.last_sighted, self.find_asked = sighted, False
+        fids = tuple(f for f, _ in sighted) if sighted else ()
+        seen_at = tuple(m for _, m in sighted) if sighted else ()
+        return [Publish(Pose(self.fid, self._next_seq(), self.sid, self.assignment.parent, rel, self.epoch,
+                             self.last_correction, motion, derived, self.astray, self.looking_for, fids, seen_at))]
+
+    def move(self, v: np.ndarray) -> list[Action]:
+        """Fly `v`: what was seen before no longer describes where I am."""
+        self.moving = True
+        self.band.frame = None
+        self.averager.clear()
+        self.sightings.of_me.clear()
+        self.moves += 1
+        self.distance_m += float(np.linalg.norm(v))
+        return [Move(np.asarray(v, dtype=float))]
+
+    def _new_epoch(self, epoch: int) -> None:
+        """My swarm moved (a FOLLOW of epoch `epoch`): forget what described it where it was."""
+        self.epoch = epoch
+        self.view.new_epoch()
+        self.sightings.of_anchor.clear()
+        self.settled = False
+        self.need_fallback = True
+        self.averager.clear()
+        self.last_pose = None
+        self.last_pose_time = -math.inf
+        self.last_pose_flags = None
+
+    def _status(self) -> Publish:
+        return Publish(Status(self.fid, self._next_seq(), self.phase.value, max(self.last_correction, 0.0),
+                              self.moves, self.distance_m))
+
+    def _next_seq(self) -> int:
+        self.seq += 1
+        return self.seq

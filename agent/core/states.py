@@ -1,0 +1,58 @@
+"""The FLS core's states and the transitions between them: read this first.
+
+An FLS is in one `Phase` of its show. Orthogonal to the phase, two facets say what its hardware is doing: its body is
+still or flying (`FlsCore.moving`, from a `Move` until `MoveFinished`), and its camera is idle or taking a frame for
+one purpose (`FlsCore.looking`, a `Look`, from a `MeasureBatch` until its `MeasuredBatch`). A few intents remember
+what to do once the body lands (`pending_localize`, `pending_follow`, `after_move_notify`).
+
+    IDLE ──Started──▶ DEPLOYING ──MoveFinished──▶ LOCALIZING ◀──────────────┐
+                      (fly from the dispatcher      │ reference waiting mode:  │ the primary's FOLLOW with stop,
+                       to the target)               │ converged after the      │ or (primary) its own inter-swarm
+                                                    ▼ 5-move count           │ step
+                                                  WAITING ───────────────────┘
+
+Events each phase handles (any other event is ignored, never an error):
+    IDLE        Started
+    DEPLOYING   MoveFinished; messages (poses are remembered, a FOLLOW is kept for after landing)
+    LOCALIZING  every event: timers, messages, camera frames, move ends (technique.py: who localizes when)
+    WAITING     as LOCALIZING, but a localization is the technique's inter-swarm step (`Technique.waiting_round`)
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+
+
+class Phase(Enum):
+    IDLE = "idle"
+    DEPLOYING = "deploying"
+    LOCALIZING = "localizing"
+    WAITING = "waiting"
+
+
+class Look(Enum):
+    """What the camera frame being taken is for."""
+
+    INTRA_TREE = "intra_tree"  # paper: my edge to my parent, fallback mates, astray mates, my primary's anchor
+    INTRA_REF = "intra_ref"  # reference: every swarm-mate heard
+    INTER = "inter"  # primary: my anchor
+    RSF_PARENT = "rsf_parent"  # RSF: my parent, whose round just ended
+
+
+IN_SHOW = (Phase.LOCALIZING, Phase.WAITING)  # at the target: localizing continuously
+
+TRANSITIONS: dict[tuple[Phase, str], Phase] = {
+    (Phase.IDLE, "started"): Phase.DEPLOYING,
+    (Phase.DEPLOYING, "landed"): Phase.LOCALIZING,
+    (Phase.LOCALIZING, "converged"): Phase.WAITING,
+    (Phase.WAITING, "converged"): Phase.WAITING,  # without `stop_intra_when_converged` it keeps localizing
+    (Phase.WAITING, "released"): Phase.LOCALIZING,
+}
+
+
+def transition(phase: Phase, trigger: str) -> Phase:
+    """The phase after `trigger` in `phase`; ValueError for a transition the table does not have (a core bug)."""
+    try:
+        return TRANSITIONS[(phase, trigger)]
+    except KeyError:
+        raise ValueError(f"no transition from {phase.value} on {trigger!r}") from None

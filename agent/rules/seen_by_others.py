@@ -1,0 +1,64 @@
+"""Rule "seen by others" (option `sight_astray_mates`).
+
+A member that says it is astray (it sees neither its parent nor any swarm-mate outside its own subtree) is looked for
+by the others, and whoever sees it sends it the vector in its pose (`sighted_fids`, `sighted_vectors`); it relates
+itself to the tree through that, as if it had measured them. The same carries a primary's anchor: a primary that
+cannot see its anchor asks its swarm to look (`looking_for`), and a member's sighting of the anchor, added to where
+the tree puts that member, is the primary's vector to its anchor. A camera's field of view leaves an FLS that
+deployment put far off seeing nobody, though others see it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agent.protocol import Pose
+from agent.tree_poses import TreeLayouts
+from agent.vectors import Vec, close
+
+Sighted = list[tuple[int, Vec]]
+
+
+class Sightings:
+    """What swarm-mates' camera frames said about me and (primary) about my anchor."""
+
+    def __init__(self) -> None:
+        self.of_me: dict[int, np.ndarray] = {}  # member k -> vector from me to k, from k's camera frame
+        self.of_anchor: dict[int, tuple[np.ndarray, float]] = {}  # member k -> (vector k -> anchor, when)
+
+    def take(self, now: float, k: int, msg: Pose, me_fid: int, mine_valid: bool, anchor: int) -> None:
+        """Member k's pose `msg` carries sightings. Of me: the reverse of its vector relates me to k's part of the tree
+        (kept only when `mine_valid`: a frame taken after I landed); of `anchor` (my anchor if I am a primary, else
+        -1)."""
+        fids = msg.sighted_fids  # as of the frame: the receiver then applies the move k announced with it, if any
+        if me_fid in fids and mine_valid:
+            self.of_me[k] = -np.array(msg.sighted_vectors[fids.index(me_fid)])
+        if anchor >= 0 and anchor in fids:
+            self.of_anchor[k] = (np.array(msg.sighted_vectors[fids.index(anchor)]), now)
+
+    def follow_move(self, k: int, shift: np.ndarray) -> None:
+        """Member k starts an announced move `shift`: it moves away from where its frame put me and its anchor."""
+        if k in self.of_me:
+            self.of_me[k] = self.of_me[k] + shift
+        if k in self.of_anchor:
+            vec, t = self.of_anchor[k]
+            self.of_anchor[k] = (vec - shift, t)
+
+    def anchor_via_mates(self, layouts: TreeLayouts, me: int, rel: np.ndarray, known: np.ndarray,
+                         since: float) -> np.ndarray | None:
+        """My vector to my anchor through the nearest swarm-mate of my part of the tree that saw it at or after
+        `since` (when the anchor became stationary), or None."""
+        fresh = [(k, vec) for k, (vec, t) in self.of_anchor.items() if t >= since]
+        if not fresh:
+            return None
+        part, p = layouts.parts(rel, known)
+        mine = [(k, vec) for k, vec in fresh if part[k] == part[me]]
+        if not mine:
+            return None
+        k, vec = min(mine, key=lambda kv: float(kv[1] @ kv[1]))
+        return p[k] - p[me] + vec
+
+
+def same_sightings(a: Sighted, b: Sighted, tol: float) -> bool:
+    """The same FLSs seen at the same places (within `tol`): nothing new to pass on."""
+    return len(a) == len(b) and all(fa == fb and close(va, vb, tol) for (fa, va), (fb, vb) in zip(a, b, strict=True))

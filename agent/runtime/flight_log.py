@@ -1,0 +1,159 @@
+"""Flight logs: every input an FLS core received, with the actions it answered, so a run can be re-driven offline.
+
+One MCAP file per process (`DIR/<name>.mcap`, the one swarical layout, swarical.mcap_log), one channel per hosted FLS,
+`flight/<fid>`. The channel's first record is the FLS's header (its assignment, encoded with the protocol codec, and
+its `CoreConfig` as JSON); each later record is one input event with the actions the core returned for it. Vectors
+travel as the raw bytes of their float64 arrays, so re-driving is exact to the bit. `hub replay --redrive DIR` feeds
+the inputs to fresh cores and compares what they answer with what was logged (orchestrator.redrive).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Iterator
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import msgpack
+import numpy as np
+
+from agent.config import CoreConfig
+from agent.events import (
+    Action,
+    Event,
+    Measure,
+    MeasureBatch,
+    Measured,
+    MeasuredBatch,
+    MessageReceived,
+    Move,
+    MoveFinished,
+    Publish,
+    Started,
+    StartTimer,
+    TimerFired,
+)
+from agent.protocol import Assignment, decode, encode
+from swarical.mcap_log import McapLog, read_messages
+
+TOPIC = "flight/{fid}"
+NS = 1_000_000_000
+
+
+def encode_event(event: Event) -> list:
+    kind = type(event)
+    if kind is MessageReceived:
+        return ["message", event.now, encode(event.message)]
+    if kind is MeasuredBatch:
+        return ["frame", event.now, list(event.targets), np.ascontiguousarray(event.vectors, dtype=float).tobytes()]
+    if kind is TimerFired:
+        return ["timer", event.now, event.name]
+    if kind is MoveFinished:
+        return ["landed", event.now]
+    if kind is Started:
+        return ["started", event.now]
+    if kind is Measured:
+        vector = None if event.vector is None else np.asarray(event.vector, dtype=float).tobytes()
+        return ["measured", event.now, event.target, vector]
+    raise TypeError(f"not an FLS core event: {event!r}")
+
+
+def decode_event(item: list) -> Event:
+    kind, now = item[0], item[1]
+    if kind == "message":
+        return MessageReceived(now, decode(item[2]))
+    if kind == "frame":
+        return MeasuredBatch(now, tuple(item[2]), np.frombuffer(item[3], dtype=float).reshape(-1, 3).copy())
+    if kind == "timer":
+        return TimerFired(now, item[2])
+    if kind == "landed":
+        return MoveFinished(now)
+    if kind == "started":
+        return Started(now)
+    if kind == "measured":
+        return Measured(now, item[2], None if item[3] is None else np.frombuffer(item[3], dtype=float).copy())
+    raise ValueError(f"unknown event kind {kind!r}")
+
+
+def encode_action(action: Action) -> list:
+    """An action in a canonical form: two actions are the same iff their encodings are equal."""
+    kind = type(action)
+    if kind is Publish:
+        return ["publish", encode(action.message)]
+    if kind is MeasureBatch:
+        return ["measure", list(action.targets)]
+    if kind is Move:
+        return ["move", np.asarray(action.vector, dtype=float).tobytes()]
+    if kind is StartTimer:
+        return ["timer", action.name, action.delay]
+    if kind is Measure:
+        return ["measure_one", action.target]
+    raise TypeError(f"not an action: {action!r}")
+
+
+def describe_action(item: list) -> str:
+    """A person's reading of an encoded action (for the first difference of a redrive)."""
+    kind = item[0]
+    if kind == "publish":
+        return f"publish {decode(item[1])!r}"
+    if kind == "move":
+        return f"move {np.frombuffer(item[1], dtype=float).tolist()}"
+    if kind == "timer":
+        return f"timer {item[1]!r} in {item[2]:g} s"
+    return f"{kind} {item[1]}"
+
+
+class FlightLog:
+    """Writes one process's flight log (a `FlightLogWriter` for agent.runtime.kernel). Not thread-safe: the kernel's
+    thread writes it."""
+
+    def __init__(self, path: str | os.PathLike[str]) -> None:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        self._log = McapLog(path)
+        self._log.add_manifest({"kind": "flight-log"})
+        self._packer = msgpack.Packer(use_bin_type=True)
+
+    def header(self, assignment: Assignment, config: CoreConfig) -> None:
+        """FLS `assignment.fid` is hosted with `config`: the first record of its channel."""
+        body = {"assignment": encode(assignment), "core_config": json.dumps(asdict(config), sort_keys=True)}
+        self._log.write(TOPIC.format(fid=assignment.fid), self._packer.pack(body), 0, 0)
+
+    def record(self, fid: int, event: Event, actions: list[Action]) -> None:
+        ns = round(event.now * NS)
+        body = [encode_event(event), [encode_action(a) for a in actions]]
+        self._log.write(TOPIC.format(fid=fid), self._packer.pack(body), ns, ns)
+
+    def close(self) -> None:
+        self._log.close()
+
+    def abort(self) -> None:
+        self._log.abort()
+
+
+@dataclass
+class FlsFlight:
+    """One FLS's flight as logged: its header, then (event, actions) in the order they happened."""
+
+    assignment: Assignment
+    config: CoreConfig
+    steps: list[tuple[list, list]]
+
+
+def read_flight_logs(folder: str | os.PathLike[str]) -> Iterator[tuple[int, FlsFlight]]:
+    """Every FLS of every flight log in `folder` (fid, flight), in order of file and then of fid."""
+    files = sorted(Path(folder).glob("*.mcap"))
+    if not files:
+        raise FileNotFoundError(f"{folder}: no flight logs (*.mcap) there")
+    for path in files:
+        flights: dict[int, FlsFlight] = {}
+        for logged in read_messages(path):
+            fid = int(logged.key.rsplit("/", 1)[1])
+            body = msgpack.unpackb(logged.payload, raw=False)
+            if isinstance(body, dict):
+                assignment = decode(body["assignment"])
+                config = CoreConfig(**json.loads(body["core_config"]))
+                flights[fid] = FlsFlight(assignment, config, [])
+            else:
+                flights[fid].steps.append((body[0], body[1]))
+        yield from sorted(flights.items())

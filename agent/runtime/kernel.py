@@ -1,0 +1,286 @@
+"""The one runtime kernel: it hosts FLS cores and carries out what they ask, for the simulator and the Zenoh node alike.
+
+A core is sans-IO (agent.core); the kernel gives it a world: a body per FLS (agent.body: dead reckoning, flight
+time), the emulated camera (agent.camera_emulation: truth plus the sensor model, each observer drawing from its own
+stream), timers, and a `Transport` for what it publishes. Everything that happens later is one entry in one heap
+ordered by (due time, insertion order): timers, flight ends, starts, periodic truth during flights, and the in-process
+bus's deliveries. Runtimes differ only in
+
+- the clock: virtual (`run_virtual` jumps from entry to entry; the simulator) or wall (`run_due` fires what is due;
+  the node), and
+- the transport: the in-process bus with a network model (agent.runtime.bus) or Zenoh (agent.node).
+
+A camera frame (`MeasureBatch`, or `Measure` for one FLS) is answered at once and its `MeasuredBatch` handled before the
+remaining actions of the same list (depth first), so a run does not depend on which runtime hosts it. With a flight
+log (agent.runtime.flight_log) every input of every hosted core is written with the actions it produced, so that
+`hub replay --redrive` can feed the same inputs to fresh cores.
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections import deque
+from collections.abc import Callable, Sequence
+from typing import Protocol
+
+import numpy as np
+
+from agent.body import Body
+from agent.camera_emulation import EmulatedCamera
+from agent.core import FlsCore
+from agent.events import (
+    Action,
+    Event,
+    Measure,
+    MeasureBatch,
+    Measured,
+    MeasuredBatch,
+    MessageReceived,
+    Move,
+    MoveFinished,
+    Publish,
+    Started,
+    StartTimer,
+    TimerFired,
+)
+from agent.protocol import Message, Pose, World
+
+# Heap entry kinds. DELIVER: an event to FLSs `who`; POSE: one Pose to all its receivers at once; ROUTE: a message
+# published here for FLSs `who`, received when the entry is handled.
+DELIVER, POSE, TIMER, MOVE_DONE, START, TRUTH, ROUTE = range(7)
+
+
+class Transport(Protocol):
+    """Where a hosted FLS's messages go."""
+
+    def send(self, fid: int, message: Message, now: float) -> None:
+        """FLS `fid` published `message` at `now` (to other FLSs, here or elsewhere, and to recorders)."""
+
+    def truth(self, message: World, now: float) -> None:
+        """A body's true position (emulation only: it stands in for physics)."""
+
+
+class FlightLogWriter(Protocol):
+    def record(self, fid: int, event: Event, actions: list[Action]) -> None: ...
+
+
+class VirtualClock:
+    """The simulator's clock: the time of the entry being handled."""
+
+    def __init__(self) -> None:
+        self.t = 0.0
+
+    def __call__(self) -> float:
+        return self.t
+
+
+class Kernel:
+    """Hosts the cores of FLS ids below `fls_count` that it is given (`host`), with their bodies and cameras."""
+
+    def __init__(self, fls_count: int, clock: Callable[[], float], camera: EmulatedCamera, *,
+                 truth_period_s: float | None = None, flight_log: FlightLogWriter | None = None,
+                 lateness: deque[float] | None = None) -> None:
+        """`truth_period_s`: publish a flying body's truth this often (None: at the start and end of each flight
+        only); `lateness`: where `run_due` records how late each entry fired (seconds)."""
+        self.clock = clock
+        self.camera = camera
+        self.transport: Transport | None = None  # set by the runtime before anything runs
+        self.cores: list[FlsCore | None] = [None] * fls_count
+        self.bodies: list[Body | None] = [None] * fls_count
+        self.camera_types: list[object] = [None] * fls_count
+        self.positions = np.full((fls_count, 3), np.nan)  # resting positions of hosted bodies
+        self.truth_seq = [0] * fls_count
+        self.truth_period_s = truth_period_s
+        self.flight_log = flight_log
+        self.lateness = lateness
+        self.interpolating = False  # some body is found along its flight (wall-clock runtimes)
+        self.heap: list[tuple] = []
+        self.counter = 0
+        self.tokens: dict[tuple[int, str], int] = {}
+        self.events = 0
+        self.moves = 0
+
+    # ---- hosting ------------------------------------------------------------------------------------------------
+    def host(self, fid: int, body: Body, camera_type: object) -> None:
+        """Give FLS `fid` a body (and a camera of `camera_type`); its core comes later (`add_core`)."""
+        self.bodies[fid] = body
+        self.camera_types[fid] = camera_type
+        self.positions[fid] = body.position
+        self.interpolating = self.interpolating or body.interpolate
+
+    def add_core(self, fid: int, core: FlsCore, start_at: float) -> None:
+        """Install FLS `fid`'s core; it is started (deployed from its dispatcher) at `start_at`."""
+        self.cores[fid] = core
+        self.schedule(start_at, START, fid, None)
+
+    def hosted(self) -> Sequence[int]:
+        return [fid for fid, b in enumerate(self.bodies) if b is not None]
+
+    def announce(self, fid: int, now: float, moving: bool | None = None) -> None:
+        """Publish where FLS `fid`'s body is (before the show, at every flight's start and end, and during flights
+        every `truth_period_s` if set); `moving` overrides the body's own flag."""
+        body = self.bodies[fid]
+        self.truth_seq[fid] += 1
+        p = body.position_at(now)
+        flying = body.moving if moving is None else moving
+        self.transport.truth(World(fid, self.truth_seq[fid], (float(p[0]), float(p[1]), float(p[2])), flying), now)
+
+    # ---- the heap -----------------------------------------------------------------------------------------------
+    def schedule(self, t: float, kind: int, who, what) -> None:
+        self.counter += 1
+        heapq.heappush(self.heap, (t, self.counter, kind, who, what))
+
+    def next_due(self) -> float | None:
+        return self.heap[0][0] if self.heap else None
+
+    def run_virtual(self, end: float, progress: Callable[[float], None] | None = None) -> None:
+        """Virtual clock: handle every entry due by `end`, the clock jumping to each (`clock` must be a
+        `VirtualClock`); `progress(t)` about once a virtual second."""
+        clock = self.clock
+        heap = self.heap
+        pop = heapq.heappop
+        dispatch = self._dispatch
+        next_report = 1.0 if progress is not None else float("inf")
+        while heap and heap[0][0] <= end:
+            entry = pop(heap)
+            t = entry[0]
+            clock.t = t
+            if t >= next_report:
+                progress(t)
+                next_report = int(t) + 1.0
+            dispatch(entry)
+        clock.t = end
+
+    def run_due(self, limit: int) -> int:
+        """Wall clock: handle up to `limit` entries whose time has come; returns how many were handled."""
+        handled = 0
+        heap = self.heap
+        while handled < limit and heap and heap[0][0] <= self.clock():
+            entry = heapq.heappop(heap)
+            if self.lateness is not None:
+                self.lateness.append(self.clock() - entry[0])
+            self._dispatch(entry)
+            handled += 1
+        return handled
+
+    def _dispatch(self, entry: tuple) -> None:
+        t, _, kind, who, what = entry
+        if kind == POSE:
+            self.events += len(who)
+            message, receivers = what
+            if self.flight_log is None:
+                for i, actions in FlsCore.deliver_pose(receivers, t, message):
+                    self._carry_out(who[i], actions)
+            else:
+                event = MessageReceived(t, message)
+                for fid in who:
+                    self.feed(fid, event)
+            return
+        if kind == DELIVER:
+            for fid in who:
+                self.events += 1
+                self.feed(fid, what)
+            return
+        if kind == ROUTE:
+            self.events += len(who)
+            self.deliver(who, what)
+            return
+        self.events += 1
+        if kind == TIMER:
+            name, token = what
+            if self.tokens.get((who, name)) != token:
+                return  # replaced by a later StartTimer of the same name
+            self.feed(who, TimerFired(self.clock(), name))
+        elif kind == MOVE_DONE:
+            x, y, z = self.bodies[who].finish_move()
+            self.positions[who] = (x, y, z)
+            self._cancel(who, "\0truth")
+            now = self.clock()
+            self.announce(who, now)
+            self.feed(who, MoveFinished(now))
+        elif kind == TRUTH:
+            if self.tokens.get((who, "\0truth")) == what:
+                now = self.clock()
+                self.announce(who, now)
+                self.schedule(now + self.truth_period_s, TRUTH, who, what)
+        else:
+            self.feed(who, Started(self.clock()))
+
+    # ---- feeding cores and carrying out their actions -------------------------------------------------------
+    def feed(self, fid: int, event: Event) -> None:
+        """Hand one event to FLS `fid`'s core (if it has one yet) and carry out what it answers."""
+        core = self.cores[fid]
+        if core is None:
+            return  # not deployed yet: messages before deploy mean nothing to it
+        actions = core.handle(event)
+        if self.flight_log is not None:
+            self.flight_log.record(fid, event, actions)
+        if actions:
+            self._carry_out(fid, actions)
+
+    def deliver(self, fids: Sequence[int], message: Message) -> None:
+        """A message for the hosted FLSs `fids`, now (from another process)."""
+        now = self.clock()
+        if type(message) is Pose and self.flight_log is None:
+            receivers = [self.cores[f] for f in fids if self.cores[f] is not None]
+            hosts = [f for f in fids if self.cores[f] is not None]
+            for i, actions in FlsCore.deliver_pose(receivers, now, message):
+                self._carry_out(hosts[i], actions)
+            return
+        event = MessageReceived(now, message)
+        for fid in fids:
+            self.feed(fid, event)
+
+    def _carry_out(self, fid: int, actions: list[Action]) -> None:
+        now = self.clock()
+        for action in actions:
+            kind = type(action)
+            if kind is Publish:
+                self.transport.send(fid, action.message, now)
+            elif kind is MeasureBatch:
+                self.events += 1
+                self.feed(fid, MeasuredBatch(now, action.targets, self.measure(fid, action.targets, now)))
+            elif kind is Move:
+                self._start_move(fid, action.vector, now)
+            elif kind is StartTimer:
+                key = (fid, action.name)
+                token = self.tokens.get(key, 0) + 1
+                self.tokens[key] = token
+                self.schedule(now + action.delay, TIMER, fid, (action.name, token))
+            elif kind is Measure:
+                self.events += 1
+                vector = self.measure(fid, (action.target,), now)[0]
+                self.feed(fid, Measured(now, action.target, None if np.isnan(vector).any() else vector))
+            else:
+                raise TypeError(f"FLS {fid}: not an action: {action!r}")
+
+    def measure(self, fid: int, targets: tuple[int, ...], now: float) -> np.ndarray:
+        """One camera frame of FLS `fid`: (n, 3) measured vectors to `targets`, NaN rows for those not seen."""
+        truth = np.take(self.positions, targets, axis=0)
+        if self.interpolating or np.isnan(truth[:, 0]).any():
+            for k, target in enumerate(targets):
+                body = self.bodies[target]
+                if body is not None:
+                    truth[k] = body.position_at(now)
+                else:
+                    known = self.camera.known(target)
+                    truth[k] = np.nan if known is None else known
+        own = self.bodies[fid].position_at(now) if self.interpolating else self.positions[fid]
+        return self.camera.measure(fid, np.asarray(own, dtype=float), truth, self.camera_types[fid])
+
+    def _start_move(self, fid: int, vector: np.ndarray, now: float) -> None:
+        body = self.bodies[fid]
+        self.announce(fid, now, moving=True)  # from where it rests, about to fly
+        duration = body.start_move((float(vector[0]), float(vector[1]), float(vector[2])), now)
+        self.moves += 1
+        self.schedule(now + duration, MOVE_DONE, fid, None)
+        if self.truth_period_s is not None:
+            key = (fid, "\0truth")
+            token = self.tokens.get(key, 0) + 1
+            self.tokens[key] = token
+            self.schedule(now + min(self.truth_period_s, duration), TRUTH, fid, token)
+
+    def _cancel(self, fid: int, name: str) -> None:
+        key = (fid, name)
+        if key in self.tokens:
+            self.tokens[key] += 1

@@ -1,0 +1,64 @@
+"""The interface of a localization technique: what the core asks it at the few points where techniques differ.
+
+Everything else (intra-swarm localization by tree-path sums or neighbour averaging, the rules, broadcasting poses) is
+the same for every technique and lives in the core. A technique decides when a primary localizes against its anchor,
+what a primary does after it measured its anchor, who notifies whom, and (RSF) may take over a localization
+altogether. It reaches the core's state through the `core` argument (agent.core.fls.FlsCore), never stores it.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from agent.events import Action
+
+if TYPE_CHECKING:
+    from agent.core.fls import FlsCore
+
+
+class Technique:
+    """Defaults are HC's and ISR's common behaviour; each technique overrides what it does differently."""
+
+    name = ""
+    follow_starts_round = True  # a FOLLOW moves me and then I localize in my swarm's new round (RSF: it only moves me)
+    pings_invisible_anchor = False  # with `ping_invisible_anchor`: a primary that cannot see its anchor NOTIFYs it
+
+    def round(self, core: FlsCore, now: float) -> list[Action] | None:
+        """A localization is due: the actions that replace the core's intra-swarm localization, or None for it."""
+        return None
+
+    def waiting_round(self, core: FlsCore, now: float) -> list[Action]:
+        """Reference waiting mode: a converged FLS's localization is the inter-swarm step only."""
+        return []
+
+    def inter_due(self, core: FlsCore, now: float) -> bool:
+        """May this primary (settled, with an anchor) localize against its anchor now, as far as the technique goes?"""
+        return True
+
+    def anchor_fresh_since(self, core: FlsCore, now: float) -> float:
+        """Since when a swarm-mate's sighting of my anchor describes where the anchor is (rule "seen by others")."""
+        return now - core.config.tick_s
+
+    def after_anchor_measured(self, core: FlsCore) -> bool:
+        """The primary measured its anchor (or found it through its swarm): update the technique's state; returns
+        whether the FOLLOW it sends releases its swarm from waiting mode (`stop`)."""
+        core.notified = False
+        if core.config.stop_intra_when_converged:
+            core.release()
+        return True
+
+    def after_follow_sent(self, core: FlsCore, now: float, moving: bool) -> list[Action] | None:
+        """After the primary's FOLLOW went out: actions that end the step, or None to move the swarm as usual."""
+        return None
+
+    def on_settled(self, core: FlsCore, now: float) -> list[Action]:
+        """A member's correction fell below the threshold (it is settled for this frame)."""
+        return []
+
+    def on_internal_notify(self, core: FlsCore, now: float, src: int) -> list[Action]:
+        """A `Notify` with scope internal from FLS `src` reached me (only RSF sends them)."""
+        return []
+
+    def on_parent_frame(self, core: FlsCore, now: float, m) -> list[Action]:
+        """RSF: the frame of my parent (`Look.RSF_PARENT`) came back as `m` (NaN if not seen)."""
+        return []

@@ -1,0 +1,58 @@
+"""`hub replay --redrive DIR`: feed the inputs of logged FLS cores (agent.runtime.flight_log) to fresh cores and
+compare, input by input, what they answer with what the originals answered (which is what they published, measured,
+flew and timed). The core is deterministic and sans-IO, so any difference is a difference of code or configuration:
+the tool turns a misbehaving networked show into a deterministic offline debugging session (change a core option
+with `--core NAME=VALUE`, or the code, and see where the behaviour departs)."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+
+from agent.config import with_options
+from agent.core import FlsCore
+from agent.runtime.flight_log import decode_event, describe_action, encode_action, read_flight_logs
+from agent.tree_poses import SwarmTrees
+
+
+@dataclass
+class RedriveReport:
+    fls: int = 0
+    events: int = 0
+    outputs: int = 0
+    differing: int = 0  # inputs whose answers differ
+    fls_differing: int = 0
+    first_difference: dict | None = None
+    per_fls: dict[int, int] = field(default_factory=dict)  # fid -> inputs whose answers differ
+
+    def as_dict(self) -> dict[str, object]:
+        return {"fls": self.fls, "events": self.events, "outputs": self.outputs, "differing": self.differing,
+                "fls_differing": self.fls_differing, "first_difference": self.first_difference}
+
+
+def redrive(folder: str | os.PathLike[str], core_options: list[str] | None = None) -> RedriveReport:
+    """Re-drive every FLS of the flight logs in `folder`, each with its logged `CoreConfig` changed by
+    `core_options` (`NAME=VALUE`, as `--core`)."""
+    report = RedriveReport()
+    trees = SwarmTrees()
+    for fid, flight in read_flight_logs(folder):
+        core = FlsCore(flight.assignment, with_options(flight.config, core_options or []), trees)
+        report.fls += 1
+        wrong = 0
+        for index, (event_item, logged) in enumerate(flight.steps):
+            event = decode_event(event_item)
+            got = [encode_action(a) for a in core.handle(event)]
+            report.events += 1
+            report.outputs += len(logged)
+            if got == logged:
+                continue
+            wrong += 1
+            if report.first_difference is None:
+                report.first_difference = {
+                    "fls": fid, "input": index, "time_s": event.now, "event": type(event).__name__,
+                    "logged": [describe_action(a) for a in logged], "redriven": [describe_action(a) for a in got]}
+        if wrong:
+            report.per_fls[fid] = wrong
+            report.differing += wrong
+            report.fls_differing += 1
+    return report
