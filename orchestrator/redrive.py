@@ -35,22 +35,34 @@ def redrive(folder: str | os.PathLike[str], core_options: list[str] | None = Non
     `core_options` (`NAME=VALUE`, as `--core`)."""
     report = RedriveReport()
     trees = SwarmTrees()
+    messages: dict[bytes, object] = {}
     for fid, flight in read_flight_logs(folder):
         core = FlsCore(flight.assignment, with_options(flight.config, core_options or []), trees)
         report.fls += 1
         wrong = 0
         for index, (event_item, logged) in enumerate(flight.steps):
-            event = decode_event(event_item)
-            got = [encode_action(a) for a in core.handle(event)]
+            event = decode_event(event_item, messages)
             report.events += 1
             report.outputs += len(logged)
-            if got == logged:
+            try:
+                got = [encode_action(a) for a in core.handle(event)]
+                failure = None
+            except Exception as exc:  # a core that departed may not accept the logged inputs any more
+                got, failure = [], f"{type(exc).__name__}: {exc}"
+            if got == logged and failure is None:
                 continue
             wrong += 1
             if report.first_difference is None:
                 report.first_difference = {
                     "fls": fid, "input": index, "time_s": event.now, "event": type(event).__name__,
-                    "logged": [describe_action(a) for a in logged], "redriven": [describe_action(a) for a in got]}
+                    "logged": [describe_action(a) for a in logged],
+                    "redriven": [describe_action(a) for a in got] if failure is None else [f"raised {failure}"]}
+            if failure is not None:  # the rest of this FLS's inputs no longer fit the re-driven core
+                rest = flight.steps[index + 1:]
+                report.events += len(rest)
+                report.outputs += sum(len(actions) for _e, actions in rest)
+                wrong += len(rest)
+                break
         if wrong:
             report.per_fls[fid] = wrong
             report.differing += wrong

@@ -152,11 +152,12 @@ def _open(path: str | os.PathLike[str]) -> BinaryIO:
     return open(p, "rb")
 
 
-def read_messages(path: str | os.PathLike[str]) -> Iterator[LoggedMessage]:
-    """Every message of a swarical MCAP file, in log-time order."""
+def read_messages(path: str | os.PathLike[str], log_time_order: bool = True) -> Iterator[LoggedMessage]:
+    """Every message of a swarical MCAP file, in log-time order (or, much faster for large files, in the order they
+    were written)."""
     with _open(path) as stream:
         try:
-            for _schema, channel, message in make_reader(stream).iter_messages(log_time_order=True):
+            for _schema, channel, message in make_reader(stream).iter_messages(log_time_order=log_time_order):
                 yield LoggedMessage(channel.topic, message.data, message.log_time, message.publish_time)
         except UserError:
             raise

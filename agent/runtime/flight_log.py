@@ -59,10 +59,17 @@ def encode_event(event: Event) -> list:
     raise TypeError(f"not an FLS core event: {event!r}")
 
 
-def decode_event(item: list) -> Event:
+def decode_event(item: list, messages: dict[bytes, object] | None = None) -> Event:
+    """The event of `encode_event`; `messages` memoises decoded messages by their bytes (a broadcast is logged once
+    per receiver, and messages are immutable)."""
     kind, now = item[0], item[1]
     if kind == "message":
-        return MessageReceived(now, decode(item[2]))
+        if messages is None:
+            return MessageReceived(now, decode(item[2]))
+        message = messages.get(item[2])
+        if message is None:
+            message = messages[item[2]] = decode(item[2])
+        return MessageReceived(now, message)
     if kind == "frame":
         return MeasuredBatch(now, tuple(item[2]), np.frombuffer(item[3], dtype=float).reshape(-1, 3).copy())
     if kind == "timer":
@@ -113,6 +120,7 @@ class FlightLog:
         self._log = McapLog(path)
         self._log.add_manifest({"kind": "flight-log"})
         self._packer = msgpack.Packer(use_bin_type=True)
+        self._last: tuple[Event | None, list | None] = (None, None)  # a broadcast is one event for all its receivers
 
     def header(self, assignment: Assignment, config: CoreConfig) -> None:
         """FLS `assignment.fid` is hosted with `config`: the first record of its channel."""
@@ -121,7 +129,11 @@ class FlightLog:
 
     def record(self, fid: int, event: Event, actions: list[Action]) -> None:
         ns = round(event.now * NS)
-        body = [encode_event(event), [encode_action(a) for a in actions]]
+        last, encoded = self._last
+        if event is not last:
+            encoded = encode_event(event)
+            self._last = (event, encoded)
+        body = [encoded, [encode_action(a) for a in actions]]
         self._log.write(TOPIC.format(fid=fid), self._packer.pack(body), ns, ns)
 
     def close(self) -> None:
@@ -147,7 +159,7 @@ def read_flight_logs(folder: str | os.PathLike[str]) -> Iterator[tuple[int, FlsF
         raise FileNotFoundError(f"{folder}: no flight logs (*.mcap) there")
     for path in files:
         flights: dict[int, FlsFlight] = {}
-        for logged in read_messages(path):
+        for logged in read_messages(path, log_time_order=False):  # written in each FLS's order
             fid = int(logged.key.rsplit("/", 1)[1])
             body = msgpack.unpackb(logged.payload, raw=False)
             if isinstance(body, dict):

@@ -27,6 +27,12 @@ def grid25(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return _plan(tmp_path_factory, "grid25", "builtin:grid", "--size", "0.3")
 
 
+@pytest.fixture(scope="session")
+def chess(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The built-in chess piece, 295 FLSs in 5 swarms (the demo's shape)."""
+    return _plan(tmp_path_factory, "chess", "builtin:chess")
+
+
 @pytest.fixture
 def port() -> int:
     return free_port()

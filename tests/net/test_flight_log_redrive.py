@@ -1,0 +1,57 @@
+"""Flight logs and `hub replay --redrive`: a networked chess show (hub recording, 2 agent processes with
+--flight-log, 20 s) re-driven offline through fresh cores answers exactly as the flying cores did, FLS by FLS and
+input by input; a changed core option makes the answers differ, and the report says where first."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+from net_helpers import HUB, REPO, endpoint, finish, reaped, spawn, spawn_agents, wait_for_text
+
+from agent.runtime.flight_log import read_flight_logs
+from swarical.mcap_log import read_messages
+
+SHOW = "redrive"
+RANGES = ("0-147", "148-294")
+
+
+def _redrive(folder, *extra):
+    done = subprocess.run([*HUB, "replay", "--redrive", str(folder), "--json", *extra], cwd=REPO, capture_output=True,
+                          text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout)
+
+
+def test_a_networked_shows_flight_logs_redrive_to_the_same_answers_and_a_changed_option_differs(tmp_path, port,
+                                                                                               chess):
+    logs, recording = tmp_path / "flight", tmp_path / "run.mcap"
+    with reaped() as procs:
+        hub = spawn([*HUB, "serve", str(chess), "--show", SHOW, "--listen", endpoint(port), "--duration", "20",
+                     "--record", str(recording)], tmp_path / "hub.log")
+        procs.append(hub)
+        wait_for_text(tmp_path / "hub.log", "joined 0", 20)
+        agents = spawn_agents(tmp_path, port, SHOW, RANGES, "--flight-log", str(logs))
+        procs += agents
+        assert [finish(p, 150) for p in (hub, *agents)] == [0] * 3
+    assert sorted(p.name for p in logs.iterdir()) == ["agent-0.mcap", "agent-148.mcap"]
+    flights = dict(read_flight_logs(logs))
+    assert sorted(flights) == list(range(295))
+    # What the flight logs say the cores published is what the recording holds from them.
+    logged_pubs = sum(1 for f in flights.values() for _e, actions in f.steps for a in actions if a[0] == "publish")
+    recorded = sum(1 for m in read_messages(recording) if "/world/" not in m.key and "/alive/" not in m.key
+                   and "/control/" not in m.key)
+    assert logged_pubs == recorded
+    same = _redrive(logs)
+    assert same["fls"] == 295 and same["events"] > 10_000 and same["outputs"] > 5_000
+    assert same["differing"] == 0 and same["first_difference"] is None
+    changed = _redrive(logs, "--core", "tick_s=0.4")
+    assert changed["differing"] > 0 and changed["fls_differing"] > 0
+    first = changed["first_difference"]
+    assert 0 <= first["fls"] < 295 and any("0.4 s" in a for a in first["redriven"])
+
+
+def test_redrive_of_a_missing_folder_is_a_one_line_error(tmp_path):
+    done = subprocess.run([*HUB, "replay", "--redrive", str(tmp_path / "nothing")], cwd=REPO, capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1 and "no flight logs" in done.stderr
