@@ -31,6 +31,8 @@ def build_parser() -> argparse.ArgumentParser:
     which = parser.add_mutually_exclusive_group(required=True)
     which.add_argument("--id", type=int, help="run one FLS")
     which.add_argument("--ids", help="run many FLSs in one process: ids and ranges, e.g. 0-199,300,310-320")
+    which.add_argument("--swarms", help="run every FLS of these swarms (ids and ranges, e.g. 0-3,7): most of a swarm's "
+                                        "traffic then stays inside this process")
     parser.add_argument("--show", required=True, help="show name (the key prefix swarical/<show>/)")
     show = parser.add_argument_group("overrides of the show's configuration (default: the hub's, `hub serve`)")
     show.add_argument("--sensor", choices=SENSORS, help="emulated camera's sensor model")
@@ -53,15 +55,17 @@ def build_parser() -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     from agent.host import AgentHost
 
-    fids = (args.id,) if args.id is not None else parse_ids(args.ids)
+    swarms = parse_ids(args.swarms) if args.swarms is not None else None
+    fids = None if swarms is not None else (args.id,) if args.id is not None else parse_ids(args.ids)
     if args.id is not None and args.id < 0:
         raise UserError(f"--id {args.id}: expected a non-negative FLS id")
     overrides = {"sensor": args.sensor, "reference_mode": args.reference_mode, "lens": args.lens, "seed": args.seed}
     host = AgentHost(flags_from_args(args), args.show, fids, overrides=overrides, wait_s=args.wait,
-                     flight_log=args.flight_log)
+                     flight_log=args.flight_log, swarms=swarms)
     on_stop_signal(host.stop)
     with host:
         reason = host.run(duration_s=args.duration)
+    fids = host.fids
     summary = {"fids": len(fids), "ended": reason, **host.counts.as_dict(),
                "show_config": host.config.as_dict() if host.config is not None else None,
                "overridden": list(host.overridden)}

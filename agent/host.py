@@ -33,10 +33,12 @@ QUERY_TIMEOUT_S = 2.0
 class AgentHost:
     """Context manager owning the session; `run()` returns why it ended ("stopped by the hub", ...)."""
 
-    def __init__(self, flags: ZenohFlags, show: str, fids: Sequence[int], *, overrides: dict[str, object],
-                 wait_s: float, flight_log: str | None = None) -> None:
-        """`overrides`: the agent's own --sensor, --reference-mode, --lens, --seed (None: take the hub's);
-        `flight_log`: a folder for this process's flight log (agent.runtime.flight_log)."""
+    def __init__(self, flags: ZenohFlags, show: str, fids: Sequence[int] | None, *, overrides: dict[str, object],
+                 wait_s: float, flight_log: str | None = None, swarms: Sequence[int] | None = None) -> None:
+        """`fids`, or (None) every FLS of `swarms`; `overrides`: the agent's own --sensor, --reference-mode, --lens,
+        --seed (None: take the hub's); `flight_log`: a folder for this process's flight log
+        (agent.runtime.flight_log)."""
+        self._swarms = tuple(swarms) if swarms is not None else None
         self._flight_log_dir = flight_log
         try:
             keys.show_prefix(show)
@@ -47,7 +49,7 @@ class AgentHost:
         self.overridden: tuple[str, ...] = ()  # the fields the agent's flags changed
         self._flags = flags
         self._show = show
-        self._fids = tuple(fids)
+        self._fids = tuple(fids) if fids is not None else ()
         self._wait_s = wait_s
         self._session = None
         self._node: FlsNode | None = None
@@ -78,6 +80,8 @@ class AgentHost:
             print(f"agent: {line}", file=sys.stderr)
         self.config = config
         self.overridden = tuple(n for n, v in self._overrides.items() if v is not None and v != getattr(hub_config, n))
+        if self._swarms is not None:
+            self._fids = self._fetch_swarm_members(meta)
         assignments = self._fetch_assignments()
         if self._interrupted:
             return "interrupted before deploy"
@@ -107,7 +111,30 @@ class AgentHost:
         assert self.config is not None
         return FlsCore(assignment, replace(self.config.core_config(), technique=technique), trees)
 
+    @property
+    def fids(self) -> tuple[int, ...]:
+        """The FLSs this host runs (for `--swarms`: known once the hub answered)."""
+        return self._fids
+
     # ---- fetching the plan --------------------------------------------------------------------------------------
+    def _fetch_swarm_members(self, meta: PlanMeta) -> tuple[int, ...]:
+        """Every FLS of the swarms this host runs, from the hub's `plan/swarm/<sid>` answers."""
+        unknown = [sid for sid in self._swarms if sid >= meta.swarms]
+        if unknown:
+            raise UserError(f"--swarms: swarm(s) {format_ids(unknown)} not in this show's plan (swarms 0-"
+                            f"{meta.swarms - 1})")
+        fids: list[int] = []
+        for sid in self._swarms:
+            key = keys.plan_swarm(self._show, sid)
+            replies = [r for r in self._session.get(key, timeout=QUERY_TIMEOUT_S) if r.ok is not None]
+            if not replies:
+                raise UserError(f"{key}: the hub did not answer (is it older than --swarms?)")
+            message = _decode_reply(replies[0].ok.payload.to_bytes(), key)
+            if not isinstance(message, Assignment) or message.sid != sid:
+                raise UserError(f"{key}: the hub's reply is not an assignment in swarm {sid}")
+            fids += message.members
+        return tuple(sorted(fids))
+
     def _fetch_meta(self) -> tuple[PlanMeta, ShowConfig]:
         deadline = time.monotonic() + self._wait_s
         key = keys.plan_meta(self._show)

@@ -22,6 +22,17 @@ def plan_fls(show: str, fid: int) -> str:
     return f"{show_prefix(show)}/plan/fls/{fid}"
 
 
+def plan_swarm(show: str, sid: int) -> str:
+    """Queryable: the assignment of swarm `sid`'s first member, whose `members` name the whole swarm (for
+    `agent --swarms`)."""
+    return f"{show_prefix(show)}/plan/swarm/{sid}"
+
+
+def swarm_everything(show: str, sid: int) -> str:
+    """Everything of swarm `sid`: its members' poses and its FOLLOWs."""
+    return f"{show_prefix(show)}/swarm/{sid}/**"
+
+
 def plan_file(show: str) -> str:
     """The whole plan file's bytes (queryable; for recorders and viewers, never needed by an FLS)."""
     return f"{show_prefix(show)}/plan/file"

@@ -1,18 +1,19 @@
 """The Zenoh host of one or many FLS cores in one process, over one shared session: the runtime kernel
 (agent.runtime.kernel) on the wall clock with Zenoh as its transport.
 
-One wildcard subscriber on `swarical/<show>/**` hands every sample to an unbounded queue (Zenoh's thread does nothing
-else); one loop thread drains it, decodes, routes by key to the local cores and lets the kernel fire what is due and
-carry out the cores' actions: publishing, measuring a neighbour with the emulated camera, flying the bodies (found along
-their flights at any instant, their truth published every `WORLD_PERIOD_S` while they fly). The hub's commands jump the
-queue, so a node that has fallen behind still stops at once (the reference also gave STOP the highest priority). What
-the node publishes goes to remote processes only (`Locality.REMOTE`) and reaches its own FLSs directly, as a message
-object (a kernel entry due at once): loopback through its own subscriber cost a decode per message and, with the
-callback thread fighting the loop for the GIL, ~100 µs per `put`. (Not a bounded Zenoh FIFO channel either: the node's
-own puts would fill it, and a full channel that only the loop drains blocks the loop's `put` forever.) Every message
-goes out with congestion control BLOCK (loss here would be silent) and its publish time as an 8-byte attachment, so the
-recorder can log when it was sent. Everything that cannot be decoded, or whose key disagrees with its content, is
-counted by reason and dropped.
+Subscribers on only the keys its FLSs need (`subscription_keys`: the swarms it hosts, the notifies that can come from
+other processes, the truth of FLSs its cameras may frame, control) hand every sample to an unbounded queue (Zenoh's
+thread does nothing else); one loop thread drains it, decodes, routes by key to the local cores and lets the kernel fire
+what is due and carry out the cores' actions: publishing, measuring a neighbour with the emulated camera, flying the
+bodies (found along their flights at any instant, their truth published every `WORLD_PERIOD_S` while they fly). The
+hub's commands jump the queue, so a node that has fallen behind still stops at once (the reference also gave STOP the
+highest priority). What the node publishes goes to remote processes only (`Locality.REMOTE`) and reaches its own FLSs
+directly, as a message object (a kernel entry due at once): loopback through its own subscriber cost a decode per
+message and, with the callback thread fighting the loop for the GIL, ~100 µs per `put`. (Not a bounded Zenoh FIFO
+channel either: the node's own puts would fill it, and a full channel that only the loop drains blocks the loop's `put`
+forever.) Every message goes out with congestion control BLOCK (loss here would be silent) and its publish time as an
+8-byte attachment, so the recorder can log when it was sent. Everything that cannot be decoded, or whose key disagrees
+with its content, is counted by reason and dropped.
 """
 
 from __future__ import annotations
@@ -75,15 +76,36 @@ class NodeCounts:
     received: Counter[str] = field(default_factory=Counter)  # by kind: valid samples from other processes
     dropped: Counter[str] = field(default_factory=Counter)   # by reason
     lateness_s: deque[float] = field(default_factory=lambda: deque(maxlen=LATENESS_SAMPLES))
+    received_bytes: int = 0  # payload bytes of every sample from other processes, valid or not
 
     def as_dict(self) -> dict[str, object]:
         late = np.array(self.lateness_s) if self.lateness_s else np.zeros(1)
         return {"sent": sum(self.sent.values()), "sent_by_kind": dict(self.sent),
-                "received": sum(self.received.values()), "dropped": sum(self.dropped.values()),
+                "received": sum(self.received.values()), "received_bytes": self.received_bytes,
+                "dropped": sum(self.dropped.values()),
                 "dropped_by_reason": dict(self.dropped),
                 "timer_lateness_ms": {"p50": round(float(np.percentile(late, 50)) * 1e3, 2),
                                       "p99": round(float(np.percentile(late, 99)) * 1e3, 2),
                                       "max": round(float(late.max()) * 1e3, 2)}}
+
+
+def subscription_keys(show: str, assignments: list[Assignment]) -> list[str]:
+    """What a process hosting `assignments` must hear, and nothing more, so the traffic into it grows with what it
+    hosts, not with the show: control; everything of each swarm it hosts (poses, FOLLOWs); the notifies that can come
+    from another process (to a primary from its anchor, to an anchor from a primary it anchors, to a child whose parent
+    is elsewhere); and the truth of every FLS its cameras may frame that it does not host (swarm-mates, a primary's
+    anchor, the anchor a member may be asked to look for)."""
+    hosted = {a.fid for a in assignments}
+    out = [f"{keys.show_prefix(show)}/control/*"]
+    out += [keys.swarm_everything(show, sid) for sid in sorted({a.sid for a in assignments})]
+    out += [keys.notify(show, a.fid) for a in sorted(assignments, key=lambda a: a.fid)
+            if a.parent < 0 or a.anchored or a.parent not in hosted]
+    framed: set[int] = set()
+    for a in assignments:
+        framed.update(a.members)
+        framed.update(f for f in (a.anchor, a.swarm_anchor) if f >= 0)
+    out += [keys.world(show, fid) for fid in sorted(framed - hosted)]
+    return out
 
 
 class FlsNode:
@@ -122,7 +144,7 @@ class FlsNode:
             self._swarm_members.setdefault(a.sid, []).append(fid)
         self._deployed = False
         self._stop = threading.Event()
-        self._subscriber = None
+        self._subscribers: list = []
         self._inbox: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
         self._commands: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
         self._control_prefix = keys.control(show, "")
@@ -131,7 +153,8 @@ class FlsNode:
     # ---- lifecycle --------------------------------------------------------------------------------------------
     def start(self) -> None:
         """Subscribe, announce every hosted FLS (liveliness) and publish where each body stands."""
-        self._subscriber = self._session.declare_subscriber(keys.everything(self._show), self._on_sample)
+        self._subscribers = [self._session.declare_subscriber(key, self._on_sample)
+                             for key in subscription_keys(self._show, list(self._assignments.values()))]
         liveliness = self._session.liveliness()
         self._tokens = [liveliness.declare_token(keys.alive(self._show, fid)) for fid in self._assignments]
         for fid in self._assignments:
@@ -177,9 +200,9 @@ class FlsNode:
         for token in self._tokens:
             token.undeclare()
         self._tokens = []
-        if self._subscriber is not None:
-            self._subscriber.undeclare()
-            self._subscriber = None
+        for subscriber in self._subscribers:
+            subscriber.undeclare()
+        self._subscribers = []
 
     @property
     def stopped(self) -> bool:
@@ -196,6 +219,7 @@ class FlsNode:
         (self._commands if key.startswith(self._control_prefix) else self._inbox).put((key, sample.payload.to_bytes()))
 
     def _on_payload(self, key: str, payload: bytes) -> None:
+        self.counts.received_bytes += len(payload)
         try:
             message = decode(payload)
         except ProtocolError:

@@ -145,6 +145,7 @@ class Assignment(Message):
     member_parents: tuple[int, ...]
     dispatcher: Vec3
     dispatch_index: int
+    swarm_anchor: int = -1  # the anchor of this swarm's primary (whom a member may be asked to look for), -1: none
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ def assignment_for(plan: Plan, fid: int, dispatchers: Sequence[Vec3] = ORIGIN, s
     sid = int(plan.swarm[fid])
     members = plan.members(sid)
     anchor = int(plan.anchor[fid])
+    primary = int(members[np.flatnonzero(plan.parent[members] == NO_FLS)[0]])
     return Assignment(
         src=HUB_ID, seq=seq, fid=fid, sid=sid, target=_vec(plan.positions[fid]), dark=bool(plan.dark[fid]),
         parent=int(plan.parent[fid]), children=_ints(plan.children(fid)), anchor=anchor,
@@ -30,7 +31,7 @@ def assignment_for(plan: Plan, fid: int, dispatchers: Sequence[Vec3] = ORIGIN, s
         anchored=_ints(plan.anchored(fid)), camera=CAMERA_TYPES[int(plan.camera[fid])],
         members=_ints(members), member_targets=tuple(map(_vec, plan.positions[members])),
         member_parents=_ints(plan.parent[members]), dispatcher=tuple(map(float, dispatchers[fid % len(dispatchers)])),
-        dispatch_index=fid // len(dispatchers),
+        dispatch_index=fid // len(dispatchers), swarm_anchor=int(plan.anchor[primary]),
     )
 
 

@@ -1,5 +1,6 @@
-"""The hub's plan service: answers `plan/meta` with the plan summary, `plan/fls/<fid>` with that FLS's assignment and
-`plan/file` with the plan file's bytes (for a recorder to attach).
+"""The hub's plan service: answers `plan/meta` with the plan summary, `plan/fls/<fid>` with that FLS's assignment,
+`plan/swarm/<sid>` with the assignment of the swarm's first member (its `members` name the swarm, for `agent
+--swarms`) and `plan/file` with the plan file's bytes (for a recorder to attach).
 
 Each FLS asks for its own slice only, so an agent host of 200 FLSs moves 200 small replies, not the plan. A query for
 an id the plan does not have, or a malformed key, gets an error reply saying why (the agent turns it into a clear
@@ -18,7 +19,10 @@ class Dissemination:
     """Start/stop component: one queryable on `swarical/<show>/plan/**`."""
 
     def __init__(self, session, show: str, meta: PlanMeta, plan_bytes: bytes, fls_count: int,
-                 assignment_of: Callable[[int], Assignment]) -> None:
+                 assignment_of: Callable[[int], Assignment], first_member_of: Callable[[int], int]) -> None:
+        """`first_member_of(sid)`: an FLS of swarm sid (sids are 0..meta.swarms - 1)."""
+        self._first_member_of = first_member_of
+        self._swarms = meta.swarms
         self._session = session
         self._show = show
         self._meta = encode(meta)
@@ -48,6 +52,17 @@ class Dissemination:
             query.reply(key, self._plan_bytes)
             self.answered += 1
             return
+        swarm_head = f"{keys.show_prefix(self._show)}/plan/swarm/"
+        if key.startswith(swarm_head):
+            sid_text = key[len(swarm_head):]
+            if not sid_text.isdigit() or int(sid_text) >= self._swarms:
+                self.refused += 1
+                query.reply_err(f"unknown swarm {sid_text!r}: this show's plan has swarms 0-{self._swarms - 1}"
+                                .encode())
+                return
+            key_fid = self._first_member_of(int(sid_text))
+            self._reply_assignment(query, key, key_fid)
+            return
         head = f"{keys.show_prefix(self._show)}/plan/fls/"
         fid_text = key[len(head):] if key.startswith(head) else ""
         if not fid_text.isdigit() or int(fid_text) >= self._fls_count:
@@ -55,7 +70,9 @@ class Dissemination:
             query.reply_err(f"unknown FLS {fid_text or key!r}: this show's plan has FLS ids 0-{self._fls_count - 1}"
                             .encode())
             return
-        fid = int(fid_text)
+        self._reply_assignment(query, key, int(fid_text))
+
+    def _reply_assignment(self, query, key: str, fid: int) -> None:
         payload = self._cache.get(fid)
         if payload is None:
             payload = self._cache[fid] = encode(self._assignment_of(fid))

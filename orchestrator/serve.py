@@ -83,7 +83,8 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
     printer = ProgressPrinter(settings.progress_period_s)
     session = open_session(settings.flags)
     tap = Tap(session, settings.show, [s for s in (presence, live, recorder) if s is not None])
-    service = Dissemination(session, settings.show, meta, settings.plan_bytes, plan.fls_count, assignment_of)
+    service = Dissemination(session, settings.show, meta, settings.plan_bytes, plan.fls_count, assignment_of,
+                            lambda sid: int(plan.members(sid)[0]))
     control = ShowControl(session, settings.show, settings.config.technique, settings.rate_hz)
     counts = None
     try:

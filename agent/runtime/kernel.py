@@ -222,11 +222,12 @@ class Kernel:
         """A message for the hosted FLSs `fids`, now (from another process)."""
         now = self.clock()
         if type(message) is Pose and self.flight_log is None:
-            receivers = [self.cores[f] for f in fids if self.cores[f] is not None]
             hosts = [f for f in fids if self.cores[f] is not None]
-            for i, actions in FlsCore.deliver_pose(receivers, now, message):
-                self._carry_out(hosts[i], actions)
-            return
+            receivers = [self.cores[f] for f in hosts]
+            if receivers and all(type(c) is FlsCore for c in receivers):  # (tests host other cores too)
+                for i, actions in FlsCore.deliver_pose(receivers, now, message):
+                    self._carry_out(hosts[i], actions)
+                return
         event = MessageReceived(now, message)
         for fid in fids:
             self.feed(fid, event)

@@ -87,8 +87,11 @@ def test_node_flies_in_real_time_routes_by_swarm_and_stops_on_the_hubs_command()
         deploy_at = time.monotonic()
         hub.put(keys.control(SHOW, "deploy"), encode(Control(src=HUB_ID, seq=1, cmd="deploy", technique="isr",
                                                              rate_hz=10.0)))
-        for key in (keys.swarm_pose(SHOW, 0, 1), keys.world(SHOW, 2), keys.control(SHOW, "stop"), f"swarical/{SHOW}/x"):
-            hub.put(key, b"\x93garbage")  # malformed on every key the node listens to: counted, dropped
+        for key in (keys.swarm_pose(SHOW, 0, 1), keys.notify(SHOW, 0), keys.control(SHOW, "stop"), f"swarical/{SHOW}/x",
+                    keys.world(SHOW, 2), keys.swarm_pose(SHOW, 5, 9)):
+            # malformed on the keys the node listens to (its swarm, its primary's notifies, control): counted and
+            # dropped; on keys it has no reason to hear (its own FLS's truth, another swarm): never received
+            hub.put(key, b"\x93garbage")
         hub.put(keys.swarm_pose(SHOW, 0, 2), encode(Pose(src=1, seq=1, sid=0, parent=0, rel=None, epoch=0)))
         time.sleep(2.5)
         hub.put(keys.control(SHOW, "stop"), encode(Control(src=HUB_ID, seq=2, cmd="stop", technique="isr",
@@ -101,7 +104,7 @@ def test_node_flies_in_real_time_routes_by_swarm_and_stops_on_the_hubs_command()
         node.close()
         session.close()
         hub.close()
-    assert node.counts.dropped["undecodable"] == 4
+    assert node.counts.dropped["undecodable"] == 3
     assert node.counts.dropped["key mismatch"] == 1  # a pose from FLS 1 on FLS 2's key
     sent_by_node = [(k, decode(p), t) for k, p, t in seen if _from_node(k, p)]
     worlds = [(m, t) for k, m, t in sent_by_node if k == keys.world(SHOW, 1)]
