@@ -1,6 +1,8 @@
 """The rules that let paper mode settle with a noisy camera whose field of view cuts FLS-tree edges (issue 3):
 descendants are fallbacks too, blind members do not block, average before moving, settle within the noise."""
 
+from dataclasses import replace
+
 import numpy as np
 from tiny_plans import two_swarm_plan
 
@@ -8,6 +10,7 @@ from agent.config import CoreConfig
 from agent.core import UNKNOWN_CORRECTION, FlsCore
 from agent.events import MeasuredBatch, MessageReceived, Move, MoveFinished, Publish, Started, StartTimer, TimerFired
 from agent.protocol import Notify, Pose
+from agent.rules import RULES
 from orchestrator.assignments import assignment_for
 
 
@@ -62,6 +65,13 @@ def test_a_member_averages_its_frames_before_moving():
     assert frame(1.3, -0.0799) == [StartTimer("debounce", core.config.debounce_s)]
     move = next(a for a in frame(1.4, -0.08) if isinstance(a, Move))
     np.testing.assert_allclose(move.vector, [-0.005, 0, 0], atol=1e-6)
+
+
+def test_switched_off_averaging_moves_on_the_first_frame():
+    _core, frame = _member_with_frames(replace(CoreConfig(average_frames=3, settle_sigmas=3.0),
+                                               **RULES["average before moving"][1]))
+    (move,) = [a for a in frame(1.2, -0.0801) if isinstance(a, Move)]  # no second look: the paper's one frame
+    np.testing.assert_allclose(move.vector, [-0.00505, 0, 0], atol=1e-9)  # half of the 1.01 cm the parent is too far
 
 
 def test_a_member_does_not_move_by_a_mean_correction_within_its_frames_noise():

@@ -1,4 +1,5 @@
-"""Tiny hand-made plans for simulator and core tests (metres; the planner is not needed to make them)."""
+"""Tiny hand-made plans for simulator and core tests (metres; the planner is not needed to make them), and the few
+helpers that drive one FLS core with scripted events."""
 
 from __future__ import annotations
 
@@ -7,17 +8,82 @@ import numpy as np
 from planner.plan import CAMERA_TYPES, NO_FLS, Plan, TrackingSensor
 
 
-def two_swarm_plan(per_swarm: int = 6, spacing_m: float = 0.07, lift_m: float = 1.0) -> Plan:
-    """Two chains of `per_swarm` FLSs along X, 7 cm apart, at height `lift_m`; swarm 1 hangs off swarm 0's last FLS."""
-    n = 2 * per_swarm
+def chain_plan(swarms: int, per_swarm: int = 4, spacing_m: float = 0.07, lift_m: float = 1.0,
+               source: str = "chains (test)") -> Plan:
+    """`swarms` chains of `per_swarm` FLSs along X, 7 cm apart, at height `lift_m`, one after the other; swarm s hangs
+    off swarm s-1: its primary (the first FLS of its chain) is anchored to the last FLS of swarm s-1."""
+    n = swarms * per_swarm
     x = np.arange(n) * spacing_m
     positions = np.column_stack([x, np.zeros(n), np.full(n, lift_m)])
-    swarm = np.repeat([0, 1], per_swarm).astype(np.int32)
+    swarm = np.repeat(np.arange(swarms), per_swarm).astype(np.int32)
     parent = np.arange(-1, n - 1, dtype=np.int32)
-    parent[per_swarm] = NO_FLS
     anchor = np.full(n, NO_FLS, dtype=np.int32)
-    anchor[per_swarm] = per_swarm - 1
+    primaries = np.arange(1, swarms) * per_swarm
+    parent[primaries] = NO_FLS
+    anchor[primaries] = primaries - 1
     camera = np.full(n, CAMERA_TYPES.index("side"), dtype=np.int8)
     return Plan(positions=positions, dark=np.zeros(n, dtype=bool), swarm=swarm, parent=parent, anchor=anchor,
-                camera=camera, swarm_parent=np.array([NO_FLS, 0], dtype=np.int32),
-                sensor=TrackingSensor(0.06, 0.08), seed=0, source="two chains (test)", group_size=per_swarm)
+                camera=camera, swarm_parent=np.arange(-1, swarms - 1, dtype=np.int32),
+                sensor=TrackingSensor(0.06, 0.08), seed=0, source=source, group_size=per_swarm)
+
+
+def two_swarm_plan(per_swarm: int = 6, spacing_m: float = 0.07, lift_m: float = 1.0) -> Plan:
+    """Two chains of `per_swarm` FLSs along X, 7 cm apart, at height `lift_m`; swarm 1 hangs off swarm 0's last FLS."""
+    return chain_plan(2, per_swarm, spacing_m, lift_m, source="two chains (test)")
+
+
+# ---- driving one core with scripted events --------------------------------------------------------------------------
+def landed(plan: Plan, fid: int, config):
+    """FLS `fid`'s core, started at the dispatcher (the origin) and landed at its target at t = 1 s; returns the core
+    and what it did on landing."""
+    from agent.core import FlsCore
+    from agent.events import MoveFinished, Started
+    from orchestrator.assignments import assignment_for
+
+    core = FlsCore(assignment_for(plan, fid), config)
+    core.handle(Started(0.0))
+    return core, core.handle(MoveFinished(1.0))
+
+
+def published(actions: list, kind) -> list:
+    """The messages of type `kind` that `actions` publish, in order."""
+    from agent.events import Publish
+
+    return [a.message for a in actions if isinstance(a, Publish) and isinstance(a.message, kind)]
+
+
+def batches(actions: list) -> list[tuple[int, ...]]:
+    """The targets of every camera frame `actions` ask for."""
+    from agent.events import MeasureBatch
+
+    return [a.targets for a in actions if isinstance(a, MeasureBatch)]
+
+
+def answer(core, now: float, actions: list, seen: dict) -> list:
+    """`actions` plus the core's answer to their last camera frame (if any), the camera seeing only the FLSs in `seen`
+    (fid -> vector from `core`'s FLS to it)."""
+    from agent.events import MeasuredBatch
+
+    frames = batches(actions)
+    if not frames:
+        return actions
+    vectors = np.array([seen.get(t, (np.nan,) * 3) for t in frames[-1]], dtype=float)
+    return actions + core.handle(MeasuredBatch(now, frames[-1], vectors))
+
+
+def reference_converge(core, now: float, seen: dict, step_s: float = 0.5) -> tuple[float, list]:
+    """Reference mode: tick, answer the frame and land the move until `core` is no longer LOCALIZING (the 5-move
+    count); returns the time and every action on the way."""
+    from agent.core import Phase
+    from agent.events import Move, MoveFinished, TimerFired
+
+    seen_all: list = []
+    for _ in range(20):
+        if core.phase is not Phase.LOCALIZING:
+            break
+        out = answer(core, now, core.handle(TimerFired(now, "tick")), seen)
+        if any(isinstance(a, Move) for a in out):
+            out += core.handle(MoveFinished(now + 0.1))
+        seen_all += out
+        now += step_s
+    return now, seen_all

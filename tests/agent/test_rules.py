@@ -1,0 +1,314 @@
+"""The named rules of agent/rules, each as a unit, and (where a scripted core shows it) what switching one off via
+its `CoreConfig` option changes in what the core emits. Core-level tests of "seen by others", "derived edge", "dead
+band" (on), "blind members do not block", "fallback mates" (descendants) and "average before moving" live in
+test_seen_by_others.py and test_noisy_sensor_rules.py; those here add the other side.
+Chains along X, 7 cm apart: swarm 0 is FLS 0-1-2-3, swarm 1 is 4-5-6-7 anchored to FLS 3."""
+
+from dataclasses import fields, replace
+
+import numpy as np
+import pytest
+from tiny_plans import answer, batches, landed, published, two_swarm_plan
+
+from agent.config import CoreConfig
+from agent.events import MessageReceived, Move, MoveFinished, StartTimer, TimerFired
+from agent.protocol import Pose
+from agent.rules import RULES
+from agent.rules.blind_members import swarm_settled
+from agent.rules.dead_band import DeadBand
+from agent.rules.derived_edge import derived_parent_edge
+from agent.rules.fallback_mates import fallback_mates
+from agent.rules.frame_average import FrameAverager
+from agent.rules.parent_flight import edge_with_parent_flight
+from agent.rules.quiet_backoff import next_tick
+from agent.rules.search import HeightSearch
+from agent.rules.seen_by_others import Sightings, same_sightings
+from agent.tree_poses import SwarmTree, TreeLayouts
+
+PLAN = two_swarm_plan(4)
+EDGE = (-0.07, 0.0, 0.0)  # a child's vector to its parent, as planned
+X = np.array([1.0, 0.0, 0.0])
+Y = np.array([0.0, 1.0, 0.0])
+
+
+def _x_tree(xs: list[float], parents: list[int]) -> SwarmTree:
+    """A swarm with members 100, 101, ... at these X positions and these parents (local indices, -1: the primary)."""
+    members = tuple(100 + k for k in range(len(xs)))
+    targets = np.column_stack([xs, np.zeros(len(xs)), np.zeros(len(xs))])
+    return SwarmTree(members, tuple(-1 if p < 0 else 100 + p for p in parents), targets)
+
+
+# ---- the registry ---------------------------------------------------------------------------------------------------
+def test_every_option_the_rules_name_is_a_core_option_and_every_off_value_is_accepted():
+    names = {f.name for f in fields(CoreConfig)}
+    assert len(RULES) == 9  # one per file of agent/rules
+    for rule, (options, off) in RULES.items():
+        assert set(options) <= names, rule
+        assert off and set(off) <= set(options), rule  # switched off by its own options
+        for base in (CoreConfig(), CoreConfig(average_frames=3, settle_sigmas=2.0)):  # averaging is off by default
+            config = replace(base, **off)  # CoreConfig checks its values (__post_init__)
+            assert all(getattr(config, k) == v and type(v) is type(getattr(base, k)) for k, v in off.items()), rule
+
+
+# ---- dead band ------------------------------------------------------------------------------------------------------
+def test_dead_band_flies_the_mean_of_two_agreeing_in_band_corrections_at_most_limit_times():
+    band = DeadBand(limit=2)
+    assert band.confirm(1e-4 * X) == (pytest.approx(1e-4 * X), False)  # nothing to confirm it yet
+    v, fly = band.confirm(1.6e-4 * X)  # differs by 0.6e-4 < half their mean (0.65e-4): confirmed
+    assert fly and np.allclose(v, 1.3e-4 * X) and band.frame is None and band.moves == 1
+    band.confirm(1e-4 * X)
+    v, fly = band.confirm(1.7e-4 * X)  # differs by 0.7e-4 > 0.675e-4: noise, kept for the next one
+    assert not fly and np.allclose(v, 1.7e-4 * X) and np.allclose(band.frame, 1.7e-4 * X)
+    assert band.confirm(1.7e-4 * X)[1] and band.moves == 2
+    band.confirm(1e-4 * X)
+    assert band.confirm(1e-4 * X) == (pytest.approx(1e-4 * X), False)  # the limit: no third in-band move
+
+
+def test_dead_band_does_not_confirm_a_correction_that_turned_around():
+    band = DeadBand(limit=5)
+    band.confirm(1e-4 * X)
+    assert not band.confirm(-1e-4 * X)[1]  # the same length the other way: pure noise
+    assert not band.confirm(1e-4 * Y)[1]  # at right angles: |v - last| = √2·1e-4 > half of |mean| = 0.35e-4
+
+
+def test_switched_off_dead_band_flies_an_in_band_correction_at_once():
+    def moves(config: CoreConfig) -> list[int]:
+        member, _ = landed(PLAN, 1, config)
+        member.handle(MessageReceived(1.1, Pose(0, 1, 0, -1, None, 0, 0.0)))
+        counts = []
+        for k, x in enumerate((-0.0706, -0.0703, -0.0703)):  # 0.3 mm (settles it), then 0.15 mm twice (in band)
+            now = 1.2 + 0.4 * k
+            out = answer(member, now, member.handle(TimerFired(now, "debounce")), {0: (x, 0.0, 0.0)})
+            counts.append(sum(isinstance(a, Move) for a in out))
+            if counts[-1]:
+                member.handle(MoveFinished(now + 0.1))
+        return counts
+
+    assert moves(CoreConfig()) == [1, 0, 1]  # the in-band one waits for the next frame to confirm it
+    assert moves(replace(CoreConfig(), **RULES["dead band"][1])) == [1, 1, 1]
+
+
+# ---- search ---------------------------------------------------------------------------------------------------------
+def test_height_search_moves_are_relative_and_the_dwell_doubles_up_to_sixteen_times():
+    search = HeightSearch(step_m=1.0, dwell_s=1.0, reach_m=1.5)  # one cycle: +1, -1, back to 0 (2 is beyond reach)
+    z, steps, gaps, last = 0.0, [], [], 0
+    for now in range(0, 200):
+        step = search.step(float(now))
+        if step is not None:
+            z += step[2]
+            assert z == search.z and step[0] == step[1] == 0.0  # each move is the change of height, not the height
+            steps.append(search.z)
+            gaps.append(now - last)
+            last = now
+    assert steps[:6] == [1.0, -1.0, 0.0, 1.0, -1.0, 0.0]
+    assert gaps[:18] == [1] * 3 + [2] * 3 + [4] * 3 + [8] * 3 + [16] * 6  # doubles per fruitless cycle, 16× at most
+    search.reset()
+    assert search.step(500.0) is None and search.step(501.0)[2] == 1.0  # found and lost again: from the start
+
+
+def test_switched_off_height_search_never_moves():
+    search = HeightSearch(step_m=0.0, dwell_s=0.1, reach_m=1.0)
+    assert all(search.step(t / 10) is None for t in range(100))
+
+
+def test_an_astray_fls_flies_the_height_search_only_while_the_rule_is_on():
+    def moves_while_lost(config: CoreConfig) -> list[np.ndarray]:
+        lost, _ = landed(PLAN, 2, config)  # sees nobody from the moment it lands (t = 1 s): astray
+        out = []
+        for now in (1.3, 1.7):
+            out += answer(lost, now, lost.handle(TimerFired(now, "debounce")), {})
+        assert lost.astray
+        return [a.vector for a in out if isinstance(a, Move)]
+
+    (up,) = moves_while_lost(CoreConfig())  # 0.7 s lost, more than the 0.6 s dwell: the first height, +3 cm
+    np.testing.assert_allclose(up, (0.0, 0.0, CoreConfig().search_step_m))
+    assert moves_while_lost(replace(CoreConfig(), **RULES["search"][1])) == []
+
+
+# ---- quiet back-off -------------------------------------------------------------------------------------------------
+def test_quiet_backoff_doubles_while_quiet_up_to_its_cap_and_resets_at_once():
+    tick = 0.5
+    delays = [tick]
+    for quiet in (True, True, True, False, True):
+        delays.append(next_tick(tick, 1.5, delays[-1], quiet))
+    assert delays == [0.5, 1.0, 1.5, 1.5, 0.5, 1.0]
+    assert next_tick(tick, tick, tick, True) == tick  # the cap at the paper's tick: off
+
+
+def test_a_settled_member_whose_exact_frames_repeat_backs_off_only_while_the_rule_is_on():
+    def tick_delays(config: CoreConfig) -> list[float]:
+        member, _ = landed(PLAN, 1, config)  # neither primary nor anchor
+        member.handle(MessageReceived(1.1, Pose(0, 1, 0, -1, None, 0, 0.0)))
+        delays, now = [], 1.5
+        for _ in range(5):
+            out = answer(member, now, member.handle(TimerFired(now, "tick")), {0: EDGE})  # exactly as planned
+            delays += [a.delay for a in out if isinstance(a, StartTimer) and a.name == "tick"]
+            now += delays[-1]
+        return delays
+
+    # The delay armed at a tick is the one the previous frame left: the second frame is the first repeat.
+    assert tick_delays(CoreConfig()) == [0.5, 0.5, 1.0, 2.0, 2.0]
+    assert tick_delays(replace(CoreConfig(), **RULES["quiet back-off"][1])) == [0.5] * 5
+
+
+# ---- average before moving, settle within the noise ----------------------------------------------------------------
+def test_frame_averager_returns_the_mean_and_sigmas_standard_errors_of_it():
+    averager = FrameAverager(frames=3, sigmas=2.0)
+    assert averager.active
+    assert averager.add(1e-3 * X) is None and averager.add(2e-3 * X) is None
+    mean, noise = averager.add(3e-3 * X)
+    np.testing.assert_allclose(mean, 2e-3 * X)
+    # sample variance (ddof 1) of 1, 2, 3 mm is 1 mm²; the standard error of the mean √(1/3) mm; times 2 sigmas
+    assert noise == pytest.approx(2.0 * np.sqrt(1e-6 / 3))
+    assert averager.frames == []  # the next mean starts afresh
+    mean, noise = [averager.add(v) for v in (1e-3 * X, 1e-3 * Y, 0 * X)][-1]
+    np.testing.assert_allclose(mean, (1e-3 / 3, 1e-3 / 3, 0.0))
+    assert noise == pytest.approx(2.0 * np.sqrt((1e-6 / 3 + 1e-6 / 3) / 3))  # the spread of every axis counts
+
+
+def test_frame_averager_without_sigmas_has_no_noise_floor_and_clear_drops_the_frames():
+    averager = FrameAverager(frames=2, sigmas=0.0)
+    averager.add(5e-3 * X)
+    averager.clear()  # a move: that frame no longer describes where I am
+    assert averager.add(1e-3 * X) is None
+    mean, noise = averager.add(3e-3 * X)
+    np.testing.assert_allclose(mean, 2e-3 * X)
+    assert noise == 0.0
+    assert not FrameAverager(frames=1, sigmas=3.0).active  # one frame: the paper
+
+
+# ---- edge before the parent's flight --------------------------------------------------------------------------------
+def test_an_edge_measured_before_the_parents_flight_gets_that_flight_added():
+    assert edge_with_parent_flight(EDGE, None) == EDGE
+    assert edge_with_parent_flight(EDGE, (0.01, -0.02, 0.005)) == pytest.approx((-0.06, -0.02, 0.005))
+
+
+def test_switched_off_parent_flight_takes_an_edge_as_reported_while_the_parent_flies():
+    def edge_of_2(config: CoreConfig) -> np.ndarray:
+        keeper, _ = landed(PLAN, 3, config)
+        keeper.handle(MessageReceived(1.1, Pose(1, 1, 0, 0, EDGE, 0, 0.0, (0.01, 0.0, 0.0))))  # parent 1 flies 1 cm
+        keeper.handle(MessageReceived(1.1, Pose(2, 1, 0, 1, EDGE, 0, 0.0)))  # child 2's edge, measured before that
+        return keeper.view.rel[keeper.tree.index[2]]
+
+    np.testing.assert_allclose(edge_of_2(CoreConfig()), (-0.06, 0.0, 0.0), atol=1e-12)  # test_core.py has this side
+    np.testing.assert_allclose(edge_of_2(replace(CoreConfig(), **RULES["edge before the parent's flight"][1])), EDGE)
+
+
+# ---- blind members do not block -------------------------------------------------------------------------------------
+def test_swarm_settled_leaves_out_blind_members_unless_they_block():
+    heard = [True, True, True]
+    assert swarm_settled(heard, [1e-4, -1.0, 2e-4], 5e-4, blind_block=False)
+    assert not swarm_settled(heard, [1e-4, -1.0, 2e-4], 5e-4, blind_block=True)
+    assert swarm_settled(heard, [1e-4, 0.0, 2e-4], 5e-4, blind_block=True)
+    for blind_block in (False, True):
+        assert not swarm_settled(heard, [1e-4, 6e-4, 2e-4], 5e-4, blind_block)  # one unsettled member: no round
+        assert not swarm_settled([True, False, True], [1e-4, 0.0, 2e-4], 5e-4, blind_block)  # one not heard
+
+
+# ---- fallback mates -------------------------------------------------------------------------------------------------
+# Local indices: 0 primary at x 0; 1 (child of 0) at 0.07, 2 (of 1) at 0.14, 5 (of 2) at 0.25; 3 (of 0) at -0.08,
+# 4 (of 3) at -0.15.
+BRANCHED = _x_tree([0.0, 0.07, 0.14, -0.08, -0.15, 0.25], [-1, 0, 1, 0, 3, 2])
+
+
+def test_fallback_mates_are_outside_my_subtree_and_not_my_parent_nearest_first():
+    assert fallback_mates(BRANCHED, 1, 64, descendants=False) == (103, 104)  # 0.15 and 0.22 m away
+    assert fallback_mates(BRANCHED, 1, 1, descendants=False) == (103,)
+    assert fallback_mates(BRANCHED, 0, 64, descendants=False) == ()  # a primary's subtree is its whole swarm
+    assert fallback_mates(BRANCHED, 1, 0, descendants=True) == ()  # off
+
+
+def test_fallback_mates_with_descendants_include_my_subtree():
+    assert fallback_mates(BRANCHED, 1, 64, descendants=True) == (102, 103, 105, 104)  # 0.07, 0.15, 0.18, 0.22 m
+    assert fallback_mates(BRANCHED, 0, 3, descendants=True) == (101, 103, 102)  # 0.07, 0.08, 0.14 m
+
+
+def test_switched_off_fallback_mates_measure_only_the_parent():
+    def first_frame(config: CoreConfig) -> tuple[int, ...]:
+        member, _ = landed(PLAN, 2, config)
+        for fid, rel in ((0, None), (1, EDGE)):
+            member.handle(MessageReceived(1.1, Pose(fid, 1, 0, fid - 1, rel, 0, 0.0)))
+        return batches(member.handle(TimerFired(1.2, "debounce")))[-1]
+
+    assert first_frame(CoreConfig()) == (1, 0)  # my parent, then swarm-mate 0 outside my subtree (3 is my child)
+    assert first_frame(replace(CoreConfig(), **RULES["fallback mates"][1])) == (1,)
+
+
+# ---- derived edge ---------------------------------------------------------------------------------------------------
+CHAIN = TreeLayouts(_x_tree([0.0, 0.07, 0.14, 0.21], [-1, 0, 1, 2]))
+
+
+def test_a_derived_edge_goes_through_the_first_mate_connected_to_my_parent():
+    rel = np.array([[0, 0, 0], [-0.07, 0.01, 0.0], [0, 0, 0], [-0.07, 0.0, 0.0]])  # 1 reports itself 1 cm off in y
+    known = np.array([False, True, False, True])  # me (2) cannot see my parent 1
+    m_to_0 = np.array([-0.15, 0.0, 0.0])
+    # I am at 0 - m = (0.15, 0, 0); 1 puts itself at (0.07, -0.01, 0): my edge is (-0.08, -0.01, 0).
+    np.testing.assert_allclose(derived_parent_edge(CHAIN, 2, rel, known, [(0, m_to_0)]), (-0.08, -0.01, 0.0))
+    # My child 3 is in my own part, not my parent's: it is skipped for the next mate.
+    np.testing.assert_allclose(derived_parent_edge(CHAIN, 2, rel, known, [(3, np.array([0.07, 0.0, 0.0])),
+                                                                          (0, m_to_0)]), (-0.08, -0.01, 0.0))
+    assert derived_parent_edge(CHAIN, 2, rel, known, [(3, np.array([0.07, 0.0, 0.0]))]) is None
+    assert derived_parent_edge(CHAIN, 0, rel, known, [(1, np.array([0.07, 0.0, 0.0]))]) is None  # a primary
+    unknown = np.array([False, False, False, True])  # 1's edge unknown too: 0 is not connected to 1
+    assert derived_parent_edge(CHAIN, 2, rel, unknown, [(0, m_to_0)]) is None
+
+
+# ---- seen by others -------------------------------------------------------------------------------------------------
+def _sighting(src: int, seen: dict[int, tuple[float, float, float]]) -> Pose:
+    return Pose(src, 1, 0, src - 1, EDGE, 0, 0.0, sighted_fids=tuple(seen), sighted_vectors=tuple(seen.values()))
+
+
+def test_sightings_take_the_reverse_vector_of_me_and_the_vector_to_my_anchor():
+    s = Sightings()
+    s.take(2.0, 1, _sighting(101, {102: (0.07, 0.0, 0.0), 900: (0.0, 0.1, 0.0)}), 102, True, 900)
+    np.testing.assert_allclose(s.of_me[1], (-0.07, 0.0, 0.0))  # k sees me at +v: I see k at -v
+    vec, when = s.of_anchor[1]
+    np.testing.assert_allclose(vec, (0.0, 0.1, 0.0))
+    assert when == 2.0
+    s.take(2.5, 3, _sighting(103, {102: (0.07, 0.0, 0.0), 900: (0.0, 0.1, 0.0)}), 102, False, -1)
+    assert 3 not in s.of_me and 3 not in s.of_anchor  # a frame from before I landed; not a primary: no anchor
+
+
+def test_sightings_follow_the_announced_move_of_the_mate_that_took_them():
+    s = Sightings()
+    s.take(2.0, 1, _sighting(101, {102: (0.07, 0.0, 0.0), 900: (0.0, 0.1, 0.0)}), 102, True, 900)
+    s.follow_move(1, np.array([0.0, 0.0, 0.01]))  # k flies 1 cm up: farther from me by that, nearer the anchor
+    np.testing.assert_allclose(s.of_me[1], (-0.07, 0.0, 0.01))
+    np.testing.assert_allclose(s.of_anchor[1][0], (0.0, 0.1, -0.01))
+    s.follow_move(2, np.array([1.0, 1.0, 1.0]))  # a mate that saw nothing: nothing changes
+    np.testing.assert_allclose(s.of_me[1], (-0.07, 0.0, 0.01))
+
+
+def test_the_anchor_through_mates_uses_the_nearest_fresh_sighting_of_my_part():
+    rel = np.array([[0, 0, 0], [-0.07, 0, 0], [-0.07, 0, 0], [-0.07, 0, 0]])
+    known = np.array([False, True, True, True])
+    s = Sightings()
+    s.of_anchor = {1: (np.array([0.18, 0.0, 0.0]), 2.0), 2: (np.array([0.10, 0.0, 0.0]), 2.0)}
+    # 2 is nearer its sighting than 1: through the tree 2 is at 0.14, so my anchor is at 0.24 (via 1: 0.25).
+    np.testing.assert_allclose(s.anchor_via_mates(CHAIN, 0, rel, known, 2.0), (0.24, 0.0, 0.0))
+    cut = np.array([False, True, False, True])  # 2's edge unknown: 2 is not in my part
+    np.testing.assert_allclose(s.anchor_via_mates(CHAIN, 0, rel, cut, 2.0), (0.25, 0.0, 0.0))
+    assert s.anchor_via_mates(CHAIN, 0, rel, known, 2.1) is None  # both sightings older than the anchor's stillness
+    assert Sightings().anchor_via_mates(CHAIN, 0, rel, known, 0.0) is None
+
+
+def test_same_sightings_are_the_same_fls_at_the_same_place_within_tolerance():
+    a = [(5, (0.07, 0.0, 0.0)), (6, (0.0, 0.07, 0.0))]
+    assert same_sightings(a, [(5, (0.07005, 0.0, 0.0)), (6, (0.0, 0.07, 0.0))], 1e-4)
+    assert not same_sightings(a, [(5, (0.0702, 0.0, 0.0)), (6, (0.0, 0.07, 0.0))], 1e-4)
+    assert not same_sightings(a, a[::-1], 1e-4) and not same_sightings(a, a[:1], 1e-4) and same_sightings([], [], 0.0)
+
+
+def test_switched_off_seen_by_others_looks_for_no_astray_mate():
+    def finder_frame(config: CoreConfig) -> tuple[list, list]:
+        _lost, out = landed(PLAN, 2, config)
+        (pose,) = published(out, Pose)
+        assert pose.astray
+        finder, _ = landed(PLAN, 0, config)
+        finder.handle(MessageReceived(1.1, pose))
+        out = answer(finder, 1.2, finder.handle(TimerFired(1.2, "debounce")), {2: (0.14, 0.0, 0.0)})
+        return batches(out), [p.sighted_fids for p in published(out, Pose)]
+
+    assert finder_frame(CoreConfig()) == ([(2,)], [(2,)])  # test_seen_by_others.py follows the sighting further
+    frames, sighted = finder_frame(replace(CoreConfig(), **RULES["seen by others"][1]))
+    assert frames == [] and all(f == () for f in sighted)

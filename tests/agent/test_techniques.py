@@ -1,0 +1,176 @@
+"""The techniques (agent/techniques) driven by scripted events on the core alone: HC's three inter-swarm rounds in
+reference mode, ISR's cascade down a chain of three swarms, RSF's rounds down the FLS-tree.
+Chains along X, 7 cm apart: swarm 0 is FLS 0-1-2-3, swarm 1 is 4-5-6-7 anchored to FLS 3, swarm 2 is 8-11 anchored
+to FLS 7."""
+
+import numpy as np
+from tiny_plans import answer, batches, chain_plan, landed, published, reference_converge
+
+from agent.config import CoreConfig
+from agent.core import FlsCore, Phase
+from agent.events import MeasuredBatch, MessageReceived, Move, MoveFinished, TimerFired
+from agent.protocol import Follow, Notify, Pose
+
+PLAN = chain_plan(3)
+EDGE = (-0.07, 0.0, 0.0)  # a child's vector to its parent (and a primary's to its anchor), as planned
+AHEAD = (0.07, 0.0, 0.0)  # the next FLS along X, as planned
+
+
+def _notes(actions: list, scope: str) -> list[tuple[int, int]]:
+    return [(n.src, n.dest) for n in published(actions, Notify) if n.scope == scope]
+
+
+def _moves(actions: list) -> list[np.ndarray]:
+    return [a.vector for a in actions if isinstance(a, Move)]
+
+
+# ---- HC -------------------------------------------------------------------------------------------------------------
+def test_hc_reference_primary_localizes_against_its_anchor_three_times_and_only_the_third_follow_stops():
+    config = CoreConfig.reference("hc", sensor_error=True)
+    assert config.hc_inter_rounds == 3
+    primary, _ = landed(PLAN, 4, config)  # swarm 1's primary, anchored to FLS 3
+    primary.handle(MessageReceived(1.1, Pose(5, 1, 1, 4, None, 0, 0.0)))
+    now, _ = reference_converge(primary, 1.5, {5: (0.071, 0.0, 0.0)})
+    assert primary.phase is Phase.WAITING
+    follows, frames = [], []
+    out = primary.handle(TimerFired(now, "tick"))  # waiting: its localization is the inter-swarm step (HC: no notify)
+    for k in range(3):
+        frames += batches(out)
+        out = primary.handle(MeasuredBatch(now, (3,), np.array([[-0.0705 - 0.001 * k, 0.0, 0.0]])))
+        follows += published(out, Follow)
+        (move,) = _moves(out)  # the primary moves with its swarm
+        np.testing.assert_allclose(move, (-0.0005 - 0.001 * k, 0.0, 0.0), atol=1e-12)
+        assert primary.phase is (Phase.WAITING if k < 2 else Phase.LOCALIZING)
+        now += 0.1
+        out = primary.handle(MoveFinished(now))  # landed: the next round at once
+    assert frames == [(3,)] * 3 and batches(out) == []  # after the third: no anchor frame
+    assert [f.stop for f in follows] == [False, False, True]
+    assert [f.epoch for f in follows] == [1, 2, 3]
+    np.testing.assert_allclose([f.vector[0] for f in follows], [-0.0005, -0.0015, -0.0025], atol=1e-12)
+    # Localizing again: the next localization is intra-swarm (a frame of the mates heard), not the anchor.
+    primary.handle(MessageReceived(now, Pose(5, 2, 1, 4, None, 3, 0.0)))
+    assert batches(primary.handle(TimerFired(now, "tick"))) == [(5,)]
+
+
+def test_hc_paper_primary_localizes_against_its_anchor_without_a_notify_at_most_once_a_tick():
+    primary, _ = landed(PLAN, 4, CoreConfig(technique="hc"))
+    for fid in (5, 6, 7):
+        primary.handle(MessageReceived(1.1, Pose(fid, 1, 1, fid - 1, EDGE, 0, 1e-5)))
+    assert batches(primary.handle(TimerFired(1.2, "debounce"))) == [(3,)]  # settled swarm, nobody notified it
+    primary.handle(MeasuredBatch(1.2, (3,), np.array([EDGE])))  # where planned: a FOLLOW without a move
+    primary.handle(MessageReceived(1.3, Pose(5, 2, 1, 4, EDGE, 0, 1e-5)))
+    assert batches(primary.handle(TimerFired(1.4, "debounce"))) == []  # 0.2 s after its last: not yet
+    primary.handle(MessageReceived(1.75, Pose(5, 3, 1, 4, EDGE, 0, 1e-5)))
+    assert batches(primary.handle(TimerFired(1.8, "debounce"))) == [(3,)]
+
+
+# ---- ISR ------------------------------------------------------------------------------------------------------------
+def _settled_member(fid: int, config: CoreConfig) -> tuple[FlsCore, list]:
+    """A landed FLS that has heard its whole swarm: every edge as planned, every correction below the threshold."""
+    core, _ = landed(PLAN, fid, config)
+    first = core.tree.members[0]
+    out = []
+    for mate in core.tree.members:
+        if mate != fid:
+            out += core.handle(MessageReceived(1.1, Pose(mate, 1, core.sid, -1 if mate == first else mate - 1,
+                                                        None if mate == first else EDGE, 0, 1e-5)))
+    return core, out
+
+
+def test_isr_cascades_from_the_root_swarms_anchor_down_the_swarm_tree():
+    config = CoreConfig()
+    assert config.technique == "isr"
+    # 1. FLS 3 anchors swarm 1; once settled it notifies swarm 1's primary (the root swarm's anchors, every tick).
+    anchor, _ = _settled_member(3, config)
+    out = answer(anchor, 1.6, anchor.handle(TimerFired(1.6, "debounce")), {2: EDGE})
+    assert not _moves(out) and _notes(out, "inter") == [(3, 4)]
+    out = answer(anchor, 1.8, anchor.handle(TimerFired(1.8, "debounce")), {2: EDGE})
+    assert _notes(out, "inter") == []  # not again within the tick
+    # Unsettled, it does not notify: its primary would measure an anchor on the move.
+    unsettled, _ = _settled_member(3, config)
+    out = answer(unsettled, 1.6, unsettled.handle(TimerFired(1.6, "debounce")), {2: (-0.08, 0.0, 0.0)})
+    assert _moves(out) and _notes(out, "inter") == []
+
+    # 2. The notified primary of swarm 1 (its swarm settled) measures its anchor and sends its swarm a FOLLOW.
+    primary, _ = _settled_member(4, config)
+    assert batches(primary.handle(TimerFired(1.7, "debounce"))) == []  # settled but not notified: ISR waits
+    out = primary.handle(MessageReceived(1.7, Notify(3, 1, 4, "inter")))
+    assert batches(out) == [(3,)]
+    out = primary.handle(MeasuredBatch(1.7, (3,), np.array([[-0.075, 0.0, 0.0]])))
+    (follow,) = published(out, Follow)
+    assert follow.sid == 1 and follow.epoch == 1 and np.allclose(follow.vector, (-0.005, 0.0, 0.0))
+    assert len(_moves(out)) == 1
+
+    # 3. FLS 7, swarm 1's anchor of swarm 2, flies the FOLLOW; settled in the new round it notifies swarm 2's primary.
+    anchor7, out = _settled_member(7, config)
+    out = answer(anchor7, 1.6, anchor7.handle(TimerFired(1.6, "debounce")), {6: EDGE})
+    assert _notes(out, "inter") == []  # settled, but no round of its own swarm yet
+    out = anchor7.handle(MessageReceived(1.7, follow))
+    np.testing.assert_allclose(_moves(out)[0], follow.vector)
+    anchor7.handle(MessageReceived(1.75, Pose(6, 5, 1, 5, EDGE, 1, 1e-5)))  # its parent, in the new epoch
+    out = anchor7.handle(MoveFinished(1.9))  # landed: the round's localization
+    out = answer(anchor7, 1.9, out, {6: EDGE})
+    assert _notes(out, "inter") == [(7, 8)]
+    out = answer(anchor7, 2.5, anchor7.handle(TimerFired(2.5, "debounce")), {6: EDGE})
+    assert _notes(out, "inter") == []  # once per round of its swarm
+
+    # 4. ...and swarm 2's primary measures its anchor in turn.
+    primary8, _ = _settled_member(8, config)
+    assert batches(primary8.handle(MessageReceived(1.95, Notify(7, 9, 8, "inter")))) == [(7,)]
+
+
+def test_isr_notified_primary_waits_for_the_next_round_when_the_notify_is_stale():
+    primary, _ = landed(PLAN, 4, CoreConfig())
+    primary.handle(MessageReceived(1.1, Notify(3, 1, 4, "inter")))  # its swarm unheard yet: no anchor frame
+    for fid in (5, 6, 7):
+        primary.handle(MessageReceived(1.8, Pose(fid, 1, 1, fid - 1, EDGE, 0, 1e-5)))
+    # settled 0.8 s after the notify, more than notify_valid_s (0.5 s): the anchor may be moving again
+    assert batches(primary.handle(TimerFired(1.9, "debounce"))) == []
+
+
+# ---- RSF ------------------------------------------------------------------------------------------------------------
+def test_rsf_rounds_go_down_the_fls_tree_from_the_primary():
+    config = CoreConfig(technique="rsf")
+    primary, _ = landed(PLAN, 0, config)
+    out = primary.handle(TimerFired(1.5, "tick"))
+    assert _notes(out, "internal") == [(0, 1)] and batches(out) == []  # the root starts a round, no frame of its own
+    notify_1 = published(out, Notify)[0]
+
+    child, _ = landed(PLAN, 1, config)
+    assert batches(child.handle(TimerFired(1.5, "tick"))) == []  # no round from its parent: it does not localize
+    out = child.handle(MessageReceived(1.5, notify_1))
+    assert batches(out) == [(0,)]  # its parent only
+    out = child.handle(MeasuredBatch(1.5, (0,), np.array([[-0.075, 0.0, 0.0]])))
+    np.testing.assert_allclose(_moves(out)[0], (-0.005, 0.0, 0.0), atol=1e-12)  # the whole error: its parent is still
+    assert _notes(out, "internal") == []  # not before it landed
+    out = child.handle(MoveFinished(1.7))
+    assert _notes(out, "internal") == [(1, 2)]
+    notify_2 = published(out, Notify)[0]
+
+    grandchild, _ = landed(PLAN, 2, config)
+    assert grandchild.handle(MessageReceived(1.7, Notify(0, 2, 2, "internal"))) == []  # only its parent's counts
+    assert batches(grandchild.handle(MessageReceived(1.7, notify_2))) == [(1,)]
+
+
+def test_rsf_child_busy_when_its_parents_round_comes_takes_part_once_it_lands():
+    child, _ = landed(PLAN, 1, CoreConfig(technique="rsf"))
+    child.handle(MessageReceived(1.1, Follow(0, 3, 0, (0.0, 0.01, 0.0), False, 1)))  # flying its swarm's FOLLOW
+    assert child.moving
+    assert child.handle(MessageReceived(1.2, Notify(0, 4, 1, "internal"))) == []
+    assert batches(child.handle(MoveFinished(1.3))) == [(0,)]
+
+
+def test_rsf_notified_primary_measures_its_anchor_then_starts_its_swarms_round_after_the_move():
+    primary, _ = landed(PLAN, 4, CoreConfig(technique="rsf"))
+    assert _notes(primary.handle(TimerFired(1.5, "tick")), "internal") == [(4, 5)]  # not notified: a round of its own
+    out = primary.handle(MessageReceived(1.6, Notify(3, 1, 4, "inter")))
+    assert batches(out) == [(3,)]
+    out = primary.handle(MeasuredBatch(1.6, (3,), np.array([[-0.073, 0.0, 0.0]])))
+    (follow,) = published(out, Follow)
+    np.testing.assert_allclose(follow.vector, (-0.003, 0.0, 0.0), atol=1e-12)
+    assert len(_moves(out)) == 1 and _notes(out, "internal") == []
+    assert _notes(primary.handle(MoveFinished(1.8)), "internal") == [(4, 5)]
+    # Where planned, it does not move: the round starts at once.
+    primary.handle(MessageReceived(2.0, Notify(3, 2, 4, "inter")))
+    out = primary.handle(MeasuredBatch(2.0, (3,), np.array([EDGE])))
+    assert not _moves(out) and _notes(out, "internal") == [(4, 5)]
