@@ -101,6 +101,11 @@ class Simulation:
         return self.kernel.bodies
 
     @property
+    def moves(self) -> int:
+        """Moves started so far."""
+        return self.kernel.moves
+
+    @property
     def now(self) -> float:
         return self.clock.t
 

@@ -277,11 +277,18 @@ class FlsCore:
             view.known[k] = False
         else:
             view.known[k] = True
-            view.rel[k] = self._with_parent_flight(now, k, msg.rel)
+            # Rule "edge before the parent's flight" (agent.rules.parent_flight), inline: every pose passes here.
+            up = self.tree.parent[k]
+            if self.config.parent_flight and up >= 0 and ((up == self.me and self.moving) or now < view.landing[up]):
+                view.rel[k] = edge_with_parent_flight(msg.rel, view.motion[up])
+            else:
+                view.rel[k] = msg.rel
         view.motion[k] = msg.motion
         if msg.motion is not None:
             landing, shift = news if news is not None else self._pose_news(now, msg)
-            self.sightings.follow_move(k, shift)
+            sightings = self.sightings
+            if sightings.of_me or sightings.of_anchor:
+                sightings.follow_move(k, shift)
             view.dead_reckon(k, shift)
             view.landing[k] = landing
         else:
@@ -290,15 +297,6 @@ class FlsCore:
             self.debounce_armed = True
             return [StartTimer(DEBOUNCE, self.config.debounce_s)]
         return []
-
-    def _with_parent_flight(self, now: float, k: int, edge: Vec) -> Vec:
-        """Rule "edge before the parent's flight" (agent.rules.parent_flight) for member k's reported `edge`."""
-        if not self.config.parent_flight:
-            return edge
-        up = int(self.tree.parent[k])
-        view = self.view
-        in_flight = up >= 0 and ((up == self.me and self.moving) or now < view.landing[up])
-        return edge_with_parent_flight(edge, view.motion[up] if in_flight else None)
 
     def _on_follow(self, now: float, msg: Follow) -> list[Action]:
         if msg.epoch <= self.epoch:
