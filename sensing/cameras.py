@@ -75,9 +75,10 @@ CAMERAS: dict[str, Camera] = {
 }
 
 
-def get_camera(spec: str | Camera) -> Camera:
+def get_camera(spec: str | Camera, image_size: tuple[int, int] | None = None) -> Camera:
     """A preset by name, or a calibration file (OpenCV FileStorage YAML/XML, or JSON like intrinsics-720p.json, where
-    FILE.json#ENTRY picks one camera of several)."""
+    FILE.json#ENTRY picks one camera of several). `image_size` (width, height) stands in for a FileStorage file's
+    missing image size: OpenCV's own tutorial files leave it out, and the image being analysed has it."""
     if isinstance(spec, Camera):
         return spec
     if spec in CAMERAS:
@@ -86,12 +87,14 @@ def get_camera(spec: str | Camera) -> Camera:
     path = Path(file)
     if not path.is_file():
         raise UserError(f"camera {spec!r}: not a preset ({', '.join(CAMERAS)}) and no such calibration file")
-    return load_calibration(path, entry or None)
+    return load_calibration(path, entry or None, image_size=image_size)
 
 
-def load_calibration(path: Path, entry: str | None = None, min_focus_m: float = 0.0) -> Camera:
-    """Read an OpenCV calibration: FileStorage (.yaml/.yml/.xml with camera_matrix, distortion_coefficients,
-    image_width, image_height, as `cv2.calibrateCamera` tools write them) or JSON (one camera, or a dict of them)."""
+def load_calibration(path: Path, entry: str | None = None, min_focus_m: float = 0.0,
+                     image_size: tuple[int, int] | None = None) -> Camera:
+    """Read an OpenCV calibration: FileStorage (.yaml/.yml/.xml with camera_matrix, distortion_coefficients and
+    image_width, image_height, as `cv2.calibrateCamera` tools write them; without the size, `image_size` gives it) or
+    JSON (one camera, or a dict of them)."""
     if path.suffix.lower() == ".json":
         return _load_json_calibration(path, entry)
     import cv2
@@ -109,11 +112,16 @@ def load_calibration(path: Path, entry: str | None = None, min_focus_m: float = 
         fs.release()
     if matrix is None or matrix.shape != (3, 3):
         raise UserError(f"{path}: expected a 3x3 'camera_matrix'")
-    if width is None or height is None:
-        raise UserError(f"{path}: expected 'image_width' and 'image_height'")
-    dist_t = tuple(float(v) for v in (np.zeros(5) if dist is None else dist.ravel()))
+    if dist is None or dist.size not in (4, 5, 8, 12, 14):
+        raise UserError(f"{path}: expected 'distortion_coefficients' with 4, 5, 8, 12 or 14 values")
+    if (width is None) != (height is None):
+        raise UserError(f"{path}: has only one of 'image_width' and 'image_height'; expected both or neither")
+    if width is None:
+        if image_size is None:
+            raise UserError(f"{path}: expected 'image_width' and 'image_height' (or an image to take the size from)")
+        width, height = image_size
     return Camera(path.stem, width, height, float(matrix[0, 0]), float(matrix[1, 1]), float(matrix[0, 2]),
-                  float(matrix[1, 2]), dist_t, min_focus_m=min_focus_m)
+                  float(matrix[1, 2]), tuple(float(v) for v in dist.ravel()), min_focus_m=min_focus_m)
 
 
 def _first_mat(fs, names: tuple[str, ...]) -> np.ndarray | None:

@@ -1,8 +1,10 @@
 """Marker poses from images: ArUco detection, corner refinement, IPPE pose with both planar solutions, ROI tracking.
 
 Corner refinement ("refinement"):
+  "edges"    "subpix", then each side fitted at the half level between black and white (`sensing.edges`): on a real
+             photograph subpix leaves the corners 0.43 px inside and the marker 2.4 % small; this is 0.16 px
   "subpix"   OpenCV's own CORNER_REFINE_SUBPIX with a window relative to the marker (winSize 11,
-             relativeCornerRefinmentWinSize 0.5): the most accurate in the feasibility study (SENSING.md), the default
+             relativeCornerRefinmentWinSize 0.5): the most accurate on renders in the feasibility study (SENSING.md)
   "authors"  the paper's pipeline: no refinement in the detector, then a fixed 11×11 `cornerSubPix` (zero zone off,
              30 iterations or 0.001 px) on every marker; below about 50 px of marker side the window takes in the
              marker's own bits and pulls the corners inward (the paper's fast-growing error)
@@ -20,10 +22,11 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from sensing.cameras import Camera
-from sensing.markers import DEFAULT_DICTIONARY, get_dictionary, object_points
+from sensing.edges import refine_edges
+from sensing.markers import DEFAULT_DICTIONARY, cells_across, get_dictionary, object_points
 from swarical.errors import UserError
 
-REFINEMENTS = ("subpix", "authors", "none")
+REFINEMENTS = ("edges", "subpix", "authors", "none")
 _AUTHORS_WINDOW = (11, 11)
 _AUTHORS_CRITERIA = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 30, 0.001)
 
@@ -81,7 +84,7 @@ class PoseEstimator:
     is built here, not per frame)."""
 
     def __init__(self, camera: Camera, marker_m: float, dictionary: str = DEFAULT_DICTIONARY,
-                 refinement: str = "subpix"):
+                 refinement: str = "edges"):
         if refinement not in REFINEMENTS:
             raise UserError(f"corner refinement {refinement!r}: expected one of {', '.join(REFINEMENTS)}")
         if not marker_m > 0:
@@ -90,13 +93,15 @@ class PoseEstimator:
         self.marker_m = marker_m
         self.refinement = refinement
         params = cv2.aruco.DetectorParameters()
-        if refinement == "subpix":
+        if refinement in ("subpix", "edges"):
             params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
             params.cornerRefinementWinSize = 11
             params.relativeCornerRefinmentWinSize = 0.5  # sic: OpenCV's spelling
         else:
             params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_NONE
-        self._detector = cv2.aruco.ArucoDetector(get_dictionary(dictionary), params)
+        aruco_dictionary = get_dictionary(dictionary)
+        self._cells = cells_across(aruco_dictionary)
+        self._detector = cv2.aruco.ArucoDetector(aruco_dictionary, params)
         self._object = object_points(marker_m).astype(np.float32)
         self._matrix = camera.matrix
         self._dist = camera.dist_coeffs
@@ -118,6 +123,8 @@ class PoseEstimator:
             quad = quad.reshape(4, 1, 2).astype(np.float32)
             if self.refinement == "authors":
                 quad = cv2.cornerSubPix(view, quad, _AUTHORS_WINDOW, (-1, -1), _AUTHORS_CRITERIA)
+            elif self.refinement == "edges":
+                quad = refine_edges(view, quad, self._cells).astype(np.float32)
             quad = quad.reshape(4, 2) + np.array([x0, y0], dtype=np.float32)
             pose = self.pose_from_corners(int(marker_id), quad)
             if pose is not None:

@@ -13,8 +13,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "regular-datasheet) or OpenCV calibration file (.yaml/.xml, or .json[#ENTRY]); default wide")
     parser.add_argument("--marker-mm", type=float, default=4.7, help="printed side of the black square (default 4.7)")
     parser.add_argument("--dictionary", default="DICT_4X4_50", help="ArUco dictionary (default DICT_4X4_50)")
-    parser.add_argument("--refinement", choices=("subpix", "authors", "none"), default="subpix",
-                        help="corner refinement: OpenCV's relative SUBPIX (default), the paper's fixed 11x11, none")
+    parser.add_argument("--refinement", choices=("edges", "subpix", "authors", "none"), default="edges",
+                        help="corner refinement: SUBPIX then half-level edge fit (default), OpenCV's relative SUBPIX, "
+                        "the paper's fixed 11x11, none")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -30,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
     image = cv2.imread(args.image, cv2.IMREAD_GRAYSCALE)
     if image is None:
         raise UserError(f"{args.image}: not an image file OpenCV can read")
-    camera = get_camera(args.camera)
+    camera = get_camera(args.camera, image_size=(image.shape[1], image.shape[0]))
     if (image.shape[1], image.shape[0]) != (camera.width, camera.height):
         raise UserError(f"{args.image}: image is {image.shape[1]}x{image.shape[0]} but camera {camera.name!r} is "
                         f"calibrated for {camera.width}x{camera.height}")

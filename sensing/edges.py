@@ -1,0 +1,106 @@
+"""Edge-fit corner refinement: each side of the marker's black square is located where the image crosses the level
+halfway between the marker's black and the paper's white, a straight line is fitted to those crossings, and the
+corners are the lines' intersections.
+
+Why: on a real photograph (OpenCV's `choriginal.jpg`, docs/SENSING.md) the ArUco contour corners sit 0.79 px and
+CORNER_REFINE_SUBPIX's 0.43 px inside the corners that the board's chessboard saddles predict, so every marker looks
+2-4 % small and far. A corner of a black square is not a saddle: blur rounds it, and a threshold below the half level
+or a gradient window that takes in the rounded tip pulls it into the black. The half-level crossing of a straight,
+symmetrically blurred edge has no such bias, and the sides are long enough to average the JPEG's noise.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+_MIN_MODULE_PX = 1.5  # below this a marker cell is too thin to hold a profile inside the black border
+_STEP_PX = 0.2
+_SPAN = (0.2, 0.8)  # the part of each side sampled: away from the rounded corners
+
+
+def refine_edges(gray: np.ndarray, corners: np.ndarray, cells: int, iterations: int = 2) -> np.ndarray:
+    """(4, 2) corners refined by edge fitting, in ArUco order; the input corners if the marker is too small or a side
+    yields no straight edge (a refinement that cannot measure must not move them)."""
+    start = np.asarray(corners, dtype=np.float64).reshape(4, 2)
+    image = gray.astype(np.float32)
+    quad = start
+    for _ in range(iterations):
+        module = _side_px(quad) / cells
+        if module < _MIN_MODULE_PX:
+            return start
+        level = _half_level(image, quad, cells)
+        lines = [_fit_side(image, quad[k], quad[(k + 1) % 4], quad.mean(axis=0), module, level) for k in range(4)]
+        if any(line is None for line in lines):
+            return start
+        quad = np.array([_intersect(lines[k - 1], lines[k]) for k in range(4)])
+        if not np.all(np.isfinite(quad)) or np.abs(quad - start).max() > 0.5 * module:
+            return start
+    return quad
+
+
+def _side_px(quad: np.ndarray) -> float:
+    return float(np.linalg.norm(quad - np.roll(quad, 1, axis=0), axis=1).mean())
+
+
+def _half_level(image: np.ndarray, quad: np.ndarray, cells: int) -> float:
+    """Halfway between the marker's black (10th percentile inside) and the paper's white (90th percentile of a ring
+    half a cell to 1.5 cells outside the square)."""
+    centre = quad.mean(axis=0)
+
+    def polygon(scale: float) -> np.ndarray:
+        return np.round(centre + (quad - centre) * scale).astype(np.int32)
+
+    inside = np.zeros(image.shape, np.uint8)
+    cv2.fillConvexPoly(inside, polygon(0.9), 1)
+    ring = np.zeros(image.shape, np.uint8)
+    cv2.fillConvexPoly(ring, polygon(1 + 3.0 / cells), 1)
+    cv2.fillConvexPoly(ring, polygon(1 + 1.0 / cells), 0)
+    if not inside.any() or not ring.any():
+        return float("nan")
+    return 0.5 * (float(np.percentile(image[inside > 0], 10)) + float(np.percentile(image[ring > 0], 90)))
+
+
+def _fit_side(image: np.ndarray, a: np.ndarray, b: np.ndarray, centre: np.ndarray, module: float,
+              level: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """(point, direction) of the line through the side's dark-to-bright half-level crossings, None if fewer than
+    three profiles cross."""
+    if not np.isfinite(level):
+        return None
+    along = (b - a) / np.linalg.norm(b - a)
+    normal = np.array([along[1], -along[0]])
+    if np.dot(normal, (a + b) / 2 - centre) < 0:
+        normal = -normal
+    reach = 0.9 * module  # inward, this stays inside the one-cell black border
+    offsets = np.arange(-reach, reach + 1e-9, min(_STEP_PX, module / 10))
+    stations = np.linspace(*_SPAN, max(6, int(np.linalg.norm(b - a) * 1.2)))
+    feet = a + (b - a) * stations[:, None]
+    xy = feet[:, None, :] + offsets[None, :, None] * normal
+    height, width = image.shape
+    inside = ((xy[..., 0] >= 0) & (xy[..., 0] <= width - 1) & (xy[..., 1] >= 0) & (xy[..., 1] <= height - 1)).all(1)
+    xy = xy[inside].astype(np.float32)
+    if len(xy) < 3:
+        return None
+    profiles = cv2.remap(image, xy[..., 0], xy[..., 1], cv2.INTER_LINEAR)
+    points = []
+    for foot, profile in zip(feet[inside], profiles, strict=True):
+        bright = profile >= level
+        rises = np.flatnonzero(~bright[:-1] & bright[1:])
+        if not len(rises):
+            continue
+        j = rises[np.argmin(np.abs(offsets[rises]))]
+        frac = (level - profile[j]) / (profile[j + 1] - profile[j])
+        points.append(foot + (offsets[j] + frac * (offsets[j + 1] - offsets[j])) * normal)
+    if len(points) < 3:
+        return None
+    vx, vy, x0, y0 = cv2.fitLine(np.array(points, np.float32), cv2.DIST_HUBER, 0, 0.01, 0.01).ravel()
+    return np.array([x0, y0], dtype=np.float64), np.array([vx, vy], dtype=np.float64)
+
+
+def _intersect(first: tuple[np.ndarray, np.ndarray], second: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    (p, d), (q, e) = first, second
+    try:
+        t = np.linalg.solve(np.column_stack([d, -e]), q - p)
+    except np.linalg.LinAlgError:
+        return np.full(2, np.nan)
+    return p + t[0] * d
