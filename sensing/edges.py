@@ -19,7 +19,7 @@ _STEP_PX = 0.2
 _SPAN = (0.2, 0.8)  # the part of each side sampled: away from the rounded corners
 
 
-def refine_edges(gray: np.ndarray, corners: np.ndarray, cells: int, iterations: int = 2) -> np.ndarray:
+def refine_edges(gray: np.ndarray, corners: np.ndarray, cells: float, iterations: int = 2) -> np.ndarray:
     """(4, 2) corners refined by edge fitting, in ArUco order; the input corners if the marker is too small or a side
     yields no straight edge (a refinement that cannot measure must not move them)."""
     start = np.asarray(corners, dtype=np.float64).reshape(4, 2)
@@ -34,7 +34,7 @@ def refine_edges(gray: np.ndarray, corners: np.ndarray, cells: int, iterations: 
         if any(line is None for line in lines):
             return start
         quad = np.array([_intersect(lines[k - 1], lines[k]) for k in range(4)])
-        if not np.all(np.isfinite(quad)) or np.abs(quad - start).max() > 0.5 * module:
+        if not np.all(np.isfinite(quad)) or np.abs(quad - start).max() > module:
             return start
     return quad
 
