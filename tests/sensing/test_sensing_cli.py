@@ -95,3 +95,31 @@ def test_calibrate_writes_csv_plots_and_a_loadable_model_reproducibly(tmp_path, 
 def test_calibrate_rejects_a_fit_refinement_it_does_not_run(tmp_path, capsys):
     assert main(["calibrate", "--refinements", "authors", "--fit", "subpix", "-o", str(tmp_path)]) == 2
     assert "--fit" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("fields", "match"), [
+    ({"image_width": 320, "image_height": 240, "distortion_coefficients": np.zeros((1, 5))}, "'camera_matrix'"),
+    ({"image_width": 320, "image_height": 240, "camera_matrix": SMALL.matrix}, "'distortion_coefficients'"),
+    ({"image_width": 320, "camera_matrix": SMALL.matrix, "distortion_coefficients": np.zeros((1, 5))},
+     "'image_height'"),
+])
+def test_a_calibration_lacking_a_field_is_named_and_nothing_is_written(tmp_path, capsys, fields, match):
+    calibration = tmp_path / "partial.yml"
+    fs = cv2.FileStorage(str(calibration), cv2.FILE_STORAGE_WRITE)
+    for name, value in fields.items():
+        fs.write(name, value)
+    fs.release()
+    image = _photo(tmp_path, SMALL, 0.02, 0.1, 9)
+    figure = tmp_path / "board.png"
+    argv = ["sense", image, "--camera", str(calibration), "--board", "5x7", "--square-mm", "40", "--figure",
+            str(figure)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("hub: error: ") and str(calibration) in err and match in err and err.count("\n") == 1
+    assert not figure.exists()
+
+
+def test_board_options_go_together(tmp_path, capsys):
+    image = _photo(tmp_path, SMALL, 0.02, 0.1, 9)
+    assert main(["sense", image, "--board", "5x7"]) == 2
+    assert "--square-mm" in capsys.readouterr().err
