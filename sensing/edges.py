@@ -17,26 +17,34 @@ import numpy as np
 _MIN_MODULE_PX = 1.5  # below this a marker cell is too thin to hold a profile inside the black border
 _STEP_PX = 0.2
 _SPAN = (0.2, 0.8)  # the part of each side sampled: away from the rounded corners
+_MAX_REACH_PX = 4.0  # profiles reach this far either side of the current side: the start is within 2 px
+_MAX_STATIONS = 64
 
 
 def refine_edges(gray: np.ndarray, corners: np.ndarray, cells: float, iterations: int = 2) -> np.ndarray:
     """(4, 2) corners refined by edge fitting, in ArUco order; the input corners if the marker is too small or a side
     yields no straight edge (a refinement that cannot measure must not move them)."""
     start = np.asarray(corners, dtype=np.float64).reshape(4, 2)
-    image = gray.astype(np.float32)
-    quad = start
+    module = _side_px(start) / cells
+    if module < _MIN_MODULE_PX:
+        return start
+    # work on a crop around the marker: the cost is the marker's, not the frame's
+    pad = 4 * module + 2
+    x0, y0 = np.maximum(np.floor(start.min(axis=0) - pad).astype(int), 0)
+    x1, y1 = np.ceil(start.max(axis=0) + pad).astype(int) + 1
+    image = gray[y0:y1, x0:x1].astype(np.float32)
+    origin = np.array([x0, y0], dtype=np.float64)
+    quad = start - origin
     for _ in range(iterations):
         module = _side_px(quad) / cells
-        if module < _MIN_MODULE_PX:
-            return start
         level = _half_level(image, quad, cells)
         lines = [_fit_side(image, quad[k], quad[(k + 1) % 4], quad.mean(axis=0), module, level) for k in range(4)]
         if any(line is None for line in lines):
             return start
         quad = np.array([_intersect(lines[k - 1], lines[k]) for k in range(4)])
-        if not np.all(np.isfinite(quad)) or np.abs(quad - start).max() > module:
+        if not np.all(np.isfinite(quad)) or np.abs(quad + origin - start).max() > module:
             return start
-    return quad
+    return quad + origin
 
 
 def _side_px(quad: np.ndarray) -> float:
@@ -71,9 +79,9 @@ def _fit_side(image: np.ndarray, a: np.ndarray, b: np.ndarray, centre: np.ndarra
     normal = np.array([along[1], -along[0]])
     if np.dot(normal, (a + b) / 2 - centre) < 0:
         normal = -normal
-    reach = 0.9 * module  # inward, this stays inside the one-cell black border
+    reach = min(0.9 * module, _MAX_REACH_PX)  # inward, this stays inside the one-cell black border
     offsets = np.arange(-reach, reach + 1e-9, min(_STEP_PX, module / 10))
-    stations = np.linspace(*_SPAN, max(6, int(np.linalg.norm(b - a) * 1.2)))
+    stations = np.linspace(*_SPAN, min(_MAX_STATIONS, max(6, int(np.linalg.norm(b - a) * 1.2))))
     feet = a + (b - a) * stations[:, None]
     xy = feet[:, None, :] + offsets[None, :, None] * normal
     height, width = image.shape
@@ -82,17 +90,16 @@ def _fit_side(image: np.ndarray, a: np.ndarray, b: np.ndarray, centre: np.ndarra
     if len(xy) < 3:
         return None
     profiles = cv2.remap(image, xy[..., 0], xy[..., 1], cv2.INTER_LINEAR)
-    points = []
-    for foot, profile in zip(feet[inside], profiles, strict=True):
-        bright = profile >= level
-        rises = np.flatnonzero(~bright[:-1] & bright[1:])
-        if not len(rises):
-            continue
-        j = rises[np.argmin(np.abs(offsets[rises]))]
-        frac = (level - profile[j]) / (profile[j + 1] - profile[j])
-        points.append(foot + (offsets[j] + frac * (offsets[j + 1] - offsets[j])) * normal)
-    if len(points) < 3:
+    bright = profiles >= level
+    rises = ~bright[:, :-1] & bright[:, 1:]
+    nearest = np.where(rises, np.abs(offsets[:-1]), np.inf).argmin(axis=1)  # the rise nearest the current side
+    rows = np.flatnonzero(rises[np.arange(len(rises)), nearest])
+    if len(rows) < 3:
         return None
+    j = nearest[rows]
+    low, high = profiles[rows, j], profiles[rows, j + 1]
+    crossing = offsets[j] + (level - low) / (high - low) * (offsets[j + 1] - offsets[j])
+    points = feet[inside][rows] + crossing[:, None] * normal
     vx, vy, x0, y0 = cv2.fitLine(np.array(points, np.float32), cv2.DIST_HUBER, 0, 0.01, 0.01).ravel()
     return np.array([x0, y0], dtype=np.float64), np.array([vx, vy], dtype=np.float64)
 
