@@ -69,20 +69,37 @@ class BoardPose:
         return cv2.Rodrigues(self.rvec)[0][:, 2]
 
 
-def board_pose(gray: np.ndarray, camera: Camera, board: Board) -> BoardPose:
-    """Pose from the saddle corners only (OpenCV's CharucoDetector, then iterative PnP); a UserError if fewer than
-    six saddles are found."""
+def _saddles(gray: np.ndarray, board: Board) -> tuple[np.ndarray, np.ndarray]:
+    """(n, 3) board points and (n, 2) image points of the chessboard saddles OpenCV's CharucoDetector finds; a
+    UserError if fewer than six."""
     opencv_board = board.opencv()
     corners, ids, _, _ = cv2.aruco.CharucoDetector(opencv_board).detectBoard(gray)
     if ids is None or len(ids) < 6:
         raise UserError(f"board {board.columns}x{board.rows}: found {0 if ids is None else len(ids)} chessboard "
                         "corners, expected at least 6")
-    objects = opencv_board.getChessboardCorners()[ids.ravel()].astype(np.float64)
-    image = corners.reshape(-1, 2).astype(np.float64)
+    return opencv_board.getChessboardCorners()[ids.ravel()].astype(np.float64), corners.reshape(-1, 2).astype(
+        np.float64)
+
+
+def board_pose(gray: np.ndarray, camera: Camera, board: Board) -> BoardPose:
+    """Pose from the saddle corners only (iterative PnP)."""
+    objects, image = _saddles(gray, board)
     _, rvec, tvec = cv2.solvePnP(objects, image, camera.matrix, camera.dist_coeffs)
     projected = cv2.projectPoints(objects, rvec, tvec, camera.matrix, camera.dist_coeffs)[0].reshape(-1, 2)
     rms = float(np.sqrt(np.mean(np.sum((projected - image) ** 2, axis=1))))
-    return BoardPose(rvec.ravel(), tvec.ravel(), rms, len(ids))
+    return BoardPose(rvec.ravel(), tvec.ravel(), rms, len(objects))
+
+
+def fitted_focal_px(gray: np.ndarray, camera: Camera, board: Board) -> float:
+    """The focal length (px, fx; fy keeps the calibration's aspect) that this one photograph's saddles ask for, the
+    calibration's principal point and distortion held: does the calibration belong to the camera that took it?"""
+    objects, image = _saddles(gray, board)
+    flags = (cv2.CALIB_USE_INTRINSIC_GUESS | cv2.CALIB_FIX_PRINCIPAL_POINT | cv2.CALIB_FIX_ASPECT_RATIO
+             | cv2.CALIB_ZERO_TANGENT_DIST | cv2.CALIB_FIX_K1 | cv2.CALIB_FIX_K2 | cv2.CALIB_FIX_K3)
+    _, matrix, _, _, _ = cv2.calibrateCamera([objects.astype(np.float32)], [image.astype(np.float32)],
+                                             (camera.width, camera.height), camera.matrix.copy(),
+                                             camera.dist_coeffs.copy(), flags=flags)
+    return float(matrix[0, 0])
 
 
 def inward_px(corners: np.ndarray, truth: np.ndarray) -> float:
@@ -150,23 +167,41 @@ def layout_check(positions: dict[int, np.ndarray], board: Board) -> LayoutCheck:
     return LayoutCheck(ids, true, measured / true)
 
 
-def board_chosen(poses: list[MarkerPose], pose: BoardPose) -> dict[int, np.ndarray]:
-    """Centres when the board picks each marker's planar solution (the one whose normal is nearer the board's): what
-    board-aware refinement could add. Not available to an FLS, which sees one marker."""
+def _normal_error_deg(rvec: np.ndarray, pose: BoardPose) -> float:
+    cosine = abs(float(cv2.Rodrigues(rvec)[0][:, 2] @ pose.normal))
+    return float(np.degrees(np.arccos(min(cosine, 1.0))))
+
+
+def board_chosen(poses: list[MarkerPose], pose: BoardPose) -> dict[int, MarkerPose]:
+    """Each marker's pose with the planar solution the board would pick (the one whose normal is nearer the
+    board's): what board-aware refinement could add. Not available to an FLS, which sees one marker."""
     chosen = {}
     for p in poses:
-        normals = [cv2.Rodrigues(r)[0][:, 2] for r in (p.rvec, p.alt_rvec)]
-        best = int(np.argmax([abs(float(n @ pose.normal)) for n in normals]))
-        chosen[p.marker_id] = p.tvec if best == 0 else p.alt_tvec
+        flip = _normal_error_deg(p.alt_rvec, pose) < _normal_error_deg(p.rvec, pose)
+        chosen[p.marker_id] = (MarkerPose(p.marker_id, p.corners_px, p.alt_rvec, p.alt_tvec, p.alt_reprojection_px,
+                                          p.rvec, p.tvec, p.reprojection_px) if flip else p)
     return chosen
 
 
 def board_report(gray: np.ndarray, camera: Camera, board: Board, poses: list[MarkerPose]) -> dict:
-    """What `hub sense --board` reports: the layout check of the single-marker centres, the board's saddle fit, and
-    the corners' inward offset (markers as detected; black squares by edge fit, the print's and optics' share)."""
+    """What `hub sense --board` reports: the layout check of the single-marker centres, the board's saddle fit and
+    the focal length they ask for, the corners' inward offset (markers as detected; black squares by edge fit, the
+    print's and optics' share), each marker's normal against the board's, and the same with the board choosing the
+    planar solution."""
     pose = board_pose(gray, camera, board)
     offsets = marker_offsets(poses, camera, board, pose)
+    chosen = board_chosen(poses, pose)
+    normals = [_normal_error_deg(p.rvec, pose) for p in poses]
+    chosen_normals = [_normal_error_deg(p.rvec, pose) for p in chosen.values()]
+    chosen_check = layout_check({i: p.tvec for i, p in chosen.items()}, board).summary()
     return {**layout_check({p.marker_id: p.tvec for p in poses}, board).summary(),
-            "saddles": pose.corners, "saddle_rms_px": round(pose.rms_px, 4),
+            "saddles": pose.corners, "saddle_rms_px": round(pose.rms_px, 4), "camera_fx_px": round(camera.fx, 2),
+            "fitted_fx_px": round(fitted_focal_px(gray, camera, board), 2),
             "marker_inward_px": round(float(np.mean(list(offsets.values()))), 4),
-            "black_square_inward_px": round(float(np.mean(black_square_offsets(gray, camera, board, pose))), 4)}
+            "black_square_inward_px": round(float(np.mean(black_square_offsets(gray, camera, board, pose))), 4),
+            "normal_error_median_deg": round(float(np.median(normals)), 2),
+            "normal_error_max_deg": round(float(np.max(normals)), 2),
+            "board_flips": sum(chosen[p.marker_id] is not p for p in poses),
+            "board_chosen_normal_error_max_deg": round(float(np.max(chosen_normals)), 2),
+            "board_chosen_median_residual_pct": chosen_check["median_residual_pct"],
+            "board_chosen_worst_residual_pct": chosen_check["worst_residual_pct"]}

@@ -5,10 +5,13 @@ import json
 from pathlib import Path
 
 import cv2
+import numpy as np
 import pytest
 
 from orchestrator.cli import main
+from sensing.board import Board, board_pose, layout_check
 from sensing.cameras import get_camera
+from sensing.pose import PoseEstimator
 from swarical.errors import UserError
 
 PHOTOS = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "real-photos"
@@ -33,6 +36,8 @@ def test_every_board_marker_is_found_and_the_layout_is_recovered(capsys):
     board = _board(capsys, "edges")
     assert board["pairs"] == 136
     assert board["saddle_rms_px"] < 0.3  # the calibration fits this photograph
+    assert board["fitted_fx_px"] == pytest.approx(board["camera_fx_px"], rel=0.01)  # measured 454.8 vs 452.5
+    assert board["board_flips"] == 0  # the board would not pick another planar solution for any marker
     assert board["median_residual_pct"] < 1.0  # measured 0.80
     assert board["worst_residual_pct"] < 7.0  # measured 5.6
     assert abs(board["mean_error_pct"]) < 1.5  # measured +1.10 with the printed 20 mm: no scale fitted
@@ -44,6 +49,20 @@ def test_edge_fit_corners_sit_where_the_print_puts_black_edges_and_subpix_corner
     assert abs(edges["marker_inward_px"] - edges["black_square_inward_px"]) < 0.05
     assert subpix["marker_inward_px"] - subpix["black_square_inward_px"] > 0.2  # measured 0.43 vs 0.17
     assert subpix["mean_error_pct"] > 3.0  # the issue's 4.5 % long
+
+
+def test_the_single_marker_frame_and_corner_order_are_opencv_boards(capsys):
+    """Corners projected from the board's saddle pose, run through the single-marker PnP, give the layout back
+    exactly: any error on the photograph comes from the corners the detector finds."""
+    gray = cv2.imread(BOARD, cv2.IMREAD_GRAYSCALE)
+    camera = get_camera(CHARUCO_CAMERA)
+    board = Board(5, 7, 0.04, 0.02, "DICT_6X6_250")
+    pose = board_pose(gray, camera, board)
+    estimator = PoseEstimator(camera, board.marker_m, board.dictionary)
+    poses = [estimator.pose_from_corners(i, pose.project(c, camera)) for i, c in board.marker_corners().items()]
+    check = layout_check({p.marker_id: p.tvec for p in poses}, board)
+    assert np.abs(check.ratios - 1).max() < 1e-4
+    assert max(p.reprojection_px for p in poses) < 1e-3
 
 
 def test_a_calibration_without_image_size_takes_it_from_the_image(capsys):
