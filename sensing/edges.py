@@ -66,7 +66,13 @@ def _half_level(image: np.ndarray, quad: np.ndarray, cells: int) -> float:
     cv2.fillConvexPoly(ring, polygon(1 + 1.0 / cells), 0)
     if not inside.any() or not ring.any():
         return float("nan")
-    return 0.5 * (float(np.percentile(image[inside > 0], 10)) + float(np.percentile(image[ring > 0], 90)))
+    return 0.5 * (_quantile(image[inside > 0], 0.1) + _quantile(image[ring > 0], 0.9))
+
+
+def _quantile(values: np.ndarray, q: float) -> float:
+    """np.percentile's lower value without its overhead (it costs half a millisecond a call)."""
+    k = int(q * (len(values) - 1))
+    return float(np.partition(values, k)[k])
 
 
 def _fit_side(image: np.ndarray, a: np.ndarray, b: np.ndarray, centre: np.ndarray, module: float,
@@ -83,13 +89,16 @@ def _fit_side(image: np.ndarray, a: np.ndarray, b: np.ndarray, centre: np.ndarra
     offsets = np.arange(-reach, reach + 1e-9, min(_STEP_PX, module / 10))
     stations = np.linspace(*_SPAN, min(_MAX_STATIONS, max(6, int(np.linalg.norm(b - a) * 1.2))))
     feet = a + (b - a) * stations[:, None]
-    xy = feet[:, None, :] + offsets[None, :, None] * normal
     height, width = image.shape
-    inside = ((xy[..., 0] >= 0) & (xy[..., 0] <= width - 1) & (xy[..., 1] >= 0) & (xy[..., 1] <= height - 1)).all(1)
-    xy = xy[inside].astype(np.float32)
-    if len(xy) < 3:
+    inside = np.ones(len(feet), dtype=bool)
+    for end in (feet - reach * normal, feet + reach * normal):  # a profile is a segment: its ends decide
+        inside &= (end[:, 0] >= 0) & (end[:, 0] <= width - 1) & (end[:, 1] >= 0) & (end[:, 1] <= height - 1)
+    feet = feet[inside]
+    if len(feet) < 3:
         return None
-    profiles = cv2.remap(image, xy[..., 0], xy[..., 1], cv2.INTER_LINEAR)
+    map_x = (feet[:, 0:1] + offsets * normal[0]).astype(np.float32)
+    map_y = (feet[:, 1:2] + offsets * normal[1]).astype(np.float32)
+    profiles = cv2.remap(image, map_x, map_y, cv2.INTER_LINEAR)
     bright = profiles >= level
     rises = ~bright[:, :-1] & bright[:, 1:]
     nearest = np.where(rises, np.abs(offsets[:-1]), np.inf).argmin(axis=1)  # the rise nearest the current side
@@ -99,7 +108,7 @@ def _fit_side(image: np.ndarray, a: np.ndarray, b: np.ndarray, centre: np.ndarra
     j = nearest[rows]
     low, high = profiles[rows, j], profiles[rows, j + 1]
     crossing = offsets[j] + (level - low) / (high - low) * (offsets[j + 1] - offsets[j])
-    points = feet[inside][rows] + crossing[:, None] * normal
+    points = feet[rows] + crossing[:, None] * normal
     vx, vy, x0, y0 = cv2.fitLine(np.array(points, np.float32), cv2.DIST_HUBER, 0, 0.01, 0.01).ravel()
     return np.array([x0, y0], dtype=np.float64), np.array([vx, vy], dtype=np.float64)
 
