@@ -195,7 +195,9 @@ def board_report(gray: np.ndarray, camera: Camera, board: Board, poses: list[Mar
     chosen_normals = [_normal_error_deg(p.rvec, pose) for p in chosen.values()]
     chosen_check = layout_check({i: p.tvec for i, p in chosen.items()}, board).summary()
     return {**layout_check({p.marker_id: p.tvec for p in poses}, board).summary(),
-            "saddles": pose.corners, "saddle_rms_px": round(pose.rms_px, 4), "camera_fx_px": round(camera.fx, 2),
+            "saddles": pose.corners, "saddle_rms_px": round(pose.rms_px, 4),
+            "board_tilt_deg": round(float(np.degrees(np.arccos(min(abs(float(pose.normal[2])), 1.0)))), 2),
+            "board_origin_mm": [round(float(v) * 1000, 1) for v in pose.tvec], "camera_fx_px": round(camera.fx, 2),
             "fitted_fx_px": round(fitted_focal_px(gray, camera, board), 2),
             "marker_inward_px": round(float(np.mean(list(offsets.values()))), 4),
             "black_square_inward_px": round(float(np.mean(black_square_offsets(gray, camera, board, pose))), 4),
