@@ -88,25 +88,20 @@ def test_pose_reports_both_planar_solutions_sorted():
     assert record["distance_mm"] == pytest.approx(70, rel=0.02)
 
 
-def test_authors_fixed_window_pulls_small_markers_far_away_but_subpix_does_not():
+def test_authors_fixed_window_pulls_small_markers_far_away_subpix_less_and_edges_least():
     cam = CAMERAS["wide"].undistorted()
     rng = np.random.default_rng(4)
-    image = render_marker(cam, _placement(0.15, 0.0047, marker_id=0, yaw_deg=90), RenderOptions(defocus_scale=4.5), rng)
+    placement = _placement(0.15, 0.0047, marker_id=0, yaw_deg=90)
+    image = render_marker(cam, placement, RenderOptions(defocus_scale=4.5), rng)
     (authors,) = PoseEstimator(cam, 0.0047, refinement="authors").detect(image)
     (subpix,) = PoseEstimator(cam, 0.0047, refinement="subpix").detect(image)
+    (edges,) = PoseEstimator(cam, 0.0047, refinement="edges").detect(image)
     assert authors.distance_m / 0.15 - 1 > 0.05
     assert abs(subpix.distance_m / 0.15 - 1) < 0.02
-
-
-def test_edge_fit_takes_out_most_of_subpix_bias_on_a_small_far_marker_and_leaves_tiny_markers_alone():
-    cam = CAMERAS["wide"].undistorted()
-    rng = np.random.default_rng(4)
-    image = render_marker(cam, _placement(0.15, 0.0047, marker_id=0, yaw_deg=90), RenderOptions(defocus_scale=4.5), rng)
-    (subpix,) = PoseEstimator(cam, 0.0047, refinement="subpix").detect(image)
-    (edges,) = PoseEstimator(cam, 0.0047, refinement="edges").detect(image)
-    true = np.linalg.norm(_placement(0.15, 0.0047, yaw_deg=90).translation)
+    true = np.linalg.norm(placement.translation)
     assert abs(edges.distance_m / true - 1) < 0.5 * abs(subpix.distance_m / true - 1)  # sweep: -0.27 vs +1.27 %
-    np.testing.assert_array_equal(refine_edges(image, subpix.corners_px, cells=30), subpix.corners_px)  # 0.9 px cells
+    # cells under 1.5 px: the edge fit cannot measure, so it leaves the corners alone
+    np.testing.assert_array_equal(refine_edges(image, subpix.corners_px, cells=30), subpix.corners_px)
 
 
 def test_thin_lens_defocus_hides_a_marker_nearer_than_the_regular_lens_can_focus():
