@@ -31,6 +31,16 @@ class Board:
     marker_m: float
     dictionary: str
 
+    def __post_init__(self) -> None:
+        if not 0 < self.marker_m < self.square_m:
+            raise UserError(f"board: marker side {self.marker_m * 1000:g} mm and square side {self.square_m * 1000:g} "
+                            "mm; expected 0 < marker < square")
+        markers = self.columns * self.rows // 2
+        available = get_dictionary(self.dictionary).bytesList.shape[0]
+        if markers > available:
+            raise UserError(f"board {self.columns}x{self.rows}: needs {markers} markers, expected at most the "
+                            f"{available} of {self.dictionary}")
+
     def opencv(self) -> cv2.aruco.CharucoBoard:
         return cv2.aruco.CharucoBoard((self.columns, self.rows), self.square_m, self.marker_m,
                                       get_dictionary(self.dictionary))

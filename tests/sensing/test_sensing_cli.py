@@ -119,7 +119,16 @@ def test_a_calibration_lacking_a_field_is_named_and_nothing_is_written(tmp_path,
     assert not figure.exists()
 
 
-def test_board_options_go_together(tmp_path, capsys):
+@pytest.mark.parametrize(("options", "match"), [
+    (["--board", "5x7"], "--square-mm"),
+    (["--board", "5x7", "--square-mm", "15", "--marker-mm", "20"], "marker < square"),
+    (["--board", "50x70", "--square-mm", "40", "--marker-mm", "20", "--dictionary", "DICT_6X6_250"], "250"),
+    (["--board", "5x7", "--square-mm", "40", "--marker-mm", "20"], "chessboard corners"),
+])
+def test_board_options_are_checked(tmp_path, capsys, options, match):
+    calibration = tmp_path / "small.yaml"
+    _write_opencv_calibration(calibration, SMALL)
     image = _photo(tmp_path, SMALL, 0.02, 0.1, 9)
-    assert main(["sense", image, "--board", "5x7"]) == 2
-    assert "--square-mm" in capsys.readouterr().err
+    assert main(["sense", image, "--camera", str(calibration), *options]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("hub: error: ") and match in err and err.count("\n") == 1
