@@ -38,8 +38,8 @@ def refine_edges(gray: np.ndarray, corners: np.ndarray, cells: float, iterations
     for _ in range(iterations):
         module = _side_px(quad) / cells
         level = _half_level(image, quad, cells)
-        lines = [_fit_side(image, quad[k], quad[(k + 1) % 4], quad.mean(axis=0), module, level) for k in range(4)]
-        if any(line is None for line in lines):
+        lines = _fit_sides(image, quad, module, level)
+        if lines is None:
             return start
         quad = np.array([_intersect(lines[k - 1], lines[k]) for k in range(4)])
         if not np.all(np.isfinite(quad)) or np.abs(quad + origin - start).max() > module:
@@ -75,42 +75,48 @@ def _quantile(values: np.ndarray, q: float) -> float:
     return float(np.partition(values, k)[k])
 
 
-def _fit_side(image: np.ndarray, a: np.ndarray, b: np.ndarray, centre: np.ndarray, module: float,
-              level: float) -> tuple[np.ndarray, np.ndarray] | None:
-    """(point, direction) of the line through the side's dark-to-bright half-level crossings, None if fewer than
-    three profiles cross."""
+def _fit_sides(image: np.ndarray, quad: np.ndarray, module: float,
+               level: float) -> list[tuple[np.ndarray, np.ndarray]] | None:
+    """(point, direction) of the line through each side's dark-to-bright half-level crossings (side k runs from
+    corner k to k + 1); None if a side has fewer than three crossing profiles. All four sides are sampled in one
+    remap: the cost is numpy's per-call overhead more than the arithmetic."""
     if not np.isfinite(level):
         return None
-    along = (b - a) / np.linalg.norm(b - a)
-    normal = np.array([along[1], -along[0]])
-    if np.dot(normal, (a + b) / 2 - centre) < 0:
-        normal = -normal
     reach = min(0.9 * module, _MAX_REACH_PX)  # inward, this stays inside the one-cell black border
     offsets = np.arange(-reach, reach + 1e-9, min(_STEP_PX, module / 10))
-    stations = np.linspace(*_SPAN, min(_MAX_STATIONS, max(6, int(np.linalg.norm(b - a) * 1.2))))
-    feet = a + (b - a) * stations[:, None]
+    ends = np.roll(quad, -1, axis=0)
+    along = (ends - quad) / np.linalg.norm(ends - quad, axis=1, keepdims=True)
+    normals = np.column_stack([along[:, 1], -along[:, 0]])
+    outward = np.einsum("ij,ij->i", normals, (quad + ends) / 2 - quad.mean(axis=0)) >= 0
+    normals[~outward] *= -1
+    counts = [min(_MAX_STATIONS, max(6, int(np.linalg.norm(b - a) * 1.2))) for a, b in zip(quad, ends, strict=True)]
+    side = np.repeat(np.arange(4), counts)
+    stations = np.concatenate([np.linspace(*_SPAN, n) for n in counts])
+    feet = quad[side] + (ends - quad)[side] * stations[:, None]
+    normal = normals[side]
     height, width = image.shape
     inside = np.ones(len(feet), dtype=bool)
     for end in (feet - reach * normal, feet + reach * normal):  # a profile is a segment: its ends decide
         inside &= (end[:, 0] >= 0) & (end[:, 0] <= width - 1) & (end[:, 1] >= 0) & (end[:, 1] <= height - 1)
-    feet = feet[inside]
-    if len(feet) < 3:
-        return None
-    map_x = (feet[:, 0:1] + offsets * normal[0]).astype(np.float32)
-    map_y = (feet[:, 1:2] + offsets * normal[1]).astype(np.float32)
+    map_x = (feet[:, 0:1] + offsets * normal[:, 0:1]).astype(np.float32)
+    map_y = (feet[:, 1:2] + offsets * normal[:, 1:2]).astype(np.float32)
     profiles = cv2.remap(image, map_x, map_y, cv2.INTER_LINEAR)
     bright = profiles >= level
     rises = ~bright[:, :-1] & bright[:, 1:]
     nearest = np.where(rises, np.abs(offsets[:-1]), np.inf).argmin(axis=1)  # the rise nearest the current side
-    rows = np.flatnonzero(rises[np.arange(len(rises)), nearest])
-    if len(rows) < 3:
-        return None
+    rows = np.flatnonzero(inside & rises[np.arange(len(rises)), nearest])
     j = nearest[rows]
     low, high = profiles[rows, j], profiles[rows, j + 1]
     crossing = offsets[j] + (level - low) / (high - low) * (offsets[j + 1] - offsets[j])
-    points = feet[rows] + crossing[:, None] * normal
-    vx, vy, x0, y0 = cv2.fitLine(np.array(points, np.float32), cv2.DIST_HUBER, 0, 0.01, 0.01).ravel()
-    return np.array([x0, y0], dtype=np.float64), np.array([vx, vy], dtype=np.float64)
+    points = (feet[rows] + crossing[:, None] * normal[rows]).astype(np.float32)
+    lines = []
+    for k in range(4):
+        mine = points[side[rows] == k]
+        if len(mine) < 3:
+            return None
+        vx, vy, x0, y0 = cv2.fitLine(mine, cv2.DIST_HUBER, 0, 0.01, 0.01).ravel()
+        lines.append((np.array([x0, y0], dtype=np.float64), np.array([vx, vy], dtype=np.float64)))
+    return lines
 
 
 def _intersect(first: tuple[np.ndarray, np.ndarray], second: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
