@@ -125,14 +125,16 @@ def marker_offsets(poses: list[MarkerPose], camera: Camera, board: Board, pose: 
             if p.marker_id in truth}
 
 
-def black_square_offsets(gray: np.ndarray, camera: Camera, board: Board, pose: BoardPose) -> list[float]:
+def black_square_offsets(gray: np.ndarray, camera: Camera, board: Board, pose: BoardPose,
+                         gamma: float = 1.0) -> list[float]:
     """The same offset for the black squares, their sides found by the same half-level edge fit as markers: what
-    the print and the optics alone do to a black edge (no detector is involved)."""
+    the print, the optics and the image's tone curve do to a black edge (no detector is involved)."""
     offsets = []
     for square in board.black_squares():
         truth = pose.project(square, camera)
         side = float(np.linalg.norm(truth - np.roll(truth, 1, axis=0), axis=1).mean())
-        fitted = refine_edges(gray, truth, cells=side / 3.0)  # 3 px "cells": profiles of +-2.7 px, as on a marker
+        # 3 px "cells": profiles of +-2.7 px, as on a marker
+        fitted = refine_edges(gray, truth, cells=side / 3.0, gamma=gamma)
         offsets.append(inward_px(fitted, truth))
     return offsets
 
@@ -193,7 +195,8 @@ def board_chosen(poses: list[MarkerPose], pose: BoardPose) -> dict[int, MarkerPo
     return chosen
 
 
-def board_report(gray: np.ndarray, camera: Camera, board: Board, poses: list[MarkerPose]) -> dict:
+def board_report(gray: np.ndarray, camera: Camera, board: Board, poses: list[MarkerPose],
+                 gamma: float = 1.0) -> dict:
     """What `hub sense --board` reports: the layout check of the single-marker centres, the board's saddle fit and
     the focal length they ask for, the corners' inward offset (markers as detected; black squares by edge fit, the
     print's and optics' share), each marker's normal against the board's, and the same with the board choosing the
@@ -210,7 +213,7 @@ def board_report(gray: np.ndarray, camera: Camera, board: Board, poses: list[Mar
             "board_origin_mm": [round(float(v) * 1000, 1) for v in pose.tvec], "camera_fx_px": round(camera.fx, 2),
             "fitted_fx_px": round(fitted_focal_px(gray, camera, board), 2),
             "marker_inward_px": round(float(np.mean(list(offsets.values()))), 4),
-            "black_square_inward_px": round(float(np.mean(black_square_offsets(gray, camera, board, pose))), 4),
+            "black_square_inward_px": round(float(np.mean(black_square_offsets(gray, camera, board, pose, gamma))), 4),
             "normal_error_median_deg": round(float(np.median(normals)), 2),
             "normal_error_max_deg": round(float(np.max(normals)), 2),
             "board_flips": sum(chosen[p.marker_id] is not p for p in poses),

@@ -15,14 +15,14 @@ from swarical.figures import pyplot, save_png
 
 
 def write_board_figure(path: Path, gray: np.ndarray, camera: Camera, board: Board,
-                       refinements: tuple[str, ...] = ("none", "subpix", "edges")) -> Path:
+                       refinements: tuple[str, ...] = ("none", "subpix", "edges"), gamma: float = 1.0) -> Path:
     """Two panels: measured / true distance of every pair of marker centres against the true distance (in marker
     sides), and the inward corner offset of every marker against its side in pixels."""
     plt = pyplot()
     figure, (pairs, corners) = plt.subplots(1, 2, figsize=(11, 4.2))
     pose = board_pose(gray, camera, board)
     for refinement in refinements:
-        poses = PoseEstimator(camera, board.marker_m, board.dictionary, refinement).detect(gray)
+        poses = PoseEstimator(camera, board.marker_m, board.dictionary, refinement, gamma).detect(gray)
         check = layout_check({p.marker_id: p.tvec for p in poses}, board)
         summary = check.summary()
         pairs.scatter(check.true_m / board.marker_m, check.ratios, s=9, alpha=0.7,
@@ -32,7 +32,7 @@ def write_board_figure(path: Path, gray: np.ndarray, camera: Camera, board: Boar
         sides = {p.marker_id: p.side_px for p in poses}
         corners.scatter([sides[i] for i in offsets], list(offsets.values()), s=14,
                         label=f"{refinement}: mean {np.mean(list(offsets.values())):.2f} px")
-    squares = float(np.mean(black_square_offsets(gray, camera, board, pose)))
+    squares = float(np.mean(black_square_offsets(gray, camera, board, pose, gamma)))
     corners.axhline(squares, color="k", ls="--", lw=1, label=f"black squares, edge fit: {squares:.2f} px")
     corners.axhline(0, color="grey", lw=0.5)
     pairs.axhline(1, color="grey", lw=0.5)

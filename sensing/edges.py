@@ -6,7 +6,9 @@ Why: on a real photograph (OpenCV's `choriginal.jpg`, docs/SENSING.md) the ArUco
 CORNER_REFINE_SUBPIX's 0.43 px inside the corners that the board's chessboard saddles predict, so every marker looks
 2-4 % small and far. A corner of a black square is not a saddle: blur rounds it, and a threshold below the half level
 or a gradient window that takes in the rounded tip pulls it into the black. The half-level crossing of a straight,
-symmetrically blurred edge has no such bias, and the sides are long enough to average the JPEG's noise.
+symmetrically blurred edge has no such bias, and the sides are long enough to average the JPEG's noise. The half
+level is taken in light: a gamma-encoded photograph needs its gamma (on that photograph 1.6 takes out the last 0.17 px
+that markers and black squares share).
 """
 
 from __future__ import annotations
@@ -21,9 +23,11 @@ _MAX_REACH_PX = 4.0  # profiles reach this far either side of the current side: 
 _MAX_STATIONS = 64
 
 
-def refine_edges(gray: np.ndarray, corners: np.ndarray, cells: float, iterations: int = 2) -> np.ndarray:
+def refine_edges(gray: np.ndarray, corners: np.ndarray, cells: float, iterations: int = 2,
+                 gamma: float = 1.0) -> np.ndarray:
     """(4, 2) corners refined by edge fitting, in ArUco order; the input corners if the marker is too small or a side
-    yields no straight edge (a refinement that cannot measure must not move them)."""
+    yields no straight edge (a refinement that cannot measure must not move them). `gamma`: the image's tone curve,
+    pixel value proportional to light^(1/gamma); the half level is taken in light (1: linear, as rendered)."""
     start = np.asarray(corners, dtype=np.float64).reshape(4, 2)
     module = _side_px(start) / cells
     if module < _MIN_MODULE_PX:
@@ -37,7 +41,7 @@ def refine_edges(gray: np.ndarray, corners: np.ndarray, cells: float, iterations
     quad = start - origin
     for _ in range(iterations):
         module = _side_px(quad) / cells
-        level = _half_level(image, quad, cells)
+        level = _half_level(image, quad, cells, gamma)
         lines = _fit_sides(image, quad, module, level)
         if lines is None:
             return start
@@ -51,9 +55,9 @@ def _side_px(quad: np.ndarray) -> float:
     return float(np.linalg.norm(quad - np.roll(quad, 1, axis=0), axis=1).mean())
 
 
-def _half_level(image: np.ndarray, quad: np.ndarray, cells: int) -> float:
-    """Halfway between the marker's black (10th percentile inside) and the paper's white (90th percentile of a ring
-    half a cell to 1.5 cells outside the square)."""
+def _half_level(image: np.ndarray, quad: np.ndarray, cells: float, gamma: float) -> float:
+    """The pixel value halfway in light between the marker's black (10th percentile inside) and the paper's white
+    (90th percentile of a ring half a cell to 1.5 cells outside the square)."""
     centre = quad.mean(axis=0)
 
     def polygon(scale: float) -> np.ndarray:
@@ -66,7 +70,10 @@ def _half_level(image: np.ndarray, quad: np.ndarray, cells: int) -> float:
     cv2.fillConvexPoly(ring, polygon(1 + 1.0 / cells), 0)
     if not inside.any() or not ring.any():
         return float("nan")
-    return 0.5 * (_quantile(image[inside > 0], 0.1) + _quantile(image[ring > 0], 0.9))
+    black, white = _quantile(image[inside > 0], 0.1), _quantile(image[ring > 0], 0.9)
+    if gamma == 1.0:
+        return 0.5 * (black + white)
+    return 255.0 * (0.5 * ((black / 255.0) ** gamma + (white / 255.0) ** gamma)) ** (1.0 / gamma)
 
 
 def _quantile(values: np.ndarray, q: float) -> float:

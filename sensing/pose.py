@@ -84,14 +84,17 @@ class PoseEstimator:
     is built here, not per frame)."""
 
     def __init__(self, camera: Camera, marker_m: float, dictionary: str = DEFAULT_DICTIONARY,
-                 refinement: str = "edges"):
+                 refinement: str = "edges", gamma: float = 1.0):
         if refinement not in REFINEMENTS:
             raise UserError(f"corner refinement {refinement!r}: expected one of {', '.join(REFINEMENTS)}")
+        if not gamma > 0:
+            raise UserError(f"gamma {gamma}: expected a positive number (1: pixel values linear in light)")
         if not marker_m > 0:
             raise UserError(f"marker size {marker_m} m: expected a positive number")
         self.camera = camera
         self.marker_m = marker_m
         self.refinement = refinement
+        self.gamma = gamma
         params = cv2.aruco.DetectorParameters()
         if refinement in ("subpix", "edges"):
             params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
@@ -124,7 +127,7 @@ class PoseEstimator:
             if self.refinement == "authors":
                 quad = cv2.cornerSubPix(view, quad, _AUTHORS_WINDOW, (-1, -1), _AUTHORS_CRITERIA)
             elif self.refinement == "edges":
-                quad = refine_edges(view, quad, self._cells).astype(np.float32)
+                quad = refine_edges(view, quad, self._cells, gamma=self.gamma).astype(np.float32)
             quad = quad.reshape(4, 2) + np.array([x0, y0], dtype=np.float32)
             pose = self.pose_from_corners(int(marker_id), quad)
             if pose is not None:

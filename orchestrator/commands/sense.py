@@ -29,6 +29,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--refinement", choices=("edges", "subpix", "authors", "none"), default="edges",
                         help="corner refinement: SUBPIX then half-level edge fit (default), OpenCV's relative SUBPIX, "
                         "the paper's fixed 11x11, none")
+    parser.add_argument("--gamma", type=float, default=1.0, help="the image's tone curve for --refinement edges: pixel "
+                        "value proportional to light^(1/GAMMA); default 1, linear, as rendered")
     parser.add_argument("--board", type=_board_shape, metavar="COLSxROWS",
                         help="the markers are on a ChArUco board of this many squares (OpenCV's layout): check the "
                         "single-marker poses against it")
@@ -58,13 +60,13 @@ def run(args: argparse.Namespace) -> int:
     if (image.shape[1], image.shape[0]) != (camera.width, camera.height):
         raise UserError(f"{args.image}: image is {image.shape[1]}x{image.shape[0]} but camera {camera.name!r} is "
                         f"calibrated for {camera.width}x{camera.height}")
-    poses = PoseEstimator(camera, args.marker_mm / 1000.0, args.dictionary, args.refinement).detect(image)
+    poses = PoseEstimator(camera, args.marker_mm / 1000.0, args.dictionary, args.refinement, args.gamma).detect(image)
     report = {}
     if args.board is not None:
         board = Board(*args.board, args.square_mm / 1000.0, args.marker_mm / 1000.0, args.dictionary)
-        report = board_report(image, camera, board, poses)
+        report = board_report(image, camera, board, poses, args.gamma)
         if args.figure:
-            write_board_figure(Path(args.figure), image, camera, board)
+            write_board_figure(Path(args.figure), image, camera, board, gamma=args.gamma)
     if args.json:
         print(json.dumps({"markers": [p.to_json() for p in poses], **({"board": report} if report else {})}))
         return 0

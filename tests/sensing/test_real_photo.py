@@ -51,6 +51,14 @@ def test_edge_fit_corners_sit_where_the_print_puts_black_edges_and_subpix_corner
     assert subpix["mean_error_pct"] > 3.0  # the issue's 4.5 % long
 
 
+def test_a_tone_curve_takes_out_the_offset_that_markers_and_black_squares_share(capsys):
+    out = _sense(capsys, BOARD, CHARUCO_CAMERA, "--board", "5x7", "--square-mm", "40", "--gamma", "1.6")
+    board = out["board"]
+    assert abs(board["black_square_inward_px"]) < 0.05  # measured 0.016 px (0.175 px at gamma 1)
+    assert abs(board["marker_inward_px"]) < 0.05  # measured -0.003 px (0.165 px at gamma 1)
+    assert abs(board["mean_error_pct"]) < 0.5  # measured +0.01 % (+1.10 % at gamma 1)
+
+
 def test_the_single_marker_frame_and_corner_order_are_opencv_boards(capsys):
     """Corners projected from the board's saddle pose, run through the single-marker PnP, give the layout back
     exactly: any error on the photograph comes from the corners the detector finds."""

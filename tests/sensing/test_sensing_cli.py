@@ -124,6 +124,7 @@ def test_a_calibration_lacking_a_field_is_named_and_nothing_is_written(tmp_path,
     (["--board", "5x7", "--square-mm", "15", "--marker-mm", "20"], "marker < square"),
     (["--board", "50x70", "--square-mm", "40", "--marker-mm", "20", "--dictionary", "DICT_6X6_250"], "250"),
     (["--board", "5x7", "--square-mm", "40", "--marker-mm", "20"], "chessboard corners"),
+    (["--gamma", "0"], "gamma 0.0"),
 ])
 def test_board_options_are_checked(tmp_path, capsys, options, match):
     calibration = tmp_path / "small.yaml"
