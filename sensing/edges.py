@@ -7,8 +7,8 @@ CORNER_REFINE_SUBPIX's 0.43 px inside the corners that the board's chessboard sa
 2-4 % small and far. A corner of a black square is not a saddle: blur rounds it, and a threshold below the half level
 or a gradient window that takes in the rounded tip pulls it into the black. The half-level crossing of a straight,
 symmetrically blurred edge has no such bias, and the sides are long enough to average the JPEG's noise. The half
-level is taken in light: a gamma-encoded photograph needs its gamma (on that photograph 1.6 takes out the last 0.17 px
-that markers and black squares share).
+level is taken in light: a gamma-encoded photograph needs its gamma (on that photograph 1.6 takes out the 0.17 px that
+markers and black squares still share, which is probably the tone curve).
 """
 
 from __future__ import annotations
