@@ -3,7 +3,10 @@ second through one agent host and through the recorder, and whether the skateboa
 
 Every run is a real show over Zenoh on 127.0.0.1 (a free port each), with our commands as processes:
   per-process   one agent process hosting K FLSs of the skateboard plan (K = 100, 400, 1412), hub without recording
-  skateboard    all 1412 FLSs: hub recording + 2 agent processes of 706 FLSs, the whole machine (2 cores here)
+  skateboard    all 1412 FLSs: hub recording + 2 agent processes placed by swarm (`agent --swarms`, half the swarms
+                each), the whole machine (2 cores here)
+  traffic       all 1412 FLSs, hub recording, N = 2 and 4 agent processes placed by swarm and, for comparison, by id
+                range: the messages and bytes into each process against the messages in the recording
   recorder      `hub record` under a publisher blasting small messages as fast as Zenoh takes them (BLOCK)
 "Keeps real time" is read off the agents' timer lateness (how late their timers fire: p50/p99/max) and the timer
 count. CPU is user+system time from /proc over the steady part of the show; memory is USS (private pages).
@@ -66,11 +69,37 @@ def plan_skateboard(work: Path) -> Path:
     return path
 
 
-def show(work: Path, plan: Path, ranges: list[str], duration_s: float, record: bool) -> dict:
-    """One show; returns per-agent-process CPU/memory/rates and the hub's and recorder's figures."""
+def by_swarm(plan: Path, n: int) -> list[tuple[str, str]]:
+    """`n` placements of whole swarms (`--swarms`), contiguous runs of swarm ids with about equal FLS counts."""
+    from planner.plan_file import load_plan
+
+    p = load_plan(plan)
+    sizes = [len(p.members(s)) for s in range(p.swarm_count)]
+    out, start, acc = [], 0, 0
+    for sid, size in enumerate(sizes):
+        acc += size
+        if acc >= (len(out) + 1) * p.fls_count / n and len(out) < n - 1:
+            out.append(("--swarms", f"{start}-{sid}"))
+            start = sid + 1
+    out.append(("--swarms", f"{start}-{p.swarm_count - 1}"))
+    return out
+
+
+def by_ids(fls: int, n: int) -> list[tuple[str, str]]:
+    bounds = [round(k * fls / n) for k in range(n + 1)]
+    return [("--ids", f"{bounds[k]}-{bounds[k + 1] - 1}") for k in range(n)]
+
+
+def show(work: Path, plan: Path, placement: list[tuple[str, str]], duration_s: float, record: bool) -> dict:
+    """One show; returns per-agent-process CPU/memory/rates and the hub's and recorder's figures. `placement`: one
+    (flag, value) per agent process, `--ids RANGES` or `--swarms RANGES`."""
+    from planner.plan_file import load_plan
+
     port = free_port()
     endpoint = f"tcp/127.0.0.1:{port}"
-    fls = sum(int(r.split("-")[1]) - int(r.split("-")[0]) + 1 for r in ranges)
+    fls = load_plan(plan).fls_count if placement[0][0] == "--swarms" else sum(
+        int(r.split("-")[1]) - int(r.split("-")[0]) + 1 for _f, r in placement)
+    ranges = [r for _f, r in placement]
     hub_log = work / f"hub-{port}.log"
     hub_cmd = [*HUB, "serve", str(plan), "--show", "bench", "--listen", endpoint, "--duration", str(duration_s),
                "--expect", str(fls), "--join-timeout", "120"]
@@ -80,8 +109,9 @@ def show(work: Path, plan: Path, ranges: list[str], duration_s: float, record: b
     procs = [hub]
     try:
         wait_for(hub_log, "joined 0", 60)
-        procs += [spawn([*AGENT, "--ids", r, "--show", "bench", "--connect", endpoint, "--wait", "120", "--report",
-                         str(work / f"agent-{port}-{r}.json")], work / f"agent-{port}-{r}.log") for r in ranges]
+        procs += [spawn([*AGENT, flag, r, "--show", "bench", "--connect", endpoint, "--wait", "120", "--report",
+                         str(work / f"agent-{port}-{r}.json")], work / f"agent-{port}-{r}.log")
+                  for flag, r in placement]
         wait_for(hub_log, "deployed", 180)
         deployed = time.monotonic()
         time.sleep(duration_s * 0.2)  # past the deployment burst
@@ -107,11 +137,14 @@ def show(work: Path, plan: Path, ranges: list[str], duration_s: float, record: b
         "fls": fls, "processes": len(ranges), "duration_s": duration_s, "load_average_1min_at_end": os.getloadavg()[0],
         "hub": {"cpu_pct": round(100 * (cpu1[0] - cpu0[0]) / elapsed, 1), "uss_mib": round(memory[0], 1),
                 "last_progress": last, "recorded": recorded.group(0) if recorded else None},
-        "agents": [{"ids": r, "cpu_pct": round(100 * (c1 - c0) / elapsed, 1), "uss_mib": round(m, 1),
+        "agents": [{"placement": f"{flag} {r}", "fls": rep["fids"], "cpu_pct": round(100 * (c1 - c0) / elapsed, 1),
+                    "uss_mib": round(m, 1),
                     "sent_per_s": round(rep["sent"] / duration_s),
-                    "received_per_s": round(rep["received"] / duration_s),
+                    "received_per_s": round(rep["received"] / duration_s), "received": rep["received"],
+                    "received_bytes": rep["received_bytes"], "sent": rep["sent"],
                     "timer_lateness_ms": rep["timer_lateness_ms"], "ended": rep["ended"]}
-                   for r, c0, c1, m, rep in zip(ranges, cpu0[1:], cpu1[1:], memory[1:], reports, strict=True)],
+                   for (flag, r), c0, c1, m, rep in zip(placement, cpu0[1:], cpu1[1:], memory[1:], reports,
+                                                        strict=True)],
     }
 
 
@@ -119,7 +152,7 @@ def per_process(work: Path, duration_s: float) -> None:
     plan = plan_skateboard(work)
     runs = []
     for k in (100, 400, 1412):
-        run = show(work, plan, [f"0-{k - 1}"], duration_s, record=False)
+        run = show(work, plan, [("--ids", f"0-{k - 1}")], duration_s, record=False)
         runs.append(run)
         print(json.dumps(run))
     a, b = runs[0]["agents"][0], runs[-1]["agents"][0]
@@ -129,8 +162,23 @@ def per_process(work: Path, duration_s: float) -> None:
 
 
 def skateboard(work: Path, duration_s: float) -> None:
-    run = show(work, plan_skateboard(work), ["0-705", "706-1411"], duration_s, record=True)
+    plan = plan_skateboard(work)
+    run = show(work, plan, by_swarm(plan, 2), duration_s, record=True)
     print(json.dumps(run))
+
+
+def traffic(work: Path, duration_s: float) -> None:
+    """Into each process: its received messages and bytes, as a fraction of the messages the hub recorded."""
+    plan = plan_skateboard(work)
+    for n in (2, 4):
+        for name, placement in (("swarms", by_swarm(plan, n)), ("ids", by_ids(1412, n))):
+            run = show(work, plan, placement, duration_s, record=True)
+            recorded = int(re.search(r"recorded (\d+) of", run["hub"]["recorded"]).group(1))
+            for agent in run["agents"]:
+                print(f"{n} processes by {name:6s} {agent['placement']:18s} {agent['fls']:5d} FLSs: received "
+                      f"{agent['received']:8d} messages ({100 * agent['received'] / recorded:5.1f} % of the {recorded} "
+                      f"recorded), {agent['received_bytes'] / 1e6:6.2f} MB, timer lateness p99 "
+                      f"{agent['timer_lateness_ms']['p99']} ms")
 
 
 def recorder(work: Path, count: int) -> None:
@@ -173,7 +221,7 @@ def recorder(work: Path, count: int) -> None:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("scenario", choices=("per-process", "skateboard", "recorder"))
+    parser.add_argument("scenario", choices=("per-process", "skateboard", "traffic", "recorder"))
     parser.add_argument("--duration", type=float, default=30.0, help="show length in seconds (default 30)")
     parser.add_argument("--count", type=int, default=200_000, help="messages for the recorder scenario")
     args = parser.parse_args()
@@ -183,6 +231,8 @@ def main() -> int:
         per_process(work, args.duration)
     elif args.scenario == "skateboard":
         skateboard(work, args.duration)
+    elif args.scenario == "traffic":
+        traffic(work, args.duration)
     else:
         recorder(work, args.count)
     return 0
