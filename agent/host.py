@@ -174,8 +174,10 @@ class AgentHost:
             for fid, replies in pending:
                 for reply in replies:
                     if reply.err is not None:
-                        raise UserError(f"FLS {fid}: the hub refused its assignment: "
-                                        f"{reply.err.payload.to_bytes().decode(errors='replace')}")
+                        why = reply.err.payload.to_bytes().decode(errors="replace")
+                        if why == "Timeout":  # Zenoh's own reply when the hub was too busy to answer in time
+                            continue  # still missing: asked again on the next pass
+                        raise UserError(f"FLS {fid}: the hub refused its assignment: {why}")
                     message = _decode_reply(reply.ok.payload.to_bytes(), keys.plan_fls(self._show, fid))
                     if not isinstance(message, Assignment) or message.fid != fid:
                         raise UserError(f"FLS {fid}: the hub's reply is not this FLS's assignment")

@@ -169,9 +169,12 @@ def skateboard(work: Path, duration_s: float) -> None:
 
 def traffic(work: Path, duration_s: float) -> None:
     """Into each process: its received messages and bytes, as a fraction of the messages the hub recorded."""
+    from planner.plan_file import load_plan
+
     plan = plan_skateboard(work)
+    fls = load_plan(plan).fls_count
     for n in (2, 4):
-        for name, placement in (("swarms", by_swarm(plan, n)), ("ids", by_ids(1412, n))):
+        for name, placement in (("swarms", by_swarm(plan, n)), ("ids", by_ids(fls, n))):
             run = show(work, plan, placement, duration_s, record=True)
             recorded = int(re.search(r"recorded (\d+) of", run["hub"]["recorded"]).group(1))
             for agent in run["agents"]:
