@@ -80,9 +80,14 @@ def test_reference_rule_leg_is_half_of_tmin_plus_tmax_plus_slack_for_short_links
     assert _links(layout) == pytest.approx([0.0714, 0.0714], rel=1e-9)
 
 
-def test_reference_rule_stays_finite_on_x_parallel_links():
-    layout, _ = insert_dark(_pair([0.1, 0.0, 0.0]), "reference", 0.0612, 0.0782, leg_slack_m=0.0034)
-    assert np.isfinite(layout.positions).all()
+def test_reference_rule_bows_x_parallel_links_along_minus_y():
+    # The reference's normal (y/z only) is zero here and it divides by it; we bow along -y, with its legs.
+    layout, report = insert_dark(_pair([0.1, 0.0, 0.0]), "reference", 0.0612, 0.0782, leg_slack_m=0.0034)
+    assert report.added == 1 and np.isfinite(layout.positions).all()
+    leg = (0.0612 + 0.0782 + 0.0034) / 2  # 0.0714 m > half the 0.1 m link
+    np.testing.assert_allclose(layout.positions[2], [0.05, -np.sqrt(leg**2 - 0.05**2), 0.0], rtol=1e-12)
+    assert _links(layout) == pytest.approx([leg, leg], rel=1e-9)
+    assert layout.parent[1] == 2 and layout.parent[2] == 0 and layout.dark[2]  # the link now runs through it
 
 
 def test_no_dark_rule_leaves_the_layout_alone():

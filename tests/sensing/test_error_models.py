@@ -49,13 +49,31 @@ def test_reference_keeps_the_reference_rule():
     assert not with_camera.measure(np.array([[0, 0, 0.07]]), "side", np.random.default_rng(0))[1][0]
 
 
+# SENSING.md, wide lens, 4.7 mm marker: the range error our pose refinement (subpix) measured on synthetic images,
+# mean and spread in %, by distance (m). The model is fitted to these; it is checked against them, not against itself.
+SUBPIX_WIDE = {0.05: (0.24, 0.05), 0.06: (0.32, 0.05), 0.07: (0.35, 0.05), 0.075: (0.44, 0.07), 0.08: (0.48, 0.07),
+               0.10: (0.67, 0.09)}
+
+
 def test_model_at_70mm_matches_sensing_doc_example():
-    # SENSING.md: wide lens, 4.7 mm marker at 70 mm: L = 56 px, detected, +0.37 ± 0.06 % range error
+    # wide lens (fx 837 px), 4.7 mm marker at 70 mm: 837 · 4.7 / 70 = 56.2 px, well above the detection limit
     err = CameraVisibility(CAMERAS["wide"], 0.0047, default_params(CAMERAS["wide"])).errors(np.array([0.07]))
-    assert err.side_px[0] == pytest.approx(56.2, abs=0.1)
+    assert err.side_px[0] == pytest.approx(CAMERAS["wide"].fx * 4.7 / 70, rel=1e-3)
     assert err.detection[0] > 0.999
-    assert err.range_mean_pct[0] == pytest.approx(0.363, abs=0.005)
-    assert err.range_sd_pct[0] == pytest.approx(0.063, abs=0.003)
+    mean, sd = SUBPIX_WIDE[0.07]
+    assert abs(err.range_mean_pct[0] - mean) < sd / 2  # measured: model 0.363 % against 0.35 ± 0.05 %
+    assert 0.75 * sd < err.range_sd_pct[0] < 1.5 * sd  # measured: 0.063 %
+
+
+def test_model_follows_the_synthetic_measurements_from_50_to_100mm():
+    d = np.array(sorted(SUBPIX_WIDE))
+    err = CameraVisibility(CAMERAS["wide"], 0.0047, default_params(CAMERAS["wide"])).errors(d)
+    mean, sd = np.array([SUBPIX_WIDE[k] for k in sorted(SUBPIX_WIDE)]).T
+    # Measured |model - measurement|: 0.04, 0.04, 0.01, 0.04, 0.04, 0.06 points, each within one measured SD; model
+    # spread / measured: 0.72, 0.96, 1.26, 1.01, 1.14, 1.34. (At 150 mm the model is 0.29 points, 2 SD, below.)
+    assert (np.abs(err.range_mean_pct - mean) < sd).all()
+    assert (np.abs(err.range_sd_pct / sd - 1) < 0.4).all()
+    assert (np.diff(err.range_mean_pct) > 0).all()  # the error grows with distance, as measured
 
 
 def test_model_samples_have_the_documented_mean_and_spread():
@@ -115,8 +133,18 @@ def test_paper_preset_reproduces_the_paper_curve():
     sensor = make_sensor("paper")
     assert isinstance(sensor, MarkerSensor)
     err = sensor.visibility.errors(np.array([0.10, 0.15, 0.20]))
-    # paper Figure 7, wide lens: +5.8 / +11.7 / +30.5 %; SENSING.md's curve is one fit to both lenses (worst: 150 mm)
-    assert err.range_mean_pct == pytest.approx([5.8, 11.7, 30.5], abs=5.0)
+    # Paper Figure 7, wide lens: +5.8 / +11.7 / +30.5 %. The preset is one curve (offset + coefficient · L^-2.1 of the
+    # marker's side in pixels) fitted to both lenses' curves, so it cannot pass through every point; measured:
+    # 5.48 / 16.65 / 32.82 %, off by -0.32 / +4.95 / +2.32 points. Each bound is its point's own deviation + 0.3.
+    paper = np.array([5.8, 11.7, 30.5])
+    assert (np.abs(err.range_mean_pct - paper) < [0.6, 5.25, 2.6]).all()
+    regular = make_sensor("paper", camera="regular").visibility.errors(np.array([0.15, 0.20]))
+    # regular lens, 150 / 200 mm: paper +3.3 / +7.7 %, measured 3.11 / 8.05 % (its 100 mm point, -2.6 %, is the
+    # distance reference that no image shows, SENSING.md, and the curve does not try to follow it)
+    assert (np.abs(regular.range_mean_pct - [3.3, 7.7]) < 0.65).all()
+    # ...and it is the paper's curve, not the synthetic camera's: measured 9, 16 and 23 times the model's own error
+    assert (err.range_mean_pct > 5 * make_sensor("model").visibility.errors(np.array([0.10, 0.15, 0.20]))
+            .range_mean_pct).all()
 
 
 def test_model_without_field_of_view_still_detects_by_distance_and_caps_range():

@@ -5,6 +5,7 @@ whose HD is 18.86 mm (SPEC.md 5.2)."""
 from dataclasses import replace
 
 import numpy as np
+import pytest
 from sim_helpers import SKATEBOARD, reference_plan
 
 from agent.config import CoreConfig, WorldConfig
@@ -15,10 +16,13 @@ from sensing.error_models import reference_error_fraction
 FIXED_POINT_MM = 18.86
 
 
-def test_shrunk_skateboard_is_the_papers_observed_hd():
+def _fixed_point_hd_mm() -> float:
     truth = reference_plan(*SKATEBOARD).positions
-    hd, _cd2, _cd = hausdorff_chamfer(truth / (1 + reference_error_fraction()), truth)
-    assert round(hd * 1e3, 2) == FIXED_POINT_MM
+    return hausdorff_chamfer(truth / (1 + reference_error_fraction()), truth)[0] * 1e3
+
+
+def test_shrunk_skateboard_is_the_papers_observed_hd():
+    assert round(_fixed_point_hd_mm(), 2) == FIXED_POINT_MM  # 18.86245 mm
 
 
 def _reference_isr_tail(sight_m: float | None) -> np.ndarray:
@@ -39,13 +43,18 @@ def _reference_isr_tail(sight_m: float | None) -> np.ndarray:
     return np.array(series)
 
 
+@pytest.mark.slow  # measured 424-591 s on a loaded 2-core machine
 def test_reference_mode_isr_levels_off_near_the_papers_fixed_point():
     tail = _reference_isr_tail(None)
-    assert tail.max() - tail.min() < 0.5  # levelled off over the last 20 virtual seconds
-    # Measured 18.2 mm: the reference's own rules at 8 cm sight reach no closer in 60 s (docs/REPRODUCTION.md 2).
-    assert abs(tail.mean() - FIXED_POINT_MM) < 1.0
+    # Measured: 18.00-18.28 mm, mean 18.19 mm. The reference's own rules at 8 cm sight reach no closer to the fixed
+    # point in 60 s (docs/REPRODUCTION.md 2); the bounds are the tail's own spread (0.29 mm) and about as much again.
+    assert tail.max() - tail.min() < 0.4  # levelled off over the last 20 virtual seconds
+    assert abs(tail.mean() - 18.19) < 0.3 and tail.max() < FIXED_POINT_MM
 
 
+@pytest.mark.slow  # measured 410-500 s on a loaded 2-core machine
 def test_reference_mode_with_the_cameras_sight_levels_off_at_the_fixed_point():
     tail = _reference_isr_tail(0.29)  # the wide camera's range instead of the reference's 8 cm (a named departure)
-    assert tail.max() - tail.min() < 0.5 and abs(tail.mean() - FIXED_POINT_MM) < 0.5
+    # Measured: every sample within 0.06 µm of the fixed point's 18.86245 mm (the swarm sits on it); 10 µm leaves room
+    # for summation-order noise only.
+    np.testing.assert_allclose(tail, _fixed_point_hd_mm(), rtol=0, atol=0.01)

@@ -67,10 +67,21 @@ def test_every_logged_message_decodes_and_sits_on_its_own_key(tiny_plan_file, tm
 
 
 def test_message_loss_and_latency_slow_it_down_but_break_nothing(tiny_plan_file, tmp_path, capsys):
-    log = tmp_path / "lossy.mcap"
-    _simulate(tiny_plan_file, log, "--duration", "20", "--loss", "0.3", "--latency", "0.02")
-    m = _metrics(log, capsys)
-    assert m["final"]["hd_mm"] < 50.0
+    lossy, lossless = tmp_path / "lossy.mcap", tmp_path / "lossless.mcap"
+    _simulate(tiny_plan_file, lossy, "--duration", "20", "--loss", "0.3", "--latency", "0.02")
+    _simulate(tiny_plan_file, lossless, "--duration", "20")
+    m, ideal = _metrics(lossy, capsys), _metrics(lossless, capsys)
+    # Measured (seed 0): 0.55 mm, settled from 8.5 s on; without loss 0.11 mm from 5.0 s on (seeds 1-3: 0.19-0.32 mm
+    # from 8-11.25 s, against 3.75-4.25 s). Loss costs time, not the sub-millimetre result of the lossless run.
+    assert m["final"]["hd_mm"] < 1.0 and ideal["final"]["hd_mm"] < 1.0
+    assert m["convergence_s"] is not None and m["convergence_s"] > ideal["convergence_s"]
+    assert m["messages"]["follow"] < ideal["messages"]["follow"]  # 30 % of the FOLLOWs (and notifies) are lost
+
+
+# Reference mode, 10 s (seed 0): measured final HD 14.36 (ISR), 14.48 (HC), 31.43 mm (RSF); at 2 s 33.8, 33.8 and
+# 32.5 mm. RSF stalls: FLS 2 lands 80.6 mm from its parent, beyond the reference's 8 cm sight, and an FLS that cannot
+# see its parent passes no round on (docs/REPRODUCTION.md 4), so FLS 2-8 never move again after deploying.
+REFERENCE_HD_MM = {"isr": 16.0, "hc": 16.0, "rsf": 32.0}
 
 
 @pytest.mark.parametrize("technique", ["isr", "hc", "rsf"])
@@ -78,7 +89,11 @@ def test_reference_mode_runs_every_technique(tiny_plan_file, tmp_path, capsys, t
     log = tmp_path / "ref.mcap"
     _simulate(tiny_plan_file, log, "--reference-mode", "--sensor", "reference", "--technique", technique,
               "--duration", "10")
-    assert _metrics(log, capsys)["final"]["hd_mm"] is not None
+    m = _metrics(log, capsys)
+    landed = m["series"]["hd_mm"][8]  # 2 s: every FLS has landed
+    assert m["final"]["hd_mm"] < REFERENCE_HD_MM[technique] and m["final"]["hd_mm"] < landed
+    if technique != "rsf":
+        assert m["final"]["hd_mm"] < 0.5 * landed  # ISR and HC remove more than half the deployment error
 
 
 def test_bad_input_is_one_line_and_exit_2(tiny_plan_file, tmp_path, capsys):
@@ -94,6 +109,7 @@ def test_bad_input_is_one_line_and_exit_2(tiny_plan_file, tmp_path, capsys):
     assert not (tmp_path / "x.mcap").exists()
 
 
+@pytest.mark.slow  # measured 37.6 s (matplotlib renders four figures)
 def test_report_writes_the_plots(tiny_plan_file, tmp_path, capsys):
     a, b = tmp_path / "isr.mcap", tmp_path / "rsf.mcap"
     _simulate(tiny_plan_file, a, "--duration", "5")
