@@ -38,7 +38,9 @@ class EmulatedCamera:
         self._sensor = sensor
         self._seed = seed
         self._rngs: dict[int, np.random.Generator] = {}
-        self._visibility_m = visibility_m
+        # The world's cap on what a camera sees; the exact and reference sensors already apply it (`sensor_for` gives
+        # them it as their range), so only the others need it applied again.
+        self._visibility_m = None if getattr(sensor, "max_range_m", None) == visibility_m else visibility_m
         self._truth: dict[int, np.ndarray] = {}
 
     def observe(self, fid: int, position: np.ndarray) -> None:
@@ -56,13 +58,20 @@ class EmulatedCamera:
         """
         true_vectors = np.asarray(targets, dtype=float).reshape(-1, 3) - own_position
         known = ~np.isnan(true_vectors).any(axis=1)
-        out = np.full(true_vectors.shape, np.nan)
-        if not known.any():
-            return out
+        everyone = known.all()
+        if not everyone and not known.any():
+            return np.full(true_vectors.shape, np.nan)
         rng = self._rngs.get(fid)
         if rng is None:
             rng = self._rngs[fid] = camera_rng(self._seed, fid)
-        vectors, visible = self._sensor.measure(true_vectors[known], np.full(int(known.sum()), camera), rng)
+        if everyone:  # the simulator's case: every truth known; sensors leave NaN where they do not see
+            vectors, _visible = self._sensor.measure(true_vectors, camera, rng)
+            if self._visibility_m is not None:
+                far = np.einsum("ij,ij->i", true_vectors, true_vectors) > self._visibility_m ** 2
+                vectors[far] = np.nan
+            return vectors
+        out = np.full(true_vectors.shape, np.nan)
+        vectors, visible = self._sensor.measure(true_vectors[known], camera, rng)
         if self._visibility_m is not None:
             near = np.einsum("ij,ij->i", true_vectors[known], true_vectors[known]) <= self._visibility_m ** 2
             visible = visible & near

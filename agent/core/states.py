@@ -12,8 +12,9 @@ what to do once the body lands (`pending_localize`, `pending_follow`, `after_mov
                                                   WAITING ───────────────────┘
 
 Events each phase handles (any other event is ignored, never an error):
-    IDLE        Started
-    DEPLOYING   MoveFinished; messages (poses are remembered, a FOLLOW is kept for after landing)
+    IDLE        Started; messages, as in DEPLOYING (a node starts its cores one by one at the dispatch rate, so
+                swarm-mates already flying are heard before one's own start)
+    DEPLOYING   MoveFinished; messages (poses are remembered, a FOLLOW is kept for after landing, a notify is noted)
     LOCALIZING  every event: timers, messages, camera frames, move ends (technique.py: who localizes when)
     WAITING     as LOCALIZING, but a localization is the technique's inter-swarm step (`Technique.waiting_round`)
 """
