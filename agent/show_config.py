@@ -89,7 +89,8 @@ class ShowConfig:
 
     def manifest(self) -> dict[str, str]:
         """The recorder's manifest entries (strings, as every manifest value)."""
-        return {name: str(value) for name, value in self.as_dict().items()}
+        return {name: ",".join(value) if isinstance(value, tuple) else str(value)
+                for name, value in self.as_dict().items()}
 
 
 FLAGS = {"sensor": "--sensor", "reference_mode": "--reference-mode", "lens": "--lens", "seed": "--seed"}

@@ -26,13 +26,15 @@ def test_agents_fly_with_the_hubs_configuration_and_a_differing_flag_warns(tmp_p
     plain, overriding = "0-11", "12-24"
     with reaped() as procs:
         hub = spawn([*HUB, "serve", str(grid25), "--show", SHOW, "--listen", endpoint(port), "--duration", "2",
-                     "--join-timeout", "30", "--sensor", "reference", "--seed", "7", "--record", str(recording)],
+                     "--join-timeout", "30", "--sensor", "reference", "--seed", "7", "--core", "quiet_tick_max_s=0.5",
+                     "--record", str(recording)],
                     tmp_path / "hub.log")
         procs.append(hub)
         procs += spawn_agents(tmp_path, port, SHOW, (plain,))
         procs += spawn_agents(tmp_path, port, SHOW, (overriding,), "--sensor", "model", "--seed", "7")
         assert [finish(p, 60) for p in procs] == [0, 0, 0]
-    hub_config = {"sensor": "reference", "reference_mode": False, "lens": "wide", "seed": 7}
+    hub_config = {"technique": "isr", "sensor": "reference", "reference_mode": False, "lens": "wide", "seed": 7,
+                  "core": ["quiet_tick_max_s=0.5"], "sight_m": None, "dr_rng": None}  # the core option reached them
     report = read_report(tmp_path / f"{plain}.json")
     assert report["show_config"] == hub_config and report["overridden"] == []
     assert report["ended"] == "stopped by the hub" and report["dropped"] == 0
@@ -42,12 +44,13 @@ def test_agents_fly_with_the_hubs_configuration_and_a_differing_flag_warns(tmp_p
     warnings = [line for line in (tmp_path / f"{overriding}.log").read_text().splitlines() if "warning" in line]
     assert warnings == ["agent: warning: --sensor 'model' overrides the hub's 'reference' for this agent's FLSs"]
     manifest = read_manifest(recording)
-    assert {k: manifest[k] for k in hub_config} == {"sensor": "reference", "reference_mode": "False", "lens": "wide",
-                                                    "seed": "7"}
+    assert {k: manifest[k] for k in ("sensor", "reference_mode", "lens", "seed", "core")} == {
+        "sensor": "reference", "reference_mode": "False", "lens": "wide", "seed": "7", "core": "quiet_tick_max_s=0.5"}
 
 
 @pytest.mark.parametrize(("flag", "value", "message"), [
-    ("--sensor", "bogus", "hub: error: --sensor 'bogus': expected one of none, reference, model"),
+    ("--core", "no_such=1", "hub: error: --core 'no_such=1': expected NAME=VALUE with NAME one of technique,"),
+    ("--sight", "0", "hub: error: --sight 0: expected a positive number of metres"),
     ("--lens", "no-such-lens", "hub: error: --lens: camera 'no-such-lens': not a preset"),
     ("--seed", "-1", "hub: error: --seed -1: expected a non-negative integer"),
 ])
