@@ -8,8 +8,12 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import trimesh
+
+if TYPE_CHECKING:  # imported by the mesh makers only: builtin:grid needs no trimesh
+    import trimesh
 
 BUILTIN_NAMES = ("chess", "sphere", "torus", "grid")
 DEFAULT_SIZE_M = 1.0
@@ -29,14 +33,20 @@ def chess_piece(size_m: float) -> trimesh.Trimesh:
     profile = np.array([*_CHESS_PROFILE, *head], dtype=float)
     profile[-1, 0] = 0.0
     profile *= size_m / profile[:, 1].max()
+    import trimesh
+
     return trimesh.creation.revolve(profile, sections=64)
 
 
 def sphere(size_m: float) -> trimesh.Trimesh:
+    import trimesh
+
     return trimesh.creation.icosphere(subdivisions=4, radius=size_m / 2)
 
 
 def torus(size_m: float) -> trimesh.Trimesh:
+    import trimesh
+
     minor = size_m / 8
     return trimesh.creation.torus(major_radius=size_m / 2 - minor, minor_radius=minor, major_sections=64,
                                   minor_sections=24)

@@ -9,11 +9,13 @@ The root FLS of swarm 0 localizes against nobody and is given a side camera (as 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from planner.layout import Layout
 from planner.plan import CAMERA_TYPES, NO_FLS
-from sensing.visibility import Lens, camera_sees, get_lens
+from sensing.visibility import Lens, camera_sees, cosine_from_up, get_lens
 
 CAMERA_RULES = ("fov", "reference")
 SIDE = CAMERA_TYPES.index("side")
@@ -57,9 +59,15 @@ def assign_cameras(layout: Layout, rule: str, lens: str) -> tuple[np.ndarray, np
 
 def seen_by_some_camera(vectors: np.ndarray, lens: str | Lens) -> np.ndarray:
     """(n,) bool: whether some camera type (top, side or bottom) sees along each vector; the test is symmetric, so
-    it says whether either end of a link can be given a camera that sees the other."""
+    it says whether either end of a link can be given a camera that sees the other.
+
+    The union of `camera_sees` over the three types, computed in one pass: the planner calls it once per link
+    candidate, so `camera_sees`' per-call set-up was most of a plan's time (tests check both agree)."""
+    lens = get_lens(lens)
     v = np.asarray(vectors, dtype=float).reshape(-1, 3)
-    return np.logical_or.reduce([camera_sees(kind, v, lens) for kind in (SIDE, TOP, BOTTOM)])
+    cos_up, seeable = cosine_from_up(v)
+    top_or_bottom = np.abs(cos_up) >= math.cos(math.radians(lens.hfov_deg / 2))
+    return (top_or_bottom | (np.abs(cos_up) <= math.sin(math.radians(lens.vfov_deg / 2)))) & seeable
 
 
 def _closest_view(vectors: np.ndarray, lens: Lens) -> np.ndarray:

@@ -37,8 +37,8 @@ _DETOUR_LEGS = np.linspace(0.05, 0.95, 7)  # leg lengths tried (each leg), as fr
 
 # (start, end) -> (k, 3) chain points from start toward end (k = 0: leave the link as it is)
 ChainMaker = Callable[[np.ndarray, np.ndarray], np.ndarray]
-# (start, end) -> whether the link needs dark FLSs
-LinkTest = Callable[[np.ndarray, np.ndarray], bool]
+# (starts (k, 3), ends (k, 3)) -> (k,) bool: which links need dark FLSs (all links at once: one call, not k)
+LinkTest = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -57,8 +57,8 @@ def insert_dark(layout: Layout, rule: str, tmin_m: float, tmax_m: float, leg_sla
         return layout, DarkReport(0, 0)
     crowded = 0
 
-    def long_link(a: np.ndarray, b: np.ndarray) -> bool:
-        return bool(np.linalg.norm(b - a) > tmax_m)
+    def long_link(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return np.linalg.norm(b - a, axis=1) > tmax_m
 
     if rule == "reference":
         def make_chain(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -80,8 +80,8 @@ def insert_dark(layout: Layout, rule: str, tmin_m: float, tmax_m: float, leg_sla
     if rule == "sighted":
         around = cKDTree(result.positions)
 
-        def unseen_link(a: np.ndarray, b: np.ndarray) -> bool:
-            return not bool(seen_by_some_camera(b - a, lens)[0])
+        def unseen_link(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+            return ~seen_by_some_camera(b - a, lens)
 
         def make_detour(a: np.ndarray, b: np.ndarray) -> np.ndarray:
             nonlocal crowded
@@ -114,14 +114,15 @@ def _insert(layout: Layout, needs_dark: LinkTest, make_chain: ChainMaker) -> Lay
         new_parent.extend([*ids[1:], end])
         return ids[0]
 
-    for child in layout.fls_link_order:
-        p = int(parent[child])
-        if needs_dark(position(int(child)), position(p)):
-            parent[child] = add_chain(int(child), p, int(swarm[child]))
-    for primary in layout.swarm_link_order:
+    # every link's ends are FLSs of `layout` (a link is only re-pointed when it is visited), so test them all at once
+    children, primaries = layout.fls_link_order, layout.swarm_link_order
+    fls_dark = needs_dark(layout.positions[children], layout.positions[parent[children]])
+    swarm_dark = needs_dark(layout.positions[primaries], layout.positions[anchor[primaries]])
+    for child in children[fls_dark]:
+        parent[child] = add_chain(int(child), int(parent[child]), int(swarm[child]))
+    for primary in primaries[swarm_dark]:
         a = int(anchor[primary])
-        if needs_dark(position(int(primary)), position(a)):
-            anchor[primary] = add_chain(int(primary), a, int(swarm[a]))
+        anchor[primary] = add_chain(int(primary), a, int(swarm[a]))
     added = len(added_points)
     return Layout(
         positions=np.vstack([layout.positions, np.array(added_points).reshape(-1, 3)]),

@@ -16,13 +16,16 @@ All randomness comes from the generator passed in, so a seed gives the same clou
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 from scipy.spatial import cKDTree
 
 from planner.plan import TrackingSensor
 from planner.trees import euclidean_mst
+
+if TYPE_CHECKING:  # imported where a mesh is sampled: `nearest_spacing` (statistics of any plan) needs no trimesh
+    import trimesh
 
 RADIUS_MARGIN = 0.02
 BAND_MARGIN = 0.01  # relaxation aims inside [Tmin·(1+m), Tmax·(1−m)] so float noise stays in [Tmin, Tmax]
@@ -89,6 +92,8 @@ class _Surface:
     """Uniform sampling of, and closest-point projection onto, a triangle mesh (no spatial-index dependency)."""
 
     def __init__(self, mesh: trimesh.Trimesh, max_edge: float) -> None:
+        import trimesh
+
         vertices, faces = trimesh.remesh.subdivide_to_size(mesh.vertices, mesh.faces, max_edge=max_edge,
                                                            max_iter=20)
         self.triangles = np.asarray(vertices)[faces]
@@ -106,6 +111,8 @@ class _Surface:
         return tri[:, 0] + u[:, None] * (tri[:, 1] - tri[:, 0]) + v[:, None] * (tri[:, 2] - tri[:, 0])
 
     def project(self, points: np.ndarray) -> np.ndarray:
+        import trimesh
+
         k = min(CANDIDATE_FACES, len(self.centroids))
         _dist, faces = self.kd.query(points, k=k)
         faces = faces.reshape(len(points), k)

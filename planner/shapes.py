@@ -12,12 +12,15 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from planner import builtins
 from swarical.errors import UserError
+
+if TYPE_CHECKING:  # trimesh is imported only for meshes: a point cloud plans without its 0.1–0.2 s import
+    import trimesh
 
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
 CLOUD_SUFFIXES = (".xyz", ".csv", ".ply")
@@ -61,6 +64,8 @@ def load_shape(spec: str, size_m: float | None, scale: float | None, axes: str |
     if suffix not in MESH_SUFFIXES:
         raise UserError(f"{path}: not a mesh or point cloud (expected one of "
                         f"{', '.join(sorted(set(MESH_SUFFIXES + CLOUD_SUFFIXES)))}, or builtin:NAME)")
+    import trimesh
+
     loaded = _read_trimesh(path)
     if isinstance(loaded, trimesh.PointCloud):
         points = _finite(np.asarray(loaded.vertices, dtype=float), path)
@@ -120,6 +125,8 @@ def _read_cloud_text(path: Path) -> np.ndarray:
 
 
 def _read_trimesh(path: Path):
+    import trimesh
+
     try:
         return trimesh.load(path, process=False)
     except Exception as exc:  # trimesh raises many kinds for a bad file
@@ -127,6 +134,8 @@ def _read_trimesh(path: Path):
 
 
 def _as_mesh(loaded, path: Path) -> trimesh.Trimesh:
+    import trimesh
+
     if isinstance(loaded, trimesh.Scene):
         meshes = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh)] if loaded.geometry else []
         if not meshes:

@@ -14,7 +14,6 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
-from sklearn.cluster import KMeans
 
 from planner.cameras import seen_by_some_camera
 
@@ -40,6 +39,8 @@ def kmeans_swarms(points: np.ndarray, group: int, seed: int) -> Partition:
     k = swarm_count(len(points), group)
     if k == 1:
         return Partition(np.zeros(len(points), dtype=np.int64), points.mean(axis=0, keepdims=True))
+    from sklearn.cluster import KMeans  # 0.4 s of imports: only where k-means runs
+
     model = KMeans(n_clusters=k, random_state=seed, n_init=1,
                    init="k-means++" if len(points) * k <= KMEANS_PP_LIMIT else "random").fit(points)
     return Partition(model.labels_.astype(np.int64), model.cluster_centers_)

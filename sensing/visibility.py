@@ -76,6 +76,14 @@ def camera_codes(camera_types, n: int | None = None) -> np.ndarray:
     return codes
 
 
+def cosine_from_up(vectors: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """((n,) cosine of the angle between each (n, 3) vector and +Z, (n,) bool: the vector is not zero); a zero
+    vector gets cosine 0 (no NaN) and is seen by no camera."""
+    norm = np.sqrt(np.einsum("ij,ij->i", vectors, vectors))
+    nonzero = norm > 0
+    return np.divide(vectors[:, 2], norm, out=np.zeros_like(norm), where=nonzero), nonzero
+
+
 def camera_sees(camera_types, vectors: np.ndarray, lens: str | Lens | Camera) -> np.ndarray:
     """(n,) bool: which targets lie in the field of view of the observer's camera (rules in the module docstring).
 
@@ -84,14 +92,12 @@ def camera_sees(camera_types, vectors: np.ndarray, lens: str | Lens | Camera) ->
     lens = get_lens(lens)
     v = np.asarray(vectors, dtype=float).reshape(-1, 3)
     codes = camera_codes(camera_types, v.shape[0])
-    norm = np.sqrt(np.einsum("ij,ij->i", v, v))
-    # cosine of the angle between the vector and the +Z axis; NaN-free for zero vectors (those are excluded below)
-    cos_up = np.divide(v[:, 2], norm, out=np.zeros_like(norm), where=norm > 0)
+    cos_up, nonzero = cosine_from_up(v)
     cos_half_h = math.cos(math.radians(lens.hfov_deg / 2))
     sin_half_v = math.sin(math.radians(lens.vfov_deg / 2))
     sees = np.where(codes == TOP, cos_up >= cos_half_h,
                     np.where(codes == BOTTOM, -cos_up >= cos_half_h, np.abs(cos_up) <= sin_half_v))
-    return sees & (norm > 0)
+    return sees & nonzero
 
 
 def depth_along_axis(camera_types, vectors: np.ndarray) -> np.ndarray:

@@ -18,6 +18,7 @@ from planner.pipeline import PlanRequest, check_request, plan_from_input
 from planner.plan import NO_FLS
 from planner.plan_file import load_plan
 from planner.stats import plan_statistics
+from sensing.visibility import camera_sees, get_lens
 from swarical.errors import UserError
 
 TMIN, TMAX, LENS = 0.06, 0.08, "wide"
@@ -45,6 +46,19 @@ def _pieces_of_seen_links(points: np.ndarray) -> int:
 def test_seen_by_some_camera_misses_exactly_the_wide_lens_gap():
     vectors = np.array([_elevated(d) for d in (0, 23, 24, 40, 52, 53, 90, -35, -60)])
     assert list(seen_by_some_camera(vectors, LENS)) == [True, True, False, False, False, True, True, False, True]
+
+
+@pytest.mark.parametrize("lens", ["wide", "regular", "wide-datasheet"])
+def test_seen_by_some_camera_is_the_union_of_camera_sees_over_the_three_types(lens):
+    """The one-pass union must agree with `camera_sees` everywhere, edges of the fields of view and zero included."""
+    rng = np.random.default_rng(3)
+    lens_fov = get_lens(lens)
+    edges = [lens_fov.vfov_deg / 2, 90 - lens_fov.hfov_deg / 2, -lens_fov.vfov_deg / 2, lens_fov.hfov_deg / 2 - 90]
+    vectors = np.vstack([rng.normal(size=(5000, 3)), [_elevated(d) for d in edges], np.zeros((2, 3)),
+                         [[0.0, 0.0, 1.0], [0.0, 0.0, -2.0]]])
+    union = np.logical_or.reduce([camera_sees(kind, vectors, lens) for kind in ("top", "side", "bottom")])
+    assert 0 < union.sum() < len(vectors)
+    np.testing.assert_array_equal(seen_by_some_camera(vectors, lens), union)
 
 
 def test_sighted_mst_takes_the_longer_seen_link_over_the_shorter_unseen_one():
