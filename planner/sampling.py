@@ -22,7 +22,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from planner.plan import TrackingSensor
-from planner.trees import euclidean_mst
+from planner.spanning import euclidean_mst
 
 if TYPE_CHECKING:  # imported where a mesh is sampled: `nearest_spacing` (statistics of any plan) needs no trimesh
     import trimesh

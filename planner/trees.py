@@ -1,63 +1,31 @@
 """Paper step 2b: the swarm-tree over swarm centroids and one FLS-tree per swarm, both minimum spanning trees walked
 breadth first (SPEC 2.4–2.5), with FLS ids renumbered so a swarm's members are contiguous in BFS order.
 
-Scales to 100k FLSs: MSTs come from scipy's sparse-graph routines on complete graphs up to `DENSE_LIMIT` points (exact)
-and on a k-nearest-neighbour graph joined by Borůvka steps above that; closest cross-swarm pairs come from KD-trees.
+Scales to 100k FLSs: MSTs come from `planner.spanning` (scipy's sparse-graph routines), all swarms' FLS-trees at once
+(`planner.forest`); closest cross-swarm pairs come from KD-trees.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import breadth_first_order, connected_components, minimum_spanning_tree
+from scipy.sparse.csgraph import breadth_first_order, connected_components
 from scipy.spatial import cKDTree
-from scipy.spatial.distance import pdist
 
 from planner.cameras import seen_by_some_camera
+from planner.forest import bfs_forest, forest_edges
 from planner.layout import Layout, layout_in_fid_order
 from planner.plan import NO_FLS
+from planner.spanning import (  # noqa: F401 (re-exported: trees.X is the planner's tree vocabulary)
+    DENSE_LIMIT,
+    LineOfSight,
+    euclidean_mst,
+    lightest_spanning_tree,
+    sighted_mst,
+)
 from planner.swarms import Partition
 
 TREE_RULES = ("sighted", "mst")
-DENSE_LIMIT = 512
-NEIGHBOURS = 16
-_TINY = 1e-300  # scipy's MST reads a zero weight as "no edge": coincident points get this instead
-
-
-def euclidean_mst(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Edges (i, j) of a minimum spanning tree of `points` under Euclidean distance (n − 1 edges)."""
-    n = len(points)
-    if n < 2:
-        return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
-    if n <= DENSE_LIMIT:  # complete graph, given as sparse entries (a dense matrix would drop weights below 1e-8)
-        rows, cols = np.triu_indices(n, 1)
-        graph = coo_matrix((np.maximum(pdist(points), _TINY), (rows, cols)), shape=(n, n)).tocsr()
-        tree = minimum_spanning_tree(graph).tocoo()
-        return tree.row.astype(np.int64), tree.col.astype(np.int64)
-    kd = cKDTree(points)
-    dist, nbr = kd.query(points, k=min(n, NEIGHBOURS + 1))
-    rows = np.repeat(np.arange(n), dist.shape[1] - 1)
-    cols, weights = nbr[:, 1:].ravel(), np.maximum(dist[:, 1:].ravel(), _TINY)
-    while True:
-        graph = coo_matrix((weights, (rows, cols)), shape=(n, n)).tocsr()
-        tree = minimum_spanning_tree(graph).tocoo()
-        count, component = connected_components(tree, directed=False)
-        if count == 1:
-            return tree.row.astype(np.int64), tree.col.astype(np.int64)
-        # Borůvka: the shortest edge leaving each component belongs to the Euclidean MST.
-        extra = [_shortest_edge_out(points, component == c) for c in range(count)]
-        rows = np.concatenate([tree.row, [e[0] for e in extra]])
-        cols = np.concatenate([tree.col, [e[1] for e in extra]])
-        weights = np.concatenate([tree.data, [max(e[2], _TINY) for e in extra]])
-
-
-def _shortest_edge_out(points: np.ndarray, inside: np.ndarray) -> tuple[int, int, float]:
-    outside_ids = np.flatnonzero(~inside)
-    dist, nearest = cKDTree(points[outside_ids]).query(points[inside])
-    best = int(np.argmin(dist))
-    return int(np.flatnonzero(inside)[best]), int(outside_ids[nearest[best]]), float(dist[best])
 
 
 def bfs_tree(n: int, rows: np.ndarray, cols: np.ndarray, root: int) -> tuple[np.ndarray, np.ndarray]:
@@ -97,47 +65,7 @@ def swarm_tree_edges(points: np.ndarray, labels: np.ndarray, centres: np.ndarray
         seen = seen_by_some_camera(points[pairs[cross, 1]] - points[pairs[cross, 0]], sight_lens)
         weights[:len(a)] += np.where(seen, 0.0, span)
     weights[len(a):] += 10 * span  # fall-back edges only where no adjacent swarm connects
-    return _lightest_spanning_tree(len(centres), all_a, all_b, weights)
-
-
-def _lightest_spanning_tree(n: int, a: np.ndarray, b: np.ndarray,
-                            weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """MST edges of the graph with edges (a, b, weights); of duplicate (a, b) entries the lightest counts."""
-    graph = coo_matrix((np.maximum(weights, _TINY), (a, b)), shape=(n, n))
-    order = np.lexsort((graph.data, graph.col, graph.row))  # keep the lightest of duplicate (row, col) entries
-    row, col, data = graph.row[order], graph.col[order], graph.data[order]
-    first = np.ones(len(row), dtype=bool)
-    first[1:] = (row[1:] != row[:-1]) | (col[1:] != col[:-1])
-    tree = minimum_spanning_tree(coo_matrix((data[first], (row[first], col[first])), shape=(n, n)).tocsr()).tocoo()
-    return tree.row.astype(np.int64), tree.col.astype(np.int64)
-
-
-@dataclass(frozen=True)
-class LineOfSight:
-    """Ours: build trees whose links some camera type sees (lens `lens`) and that stay within `tmax_m` wherever the
-    geometry allows (`build_layout`)."""
-
-    tmax_m: float
-    lens: str
-
-
-def sighted_mst(points: np.ndarray, sight: LineOfSight) -> tuple[np.ndarray, np.ndarray]:
-    """Edges of a spanning tree of `points` made, in this order of preference, of links ≤ Tmax that some camera type
-    sees, links ≤ Tmax that none sees, and longer links (those of the Euclidean MST, so the tree always spans);
-    shortest first within each class. Kruskal takes the classes in turn, so no spanning tree has fewer unseen links
-    among trees with the fewest links over Tmax, and no tree has fewer links over Tmax."""
-    n = len(points)
-    if n < 2:
-        return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
-    pairs = cKDTree(points).query_pairs(sight.tmax_m, output_type="ndarray")
-    mst_rows, mst_cols = euclidean_mst(points)
-    far = np.linalg.norm(points[mst_rows] - points[mst_cols], axis=1) > sight.tmax_m
-    a, b = np.concatenate([pairs[:, 0], mst_rows[far]]), np.concatenate([pairs[:, 1], mst_cols[far]])
-    length = np.linalg.norm(points[b] - points[a], axis=1)
-    # every link ≤ Tmax weighs at most Tmax: the penalties Tmax and 2·Tmax put the three classes strictly in order
-    weights = (length + np.where(seen_by_some_camera(points[b] - points[a], sight.lens), 0.0, sight.tmax_m)
-               + np.where(length > sight.tmax_m, 2 * sight.tmax_m, 0.0))
-    return _lightest_spanning_tree(n, a, b, weights)
+    return lightest_spanning_tree(len(centres), all_a, all_b, weights)
 
 
 def unseen_lower_bound(points: np.ndarray, sight: LineOfSight) -> int:
@@ -193,15 +121,10 @@ def build_layout(points: np.ndarray, partition: Partition, adjacency_m: float | 
         primary[child] = members[child][i]
         anchor_of[primary[child]] = members[parent][j]
 
-    order_parts, parent_of = [], np.full(len(points), NO_FLS, dtype=np.int64)
-    for k in swarm_order:
-        ids = members[k]
-        r, c = euclidean_mst(points[ids]) if sight is None else sighted_mst(points[ids], sight)
-        visit, pred = bfs_tree(len(ids), r, c, int(np.flatnonzero(ids == primary[k])[0]))
-        has = pred != NO_FLS
-        parent_of[ids[has]] = ids[pred[has]]
-        order_parts.append(ids[visit])
-    order = np.concatenate(order_parts)  # new fid -> point index
+    rows, cols = forest_edges(points, labels, members, sight)
+    rank, parent_of = bfs_forest(len(points), rows, cols, primary)
+    # new fid -> point index: swarms in swarm-tree BFS order, each swarm's members in its FLS-tree's BFS order
+    order = np.lexsort((rank, new_sid[labels]))
     fid_of = np.empty(len(points), dtype=np.int64)
     fid_of[order] = np.arange(len(points))
 
