@@ -1,8 +1,10 @@
 """Paper step 2a: split the FLS cloud into nG = ⌈F/G⌉ swarms with k-means (scikit-learn, seeded).
 
-k-means++ seeding (the reference's) costs about F·k·(2 + ln k) distance evaluations, over a minute for 100k FLSs in
-2000 swarms on two cores; above `KMEANS_PP_LIMIT` = F·k we seed with k random FLSs instead (Lloyd's iterations then
-take a few seconds and reach a lower inertia on our clouds than MiniBatchKMeans or BisectingKMeans, measured).
+Up to `KMEANS_PP_LIMIT` = F·k (about 31,600 FLSs at G = 50) this is the reference's exact algorithm: KMeans with
+k-means++ seeding and Lloyd's iterations, so every plan of that size is unchanged. Above it k-means++ seeding alone
+took over a minute (100k FLSs, 2000 swarms, two cores) and Lloyd's iterations from random seeds 18 s, so large clouds
+use scikit-learn's MiniBatchKMeans (random seeds, batches of `MINIBATCH_SIZE`): a few seconds, at a higher inertia
+(docs/PLANNER.md "Large inputs" and docs/BENCHMARKS.md give the figures).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from scipy.spatial import cKDTree
 from planner.cameras import seen_by_some_camera
 
 KMEANS_PP_LIMIT = 20_000_000
+MINIBATCH_SIZE = 4096  # larger batches cost more per step than they save in steps (measured: 1024, 4096, 16384)
 MAX_REPAIR_ROUNDS = 50
 
 
@@ -35,14 +38,18 @@ def swarm_count(fls: int, group: int) -> int:
 
 
 def kmeans_swarms(points: np.ndarray, group: int, seed: int) -> Partition:
-    """k-means (one run, seed `seed`) into ⌈F/G⌉ swarms; the reference used k-means++ with seed 10 (SPEC 2.3)."""
+    """k-means (one run, seed `seed`) into ⌈F/G⌉ swarms; the reference used k-means++ with seed 10 (SPEC 2.3).
+    Mini-batch k-means above `KMEANS_PP_LIMIT` (module docstring)."""
     k = swarm_count(len(points), group)
     if k == 1:
         return Partition(np.zeros(len(points), dtype=np.int64), points.mean(axis=0, keepdims=True))
-    from sklearn.cluster import KMeans  # 0.4 s of imports: only where k-means runs
+    from sklearn.cluster import KMeans, MiniBatchKMeans  # 0.4 s of imports: only where k-means runs
 
-    model = KMeans(n_clusters=k, random_state=seed, n_init=1,
-                   init="k-means++" if len(points) * k <= KMEANS_PP_LIMIT else "random").fit(points)
+    if len(points) * k <= KMEANS_PP_LIMIT:
+        model = KMeans(n_clusters=k, random_state=seed, n_init=1, init="k-means++")
+    else:
+        model = MiniBatchKMeans(n_clusters=k, random_state=seed, n_init=1, init="random", batch_size=MINIBATCH_SIZE)
+    model.fit(points)
     return Partition(model.labels_.astype(np.int64), model.cluster_centers_)
 
 

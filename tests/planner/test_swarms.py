@@ -36,6 +36,18 @@ def test_kmeans_makes_ceil_f_over_g_swarms(cloud):
     assert len(np.unique(partition.labels)) == swarms.swarm_count(len(cloud), 50) == int(np.ceil(len(cloud) / 50))
 
 
+def test_kmeans_is_sklearns_exact_kmeans_up_to_the_limit_and_mini_batch_above(cloud, monkeypatch):
+    from sklearn.cluster import KMeans
+
+    k = swarms.swarm_count(len(cloud), 50)
+    exact = KMeans(n_clusters=k, random_state=4, n_init=1, init="k-means++").fit(cloud).labels_
+    np.testing.assert_array_equal(swarms.kmeans_swarms(cloud, 50, seed=4).labels, exact)
+    monkeypatch.setattr(swarms, "KMEANS_PP_LIMIT", len(cloud) * k - 1)  # this cloud is now "large"
+    large = swarms.kmeans_swarms(cloud, 50, seed=4)
+    assert len(np.unique(large.labels)) == k and not np.array_equal(large.labels, exact)
+    np.testing.assert_array_equal(swarms.kmeans_swarms(cloud, 50, seed=4).labels, large.labels)  # seeded
+
+
 def test_kmeans_cells_fall_apart_and_the_repair_joins_them(cloud):
     partition = swarms.kmeans_swarms(cloud, 50, seed=0)
     assert _pieces_per_swarm(cloud, partition.labels).max() > 1  # the problem is real on a sampled surface
