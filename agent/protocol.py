@@ -1,5 +1,8 @@
 """The messages FLSs, the hub and the recorder exchange, and their msgpack codec.
 
+The bytes are msgpack as `msgpack.packb(body, use_bin_type=True)` writes them; msgspec's msgpack codec makes and reads
+them (same bytes, a test checks every kind; 2–6× faster to encode, docs/BENCHMARKS.md "Wire codec").
+
 Every message is a msgpack map with the schema version `v`, its kind `k`, the sender `src` (an FLS id, or -1 for the
 hub) and a per-sender sequence number `seq`. `decode` rejects anything malformed with a `ProtocolError` naming the
 reason; receivers count such payloads and drop them, they never crash on them. Vectors are metres, in the show frame
@@ -12,7 +15,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar
 
-import msgpack
+import msgspec
 
 SCHEMA_VERSION = 2  # 2: Pose says whether its sender is astray and carries sightings of astray mates
 HUB_ID = -1
@@ -175,6 +178,15 @@ NOTIFY_SCOPES = ("inter", "internal")
 CONTROL_COMMANDS = ("deploy", "start", "stop")
 
 
+def _float_subclass(value: Any) -> float:
+    """msgspec's hook for types it does not encode: float subclasses (numpy.float64) go as doubles, as msgpack does."""
+    if isinstance(value, float):
+        return float(value)
+    raise TypeError(f"can not serialize {type(value).__name__!r} object")
+
+
+_ENCODER = msgspec.msgpack.Encoder(enc_hook=_float_subclass)
+_DECODER = msgspec.msgpack.Decoder()
 _FIELD_NAMES: dict[type[Message], tuple[str, ...]] = {cls: tuple(f.name for f in fields(cls))
                                                      for cls in MESSAGE_TYPES.values()}
 
@@ -184,17 +196,19 @@ def encode(message: Message) -> bytes:
     body: dict[str, Any] = {"v": SCHEMA_VERSION, "k": message.KIND}
     for name in _FIELD_NAMES[type(message)]:
         body[name] = getattr(message, name)
-    return msgpack.packb(body, use_bin_type=True)
+    return _ENCODER.encode(body)
 
 
 def decode(payload: bytes | bytearray | memoryview) -> Message:
     """Parse and validate msgpack bytes into a message, or raise `ProtocolError` saying why not."""
     try:
-        body = msgpack.unpackb(bytes(payload), raw=False, strict_map_key=True)
-    except Exception as exc:  # msgpack raises several unrelated types for bad bytes
+        body = _DECODER.decode(bytes(payload))  # bytes(): a zenoh.ZBytes payload has no buffer interface
+    except Exception as exc:  # bad bytes: msgspec.DecodeError
         raise ProtocolError(f"not msgpack: {exc.__class__.__name__}") from None
     if not isinstance(body, dict):
         raise ProtocolError("not a map")
+    if not all(isinstance(key, str) for key in body):  # msgpack's strict_map_key refused these before
+        raise ProtocolError("map keys must be strings")
     if body.get("v") != SCHEMA_VERSION:
         raise ProtocolError(f"schema version {body.get('v')!r}, expected {SCHEMA_VERSION}")
     cls = MESSAGE_TYPES.get(body.get("k"))  # type: ignore[arg-type]

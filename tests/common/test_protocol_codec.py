@@ -2,8 +2,10 @@
 
 import contextlib
 import random
+from dataclasses import fields
 
 import msgpack
+import numpy as np
 import pytest
 
 from agent.protocol import (
@@ -69,3 +71,62 @@ def test_random_and_truncated_bytes_never_escape_as_other_exceptions():
     for payload in payloads:
         with contextlib.suppress(ProtocolError):
             decode(payload)
+
+
+def _fuzzed_messages(count: int) -> list:
+    """Random messages of every kind: extreme integers, signed zeros, subnormal and huge floats, long strings."""
+    rng = random.Random(11)
+    ints = [0, 1, -1, 31, 32, 127, 128, 255, 256, -32, -33, -128, -129, 65535, 65536, -(2**31), 2**32, 2**63 - 1,
+            -(2**63)]
+    floats = [0.0, -0.0, 5e-324, 1e308, -2.5, 0.1, 1.0]
+
+    def i():
+        return rng.choice(ints) if rng.random() < 0.5 else rng.randint(-(2**40), 2**40)
+
+    def f():
+        return rng.choice(floats) if rng.random() < 0.5 else rng.uniform(-10, 10)
+
+    def v():
+        return (f(), f(), f())
+
+    def s():
+        return "x" * rng.choice([0, 1, 31, 32, 255, 256, 70000])
+
+    makers = [
+        lambda: Pose(src=i(), seq=i(), sid=i(), parent=i(), rel=rng.choice([None, v()]), epoch=i(), correction_m=f(),
+                     motion=rng.choice([None, v()]), derived=rng.random() < 0.5, astray=rng.random() < 0.5,
+                     looking_for=i(), sighted_fids=(i(), i()), sighted_vectors=(v(), v())),
+        lambda: Notify(src=i(), seq=i(), dest=i(), scope=rng.choice(["inter", "internal"])),
+        lambda: Follow(src=i(), seq=i(), sid=i(), vector=v(), stop=rng.random() < 0.5, epoch=i()),
+        lambda: Status(src=i(), seq=i(), state=s(), correction_m=f(), moves=i(), distance_m=f()),
+        lambda: World(src=i(), seq=i(), position=v(), moving=rng.random() < 0.5),
+        lambda: Control(src=i(), seq=i(), cmd="stop", technique=s(), rate_hz=f()),
+        lambda: PlanMeta(src=i(), seq=i(), show=s(), fls=i(), swarms=i(), digest=s(), technique=s(), sensor=s(),
+                         reference_mode=rng.random() < 0.5, lens=s(), seed=i()),
+        lambda: Assignment(src=i(), seq=i(), fid=7, sid=i(), target=v(), dark=False, parent=i(), children=(i(),) * 20,
+                           anchor=i(), anchor_target=rng.choice([None, v()]), anchored=(), camera=s(),
+                           members=(7,) * 17, member_targets=(v(),) * 17, member_parents=(i(),) * 17,
+                           dispatcher=v(), dispatch_index=i()),
+    ]
+    return [maker() for _ in range(count) for maker in makers]
+
+
+@pytest.mark.parametrize("message", SAMPLES + _fuzzed_messages(25), ids=lambda m: m.KIND)
+def test_the_bytes_on_the_wire_are_what_msgpack_packs(message):
+    """msgspec writes the wire format; it must stay byte for byte what msgpack-python packs, for every kind."""
+    body = {"v": SCHEMA_VERSION, "k": message.KIND, **{f.name: getattr(message, f.name) for f in fields(message)}}
+    assert encode(message) == msgpack.packb(body, use_bin_type=True)
+    assert decode(msgpack.packb(body, use_bin_type=True)) == decode(encode(message)) == message
+
+
+def test_a_numpy_float_field_encodes_as_the_double_msgpack_writes():
+    message = World(src=1, seq=2, position=(np.float64(0.1), 2.0, 3.0), moving=False)
+    assert encode(message) == msgpack.packb({"v": SCHEMA_VERSION, "k": "world", "src": 1, "seq": 2,
+                                            "position": (0.1, 2.0, 3.0), "moving": False}, use_bin_type=True)
+    with pytest.raises(TypeError, match="int64"):
+        encode(World(src=np.int64(1), seq=2, position=(0.1, 2.0, 3.0), moving=False))
+
+
+def test_maps_with_keys_that_are_not_strings_are_rejected():
+    with pytest.raises(ProtocolError, match="map keys must be strings"):
+        decode(msgpack.packb({"v": SCHEMA_VERSION, 1: 2}))
