@@ -1,19 +1,20 @@
-"""Wire codec: msgpack (what agent.protocol uses) against msgspec's msgpack, per message kind, in one process.
+"""Wire codec: msgpack-python (the codec before) against msgspec's msgpack (agent.protocol now), in one process.
 
-Run from the repository root: `.venv/bin/python bench/bench_codec.py [--loops 20000] [--repeat 5]` (needs
-`pip install msgspec`, which the project does not depend on). For every message kind it prints the bytes on the wire
-(and whether msgspec's bytes are identical), then the best-of-`repeat` microseconds per call of
-  - raw encode: the message's map to bytes (msgpack.packb vs msgspec.msgpack.Encoder.encode);
-  - raw decode: bytes to the map (msgpack.unpackb vs msgspec.msgpack.Decoder.decode);
-  - protocol.encode / protocol.decode as they are today (decode includes the field validation),
-with the msgpack/msgspec ratio (> 1: msgspec faster).
+Run from the repository root: `.venv/bin/python bench/bench_codec.py [--loops 20000] [--repeat 5]` (msgpack is a test
+dependency). For every message kind it prints the bytes on the wire (and whether both write identical bytes), then the
+best-of-`repeat` microseconds per call, msgpack / msgspec, with the ratio (> 1: msgspec faster), of
+  - raw encode and decode: the message's map to bytes and back (msgpack.packb/unpackb vs msgspec's Encoder/Decoder);
+  - the whole `protocol.encode` / `protocol.decode` (decode includes the field validation) with either codec plugged
+    in (the msgpack one is the code before the switch).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import timeit
+from collections.abc import Iterator
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -45,13 +46,35 @@ def sample_messages() -> list[protocol.Message]:
     ]
 
 
-def body(message: protocol.Message) -> dict:
-    """The map `protocol.encode` packs."""
-    return msgpack.unpackb(protocol.encode(message), raw=False)
-
-
 def best_us(fn, loops: int, repeat: int) -> float:
     return min(timeit.repeat(fn, number=loops, repeat=repeat)) / loops * 1e6
+
+
+class _Msgpack:
+    """msgpack-python with the options agent.protocol used before msgspec."""
+
+    @staticmethod
+    def encode(body: dict) -> bytes:
+        return msgpack.packb(body, use_bin_type=True)
+
+    @staticmethod
+    def decode(payload: bytes):
+        return msgpack.unpackb(payload, raw=False, strict_map_key=True)
+
+
+@contextlib.contextmanager
+def msgpack_codec() -> Iterator[None]:
+    """agent.protocol as it was: msgpack-python packs and unpacks (validation unchanged)."""
+    saved = protocol._ENCODER, protocol._DECODER
+    protocol._ENCODER = protocol._DECODER = _Msgpack
+    try:
+        yield
+    finally:
+        protocol._ENCODER, protocol._DECODER = saved
+
+
+def _pair(a: float, b: float) -> str:
+    return f"{a:.2f} / {b:.2f} ({a / b:.2f}×)"
 
 
 def main() -> int:
@@ -66,26 +89,27 @@ def main() -> int:
         return 2
     spec_encoder, spec_decoder = msgspec.msgpack.Encoder(), msgspec.msgpack.Decoder()
     print(f"msgpack {'.'.join(map(str, msgpack.version))}, msgspec {msgspec.__version__}, "
-          f"{args.loops} loops, best of {args.repeat}; µs per call (ratio msgpack/msgspec)")
-    print("| kind | bytes | identical | raw encode msgpack / msgspec | raw decode msgpack / msgspec | "
-          "protocol.encode | protocol.decode |")
+          f"{args.loops} loops, best of {args.repeat}; µs per call, msgpack / msgspec (ratio)")
+    print("| kind | bytes | identical | raw encode | raw decode | protocol.encode | protocol.decode |")
     print("|---|---|---|---|---|---|---|")
     all_identical = True
     for message in sample_messages():
-        mapping = body(message)
         wire = protocol.encode(message)
-        identical = spec_encoder.encode(mapping) == wire
+        mapping = msgpack.unpackb(wire, raw=False)
+        with msgpack_codec():
+            identical = protocol.encode(message) == wire == msgpack.packb(mapping, use_bin_type=True)
+            old_enc = best_us(lambda m=message: protocol.encode(m), args.loops, args.repeat)
+            old_dec = best_us(lambda w=wire: protocol.decode(w), args.loops, args.repeat)
         all_identical &= identical
-        enc_a = best_us(lambda m=mapping: msgpack.packb(m, use_bin_type=True), args.loops, args.repeat)
-        enc_b = best_us(lambda m=mapping: spec_encoder.encode(m), args.loops, args.repeat)
-        dec_a = best_us(lambda w=wire: msgpack.unpackb(w, raw=False, strict_map_key=True), args.loops, args.repeat)
-        dec_b = best_us(lambda w=wire: spec_decoder.decode(w), args.loops, args.repeat)
-        full_enc = best_us(lambda m=message: protocol.encode(m), args.loops, args.repeat)
-        full_dec = best_us(lambda w=wire: protocol.decode(w), args.loops, args.repeat)
+        new_enc = best_us(lambda m=message: protocol.encode(m), args.loops, args.repeat)
+        new_dec = best_us(lambda w=wire: protocol.decode(w), args.loops, args.repeat)
+        raw_enc = (best_us(lambda m=mapping: msgpack.packb(m, use_bin_type=True), args.loops, args.repeat),
+                   best_us(lambda m=mapping: spec_encoder.encode(m), args.loops, args.repeat))
+        raw_dec = (best_us(lambda w=wire: msgpack.unpackb(w, raw=False, strict_map_key=True), args.loops, args.repeat),
+                   best_us(lambda w=wire: spec_decoder.decode(w), args.loops, args.repeat))
         label = message.KIND + (" (no rel)" if isinstance(message, Pose) and message.rel is None else "")
-        print(f"| {label} | {len(wire)} | {'yes' if identical else 'NO'} | {enc_a:.2f} / {enc_b:.2f} "
-              f"({enc_a / enc_b:.2f}×) | {dec_a:.2f} / {dec_b:.2f} ({dec_a / dec_b:.2f}×) | {full_enc:.2f} | "
-              f"{full_dec:.2f} |", flush=True)
+        print(f"| {label} | {len(wire)} | {'yes' if identical else 'NO'} | {_pair(*raw_enc)} | "
+              f"{_pair(*raw_dec)} | {_pair(old_enc, new_enc)} | {_pair(old_dec, new_dec)} |", flush=True)
     print(f"\nbytes identical for every kind: {'yes' if all_identical else 'NO'}")
     return 0
 
