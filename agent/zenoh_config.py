@@ -18,13 +18,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from agent.zenoh_flags import DEFAULT_HUB_ENDPOINT, MODES, add_zenoh_arguments  # noqa: F401 (re-exported)
 from swarical.errors import UserError
 
 if TYPE_CHECKING:
     import zenoh
 
-MODES = ("router", "peer", "client")
-DEFAULT_HUB_ENDPOINT = "tcp/127.0.0.1:7447"
 ROUTER_MAX_SESSIONS = 10_000
 # Reconnect quickly after a hub restart or a cut link (ZENOH.md: about 4 s by default, 0.4 s tuned).
 CONNECT_RETRY = {"period_init_ms": 100, "period_max_ms": 1000, "period_increase_factor": 2}
@@ -38,19 +37,6 @@ class ZenohFlags:
     connect: tuple[str, ...] = ()
     listen: tuple[str, ...] = ()
     config_file: str | None = None
-
-
-def add_zenoh_arguments(parser: argparse.ArgumentParser, default_mode: str) -> None:
-    """Add `--mode --connect --listen --config` to a command's parser."""
-    group = parser.add_argument_group("zenoh connectivity")
-    group.add_argument("--mode", choices=MODES, default=default_mode,
-                       help=f"Zenoh session mode (default: {default_mode})")
-    group.add_argument("-e", "--connect", action="append", default=[], metavar="ENDPOINT",
-                       help="endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable)")
-    group.add_argument("-l", "--listen", action="append", default=[], metavar="ENDPOINT",
-                       help="endpoint to listen on, e.g. tcp/127.0.0.1:7447 (repeatable)")
-    group.add_argument("-c", "--config", dest="zenoh_config", metavar="FILE",
-                       help="Zenoh JSON5 configuration file; the flags above override it")
 
 
 def flags_from_args(args: argparse.Namespace) -> ZenohFlags:

@@ -56,9 +56,11 @@ def _complete_graph_msts(points: np.ndarray, swarms: list[np.ndarray]) -> tuple[
             batch.append(ids)
             size += len(ids) * (len(ids) - 1) // 2
         if batch and (ids is None or size >= EDGE_BATCH):
-            r, c, w = [], [], []
+            r, c, w, pairs = [], [], [], {}
             for part in batch:
-                i, j = np.triu_indices(len(part), 1)
+                if len(part) not in pairs:
+                    pairs[len(part)] = np.triu_indices(len(part), 1)
+                i, j = pairs[len(part)]
                 r.append(part[i])
                 c.append(part[j])
                 w.append(np.maximum(pdist(points[part]), trees.TINY))

@@ -100,5 +100,12 @@ def connect_swarms(points: np.ndarray, partition: Partition, tmax_m: float, sigh
         moves = relabel[piece] >= 0
         labels[moves] = relabel[piece][moves]
     used, labels = np.unique(labels, return_inverse=True)
-    centres = np.array([points[labels == k].mean(axis=0) for k in range(len(used))])
+    centres = np.array([points[ids].mean(axis=0) for ids in members_of(labels, len(used))])
     return Partition(labels.astype(np.int64), centres)
+
+
+def members_of(labels: np.ndarray, count: int) -> list[np.ndarray]:
+    """The point indices of each swarm 0…count−1, ascending: what `np.flatnonzero(labels == k)` gives, in O(F) for all
+    swarms instead of O(F) each (2000 swarms at 100k FLSs)."""
+    order = np.argsort(labels, kind="stable")
+    return np.split(order, np.cumsum(np.bincount(labels, minlength=count))[:-1])

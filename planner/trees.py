@@ -23,7 +23,7 @@ from planner.spanning import (  # noqa: F401 (re-exported: trees.X is the planne
     lightest_spanning_tree,
     sighted_mst,
 )
-from planner.swarms import Partition
+from planner.swarms import Partition, members_of
 
 TREE_RULES = ("sighted", "mst")
 
@@ -101,7 +101,7 @@ def build_layout(points: np.ndarray, partition: Partition, adjacency_m: float | 
     used, labels = np.unique(partition.labels, return_inverse=True)  # k-means may leave a label empty
     centres = partition.centres[used]
     s = len(used)
-    members = [np.flatnonzero(labels == k) for k in range(s)]
+    members = members_of(labels, s)
 
     rows, cols = swarm_tree_edges(points, labels, centres, adjacency_m, None if sight is None else sight.lens)
     degree = np.bincount(np.concatenate([rows, cols]), minlength=s)

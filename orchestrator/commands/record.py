@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from agent.zenoh_config import add_zenoh_arguments
+from agent.zenoh_flags import add_zenoh_arguments
 
 HELP = "record every message of a show over Zenoh to an MCAP file (ends at the show's stop, --duration or a signal)"
 PLAN_WAIT_S = 10.0

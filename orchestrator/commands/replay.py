@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from agent.zenoh_config import add_zenoh_arguments
+from agent.zenoh_flags import add_zenoh_arguments
 
 HELP = ("recompute a recording's metrics and plots; --republish plays it back onto Zenoh at its original timing; "
         "--foxglove writes a Foxglove-viewable MCAP; --redrive DIR feeds flight logs to fresh FLS cores")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from agent.show_config import add_show_arguments
-from agent.zenoh_config import add_zenoh_arguments
+from agent.zenoh_flags import add_zenoh_arguments
 
 HELP = "serve a plan over Zenoh and run the show with `agent` processes (router on tcp/127.0.0.1:7447 by default)"
 
