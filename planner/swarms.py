@@ -46,10 +46,15 @@ def kmeans_swarms(points: np.ndarray, group: int, seed: int) -> Partition:
     from sklearn.cluster import KMeans, MiniBatchKMeans  # 0.4 s of imports: only where k-means runs
 
     if len(points) * k <= KMEANS_PP_LIMIT:
-        model = KMeans(n_clusters=k, random_state=seed, n_init=1, init="k-means++")
+        model = KMeans(n_clusters=k, random_state=seed, n_init=1, init="k-means++").fit(points)
     else:
-        model = MiniBatchKMeans(n_clusters=k, random_state=seed, n_init=1, init="random", batch_size=MINIBATCH_SIZE)
-    model.fit(points)
+        from threadpoolctl import threadpool_limits
+
+        # one OpenMP thread: the partition then does not depend on the core count, and on a shared 2-core machine
+        # two threads waiting on each other at every mini-batch took 86 s wall for ~10 s of CPU (measured)
+        with threadpool_limits(limits=1, user_api="openmp"):
+            model = MiniBatchKMeans(n_clusters=k, random_state=seed, n_init=1, init="random",
+                                    batch_size=MINIBATCH_SIZE).fit(points)
     return Partition(model.labels_.astype(np.int64), model.cluster_centers_)
 
 
