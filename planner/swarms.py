@@ -50,11 +50,13 @@ def kmeans_swarms(points: np.ndarray, group: int, seed: int) -> Partition:
     else:
         from threadpoolctl import threadpool_limits
 
-        # one OpenMP thread: the partition then does not depend on the core count, and on a shared 2-core machine
-        # two threads waiting on each other at every mini-batch took 86 s wall for ~10 s of CPU (measured)
-        with threadpool_limits(limits=1, user_api="openmp"):
+        # one thread (OpenMP and BLAS): the partition then does not depend on the core count, and on a shared 2-core
+        # machine threads waiting on each other at every mini-batch tripled the wall time (docs/BENCHMARKS.md)
+        with threadpool_limits(limits=1):
             model = MiniBatchKMeans(n_clusters=k, random_state=seed, n_init=1, init="random",
-                                    batch_size=MINIBATCH_SIZE).fit(points)
+                                    batch_size=MINIBATCH_SIZE, compute_labels=False).fit(points)
+        # each FLS joins its nearest centre: a KD-tree query instead of scikit-learn's all-pairs pass
+        return Partition(cKDTree(model.cluster_centers_).query(points)[1].astype(np.int64), model.cluster_centers_)
     return Partition(model.labels_.astype(np.int64), model.cluster_centers_)
 
 
