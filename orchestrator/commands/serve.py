@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import argparse
 
-from agent.show_config import add_show_arguments
 from agent.zenoh_flags import add_zenoh_arguments
 
 HELP = "serve a plan over Zenoh and run the show with `agent` processes (router on tcp/127.0.0.1:7447 by default)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from agent.show_config import add_show_arguments  # numpy and the FLS core: only for this command
+
     parser.add_argument("plan", metavar="PLAN",
                         help="plan file (.npz from `hub plan`) or a built-in such as builtin:grid")
     parser.add_argument("--show", required=True, help="show name: the key prefix swarical/<show>/")

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 
-from agent.show_config import add_show_arguments
-
 HELP = "simulate a show on a virtual clock (deterministic by seed) and write its MCAP log"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from agent.show_config import add_show_arguments  # numpy and the FLS core: only for this command
+
     parser.add_argument("plan", metavar="PLAN", help="plan file")
     parser.add_argument("-o", "--output", metavar="RUN.mcap", required=True, help="MCAP log to write")
     parser.add_argument("--duration", metavar="S", type=float, default=60.0, help="virtual seconds (default 60)")
