@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import resource
 import subprocess
 import sys
 import tempfile
@@ -61,10 +62,15 @@ def best_run(request: PlanRequest, repeat: int):
         return outcome, cpu, time.perf_counter() - start
 
 
-def wall_seconds(cmd: list[str], env: dict[str, str] | None = None) -> float:
+def command_seconds(cmd: list[str], env: dict[str, str] | None = None) -> tuple[float, float]:
+    """(wall, CPU user + system) seconds of one run of `cmd`; CPU time is what to compare on a machine other work
+    shares (the wall time then mostly measures waiting for a core)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     subprocess.run(cmd, check=True, capture_output=True, env=env, cwd=tempfile.gettempdir())
-    return time.perf_counter() - start
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def hub_commands(tmp: str) -> dict[str, list[str]]:
@@ -84,17 +90,19 @@ def compare_hub_plan(runs: int, other: Path | None) -> None:
             commands["hub plan (this checkout, python -m)"] = ([sys.executable, "-m", "orchestrator.cli", *HUB_PLAN,
                                                                "-o", os.path.join(tmp, "this.plan")],
                                                               {**os.environ, "PYTHONPATH": str(ROOT)})
-        best = dict.fromkeys(commands, float("inf"))
+        wall, cpu = dict.fromkeys(commands, float("inf")), dict.fromkeys(commands, float("inf"))
         for _ in range(runs):
             for name, (cmd, env) in commands.items():
-                best[name] = min(best[name], wall_seconds(cmd, env))
-    print(f"\nwhole commands, best of {runs} alternating runs (wall s):")
-    for name, seconds in best.items():
-        print(f"  {name}: {seconds:.3f}")
-    print(f"  `hub plan` beyond `hub --help`: {best['hub plan'] - best['hub --help']:.3f} s")
+                w, c = command_seconds(cmd, env)
+                wall[name], cpu[name] = min(wall[name], w), min(cpu[name], c)
+    print(f"\nwhole commands, best of {runs} alternating runs: wall s / CPU s")
+    for name in commands:
+        print(f"  {name}: {wall[name]:.3f} / {cpu[name]:.3f}")
+    print(f"  `hub plan` beyond `hub --help`: {wall['hub plan'] - wall['hub --help']:.3f} s wall, "
+          f"{cpu['hub plan'] - cpu['hub --help']:.3f} s CPU")
     if other is not None:
-        this = best["hub plan (this checkout, python -m)"]
-        print(f"  ratio {other} / this checkout: {best[f'hub plan of {other}'] / this:.2f}×")
+        this, base = "hub plan (this checkout, python -m)", f"hub plan of {other}"
+        print(f"  ratio {other} / this checkout: {wall[base] / wall[this]:.2f}× wall, {cpu[base] / cpu[this]:.2f}× CPU")
 
 
 def main() -> None:
@@ -104,7 +112,11 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5, help="runs of each small case (best is reported)")
     parser.add_argument("--runs", type=int, default=5, help="alternating runs of each whole command")
     parser.add_argument("--compare", type=Path, metavar="DIR", help="another checkout to time `hub plan` against")
+    parser.add_argument("--commands-only", action="store_true", help="only the whole-command timings")
     args = parser.parse_args()
+    if args.commands_only:
+        compare_hub_plan(args.runs, args.compare)
+        return
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, Python "
           f"{platform.python_version()}, load average {' '.join(f'{x:.1f}' for x in os.getloadavg())}")
     print("| case | FLSs (dark) | swarms | " + " | ".join(STEPS) + " | total s | CPU s | stats + file s |")
