@@ -1,8 +1,10 @@
 """Paper step 2a: split the FLS cloud into nG = ⌈F/G⌉ swarms with k-means (scikit-learn, seeded).
 
-k-means++ seeding (the reference's) costs about F·k·(2 + ln k) distance evaluations, over a minute for 100k FLSs in
-2000 swarms on two cores; above `KMEANS_PP_LIMIT` = F·k we seed with k random FLSs instead (Lloyd's iterations then
-take a few seconds and reach a lower inertia on our clouds than MiniBatchKMeans or BisectingKMeans, measured).
+Up to `KMEANS_PP_LIMIT` = F·k (about 31,600 FLSs at G = 50) this is the reference's exact algorithm: KMeans with
+k-means++ seeding and Lloyd's iterations, so every plan of that size is unchanged. Above it k-means++ seeding alone
+took over a minute (100k FLSs, 2000 swarms, two cores) and Lloyd's iterations from random seeds 18 s, so large clouds
+use scikit-learn's MiniBatchKMeans (random seeds, batches of `MINIBATCH_SIZE`): a few seconds, at a higher inertia
+(docs/PLANNER.md "Large inputs" and docs/BENCHMARKS.md give the figures).
 """
 
 from __future__ import annotations
@@ -14,11 +16,11 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
-from sklearn.cluster import KMeans
 
 from planner.cameras import seen_by_some_camera
 
 KMEANS_PP_LIMIT = 20_000_000
+MINIBATCH_SIZE = 4096  # larger batches cost more per step than they save in steps (measured: 1024, 4096, 16384)
 MAX_REPAIR_ROUNDS = 50
 
 
@@ -36,12 +38,25 @@ def swarm_count(fls: int, group: int) -> int:
 
 
 def kmeans_swarms(points: np.ndarray, group: int, seed: int) -> Partition:
-    """k-means (one run, seed `seed`) into ⌈F/G⌉ swarms; the reference used k-means++ with seed 10 (SPEC 2.3)."""
+    """k-means (one run, seed `seed`) into ⌈F/G⌉ swarms; the reference used k-means++ with seed 10 (SPEC 2.3).
+    Mini-batch k-means above `KMEANS_PP_LIMIT` (module docstring)."""
     k = swarm_count(len(points), group)
     if k == 1:
         return Partition(np.zeros(len(points), dtype=np.int64), points.mean(axis=0, keepdims=True))
-    model = KMeans(n_clusters=k, random_state=seed, n_init=1,
-                   init="k-means++" if len(points) * k <= KMEANS_PP_LIMIT else "random").fit(points)
+    from sklearn.cluster import KMeans, MiniBatchKMeans  # 0.4 s of imports: only where k-means runs
+
+    if len(points) * k <= KMEANS_PP_LIMIT:
+        model = KMeans(n_clusters=k, random_state=seed, n_init=1, init="k-means++").fit(points)
+    else:
+        from threadpoolctl import threadpool_limits
+
+        # one thread (OpenMP and BLAS): the partition then does not depend on the core count, and on a shared 2-core
+        # machine threads waiting on each other at every mini-batch tripled the wall time (docs/BENCHMARKS.md)
+        with threadpool_limits(limits=1):
+            model = MiniBatchKMeans(n_clusters=k, random_state=seed, n_init=1, init="random",
+                                    batch_size=MINIBATCH_SIZE, compute_labels=False).fit(points)
+        # each FLS joins its nearest centre: a KD-tree query instead of scikit-learn's all-pairs pass
+        return Partition(cKDTree(model.cluster_centers_).query(points)[1].astype(np.int64), model.cluster_centers_)
     return Partition(model.labels_.astype(np.int64), model.cluster_centers_)
 
 
@@ -92,5 +107,12 @@ def connect_swarms(points: np.ndarray, partition: Partition, tmax_m: float, sigh
         moves = relabel[piece] >= 0
         labels[moves] = relabel[piece][moves]
     used, labels = np.unique(labels, return_inverse=True)
-    centres = np.array([points[labels == k].mean(axis=0) for k in range(len(used))])
+    centres = np.array([points[ids].mean(axis=0) for ids in members_of(labels, len(used))])
     return Partition(labels.astype(np.int64), centres)
+
+
+def members_of(labels: np.ndarray, count: int) -> list[np.ndarray]:
+    """The point indices of each swarm 0…count−1, ascending: what `np.flatnonzero(labels == k)` gives, in O(F) for all
+    swarms instead of O(F) each (2000 swarms at 100k FLSs)."""
+    order = np.argsort(labels, kind="stable")
+    return np.split(order, np.cumsum(np.bincount(labels, minlength=count))[:-1])
