@@ -7,8 +7,11 @@ true vectors into what the camera would report (error, and "not visible" beyond 
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
+from agent.body import distance_flown
 from agent.config import WorldConfig
 from sensing.error_models import SensorModel, make_sensor
 
@@ -42,13 +45,26 @@ class EmulatedCamera:
         # them it as their range), so only the others need it applied again.
         self._visibility_m = None if getattr(sensor, "max_range_m", None) == visibility_m else visibility_m
         self._truth: dict[int, np.ndarray] = {}
+        self._flights: dict[int, tuple[np.ndarray, np.ndarray, float, float]] = {}  # fid -> start, end, t0, length
 
     def observe(self, fid: int, position: np.ndarray) -> None:
-        """Remember FLS `fid`'s latest true position (from its `world/` message)."""
+        """Remember FLS `fid`'s latest true position (from its `World` message); it ends any flight of it."""
         self._truth[fid] = position
+        self._flights.pop(fid, None)
+
+    def observe_flight(self, fid: int, start: np.ndarray, destination: np.ndarray, started_unix_s: float) -> None:
+        """FLS `fid` flies from `start` to `destination` from the wall-clock instant `started_unix_s` (its `Flight`)."""
+        length = float(np.linalg.norm(destination - start))
+        if length > 0.0:
+            self._flights[fid] = (start, destination, started_unix_s, length)
 
     def known(self, fid: int) -> np.ndarray | None:
-        return self._truth.get(fid)
+        """Where FLS `fid` truly is now, as far as its messages tell: along its flight, or where it last rested."""
+        flight = self._flights.get(fid)
+        if flight is None:
+            return self._truth.get(fid)
+        start, end, t0, length = flight
+        return start + (distance_flown(time.time() - t0, length) / length) * (end - start)
 
     def measure(self, fid: int, own_position: np.ndarray, targets: np.ndarray, camera: str) -> np.ndarray:
         """Measured vectors (n, 3) seen by FLS `fid` from `own_position` to the true `targets` positions (n, 3; NaN

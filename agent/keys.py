@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from agent.protocol import HUB_ID, Control, Follow, Message, Notify, Pose, Status, World
+from agent.protocol import HUB_ID, Control, Flight, Follow, Message, Notify, Pose, Status, World
 
 ROOT = "swarical"
 
@@ -80,7 +80,7 @@ def key_for(show: str, message: Message) -> str:
         return notify(show, message.dest)
     if isinstance(message, Status):
         return status(show, message.src)
-    if isinstance(message, World):
+    if isinstance(message, World | Flight):
         return world(show, message.src)
     if isinstance(message, Control):
         return control(show, message.cmd)

@@ -5,15 +5,15 @@ Subscribers on only the keys its FLSs need (`subscription_keys`: the swarms it h
 other processes, the truth of FLSs its cameras may frame, control) hand every sample to an unbounded queue (Zenoh's
 thread does nothing else); one loop thread drains it, decodes, routes by key to the local cores and lets the kernel fire
 what is due and carry out the cores' actions: publishing, measuring a neighbour with the emulated camera, flying the
-bodies (found along their flights at any instant, their truth published every `WORLD_PERIOD_S` while they fly). The
-hub's commands jump the queue, so a node that has fallen behind still stops at once (the reference also gave STOP the
-highest priority). What the node publishes goes to remote processes only (`Locality.REMOTE`) and reaches its own FLSs
-directly, as a message object (a kernel entry due at once): loopback through its own subscriber cost a decode per
-message and, with the callback thread fighting the loop for the GIL, ~100 µs per `put`. (Not a bounded Zenoh FIFO
-channel either: the node's own puts would fill it, and a full channel that only the loop drains blocks the loop's `put`
-forever.) Every message goes out with congestion control BLOCK (loss here would be silent) and its publish time as an
-8-byte attachment, so the recorder can log when it was sent. Everything that cannot be decoded, or whose key disagrees
-with its content, is counted by reason and dropped.
+bodies (found along their flights at any instant; a `World` at each flight's start and end, and a `Flight` that lets
+other processes' cameras find the body along it). The hub's commands jump the queue, so a node that has fallen behind
+still stops at once (the reference also gave STOP the highest priority). What the node publishes goes to remote
+processes only (`Locality.REMOTE`) and reaches its own FLSs directly, as a message object, before anything else happens:
+loopback through its own subscriber cost a decode per message and, with the callback thread fighting the loop for the
+GIL, ~100 µs per `put`. (Not a bounded Zenoh FIFO channel either: the node's own puts would fill it, and a full channel
+that only the loop drains blocks the loop's `put` forever.) Every message goes out with congestion control BLOCK (loss
+here would be silent) and its publish time as an 8-byte attachment, so the recorder can log when it was sent. Everything
+that cannot be decoded, or whose key disagrees with its content, is counted by reason and dropped.
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ from agent.events import Action, Event
 from agent.protocol import (
     Assignment,
     Control,
+    Flight,
     Follow,
     Message,
     Notify,
@@ -45,11 +46,10 @@ from agent.protocol import (
     decode,
     encode,
 )
-from agent.runtime.kernel import ROUTE, FlightLogWriter, Kernel
+from agent.runtime.kernel import FlightLogWriter, Kernel
 from agent.tree_poses import SwarmTrees
 from agent.wire import publish_time_attachment
 
-WORLD_PERIOD_S = 0.1  # a flying body's truth is published this often
 IDLE_POLL_S = 0.05
 _WAKE = ("", b"")  # put by `stop()` to wake a loop blocked on the inbox
 DRAIN_BATCH = 1000  # samples (or due timers) handled before the hub's commands get their turn again
@@ -133,8 +133,7 @@ class FlsNode:
             (max((a.fid, a.anchor, *a.members, *a.anchored)) for a in self._assignments.values()), default=-1)
         self.counts = NodeCounts()
         self._flight_log = flight_log
-        self.kernel = Kernel(n, self.now, camera, truth_period_s=WORLD_PERIOD_S, flight_log=flight_log,
-                             lateness=self.counts.lateness_s)
+        self.kernel = Kernel(n, self.now, camera, flight_log=flight_log, lateness=self.counts.lateness_s)
         self.kernel.transport = self
         for a in self._assignments.values():
             self.kernel.host(a.fid, Body(a.fid, a.dispatcher, draws, interpolate=True), a.camera)
@@ -148,6 +147,12 @@ class FlsNode:
         self._inbox: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
         self._commands: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
         self._control_prefix = keys.control(show, "")
+        # Published here for FLSs of this node: handed over before anything else happens (before the next sample or
+        # due timer), as the simulator's 1 ms bus delivers before later timers. (A heap entry at the send time let
+        # timers due just before it go first under load: members then localized against a primary that had already
+        # sent its FOLLOW and moved, and split swarms diverged.)
+        self._local: deque[tuple[list[int], Message]] = deque()
+        self._flight_seq: dict[int, int] = {}  # per FLS: its Flight messages' sequence
         self._tokens: list = []
 
     # ---- lifecycle --------------------------------------------------------------------------------------------
@@ -171,10 +176,13 @@ class FlsNode:
                 self._on_payload(*self._commands.get_nowait())
             due = self.kernel.next_due()
             wait = IDLE_POLL_S if due is None else min(IDLE_POLL_S, max(0.0, due - now))
+            if self._local:
+                wait = 0.0
             with contextlib.suppress(queue.Empty):
                 item = self._inbox.get(timeout=wait)
                 if item is not _WAKE:
                     self._on_payload(*item)
+            self._deliver_local()
             for _ in range(DRAIN_BATCH):  # what is already there, then the timers, then the commands again
                 try:
                     item = self._inbox.get_nowait()
@@ -182,7 +190,11 @@ class FlsNode:
                     break
                 if item is not _WAKE:
                     self._on_payload(*item)
-            self.kernel.run_due(DRAIN_BATCH)
+                    self._deliver_local()
+            for _ in range(DRAIN_BATCH):
+                if not self.kernel.run_due(1):
+                    break
+                self._deliver_local()
 
     def stop(self) -> None:
         """End `run` at its next turn; safe from a signal handler. The wake-up item matters: CPython 3.11's
@@ -236,6 +248,10 @@ class FlsNode:
         if isinstance(message, World):
             if self.kernel.bodies[message.src] is None:
                 self.kernel.camera.observe(message.src, np.array(message.position))
+        elif isinstance(message, Flight):
+            if self.kernel.bodies[message.src] is None:
+                self.kernel.camera.observe_flight(message.src, np.array(message.start), np.array(message.destination),
+                                                  message.started_unix_ns * 1e-9)
         elif isinstance(message, Control):
             self._on_control(message)
         else:
@@ -249,6 +265,15 @@ class FlsNode:
         if isinstance(message, Notify) and message.dest in self._assignments:
             return [message.dest]
         return []
+
+    def _deliver_local(self) -> None:
+        """Hand what this node's FLSs published to its other FLSs (and what that makes them publish, in turn)."""
+        local = self._local
+        for _ in range(10 * DRAIN_BATCH):
+            if not local:
+                return
+            fids, message = local.popleft()
+            self.kernel.deliver(fids, message)
 
     def _on_control(self, message: Control) -> None:
         if message.cmd == "stop":
@@ -271,10 +296,16 @@ class FlsNode:
         self._put(message)
         fids = self._receivers(message)
         if fids:
-            self.kernel.schedule(now, ROUTE, fids, message)
+            self._local.append((fids, message))
 
     def truth(self, message: World, now: float) -> None:
         self._put(message)
+
+    def flight(self, fid: int, start: tuple[float, float, float], destination: tuple[float, float, float],
+               now: float) -> None:
+        """Other processes' cameras find the FLS along its flight from this (their `EmulatedCamera.known`)."""
+        seq = self._flight_seq[fid] = self._flight_seq.get(fid, 0) + 1
+        self._put(Flight(fid, seq, start, destination, time.time_ns()))
 
     def _put(self, message: Message) -> None:
         self._session.put(keys.key_for(self._show, message), encode(message),

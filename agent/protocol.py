@@ -110,6 +110,19 @@ class World(Message):
 
 
 @dataclass(frozen=True)
+class Flight(Message):
+    """A body's flight as it starts (emulation only): from `start` to `destination` along the trapezoidal profile of
+    agent.body, from the wall-clock instant `started_unix_ns`. A remote emulated camera finds the FLS along it at any
+    instant, as a camera sees it, instead of at the last sampled truth (on one host, or hosts with synchronised
+    clocks). Published on `world/<fid>` after the flight's first `World`; the flight's last `World` ends it."""
+
+    KIND: ClassVar[str] = "flight"
+    start: Vec3
+    destination: Vec3
+    started_unix_ns: int
+
+
+@dataclass(frozen=True)
 class Control(Message):
     """A hub command to every FLS of the show: `deploy`, `start` or `stop`.
 
@@ -172,7 +185,7 @@ class PlanMeta(Message):
 
 
 MESSAGE_TYPES: dict[str, type[Message]] = {
-    cls.KIND: cls for cls in (Pose, Notify, Follow, Status, World, Control, Assignment, PlanMeta)
+    cls.KIND: cls for cls in (Pose, Notify, Follow, Status, World, Flight, Control, Assignment, PlanMeta)
 }
 NOTIFY_SCOPES = ("inter", "internal")
 CONTROL_COMMANDS = ("deploy", "start", "stop")

@@ -41,6 +41,11 @@ class InProcessBus:
             ns = round(now * NS)
             self.log.write(self.truth_keys[message.src], encode(message), ns, ns)
 
+    def flight(self, fid: int, start: tuple[float, float, float], destination: tuple[float, float, float],
+               now: float) -> None:
+        """Nothing to carry: the simulator's cameras read the bodies themselves (and its log keeps the moves'
+        `World` records at their start and end)."""
+
     def send(self, fid: int, message: Message, now: float) -> None:
         arrival = now + self.latency_s
         self._log(message, now, arrival)

@@ -15,7 +15,7 @@ from collections.abc import Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-import msgpack
+import msgspec
 import numpy as np
 
 from agent.config import CoreConfig
@@ -119,13 +119,13 @@ class FlightLog:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         self._log = McapLog(path)
         self._log.add_manifest({"kind": "flight-log"})
-        self._packer = msgpack.Packer(use_bin_type=True)
+        self._packer = msgspec.msgpack.Encoder()
         self._last: tuple[Event | None, list | None] = (None, None)  # a broadcast is one event for all its receivers
 
     def header(self, assignment: Assignment, config: CoreConfig) -> None:
         """FLS `assignment.fid` is hosted with `config`: the first record of its channel."""
         body = {"assignment": encode(assignment), "core_config": json.dumps(asdict(config), sort_keys=True)}
-        self._log.write(TOPIC.format(fid=assignment.fid), self._packer.pack(body), 0, 0)
+        self._log.write(TOPIC.format(fid=assignment.fid), self._packer.encode(body), 0, 0)
 
     def record(self, fid: int, event: Event, actions: list[Action]) -> None:
         ns = round(event.now * NS)
@@ -134,7 +134,7 @@ class FlightLog:
             encoded = encode_event(event)
             self._last = (event, encoded)
         body = [encoded, [encode_action(a) for a in actions]]
-        self._log.write(TOPIC.format(fid=fid), self._packer.pack(body), ns, ns)
+        self._log.write(TOPIC.format(fid=fid), self._packer.encode(body), ns, ns)
 
     def close(self) -> None:
         self._log.close()
@@ -161,7 +161,7 @@ def read_flight_logs(folder: str | os.PathLike[str]) -> Iterator[tuple[int, FlsF
         flights: dict[int, FlsFlight] = {}
         for logged in read_messages(path, log_time_order=False):  # written in each FLS's order
             fid = int(logged.key.rsplit("/", 1)[1])
-            body = msgpack.unpackb(logged.payload, raw=False)
+            body = msgspec.msgpack.decode(logged.payload)
             if isinstance(body, dict):
                 assignment = decode(body["assignment"])
                 config = CoreConfig(**json.loads(body["core_config"]))

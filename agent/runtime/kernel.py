@@ -3,8 +3,8 @@
 A core is sans-IO (agent.core); the kernel gives it a world: a body per FLS (agent.body: dead reckoning, flight
 time), the emulated camera (agent.camera_emulation: truth plus the sensor model, each observer drawing from its own
 stream), timers, and a `Transport` for what it publishes. Everything that happens later is one entry in one heap
-ordered by (due time, insertion order): timers, flight ends, starts, periodic truth during flights, and the in-process
-bus's deliveries. Runtimes differ only in
+ordered by (due time, insertion order): timers, flight ends, starts and the in-process bus's deliveries. Runtimes
+differ only in
 
 - the clock: virtual (`run_virtual` jumps from entry to entry; the simulator) or wall (`run_due` fires what is due;
   the node), and
@@ -45,9 +45,8 @@ from agent.events import (
 )
 from agent.protocol import Message, Pose, World
 
-# Heap entry kinds. DELIVER: an event to FLSs `who`; POSE: one Pose to all its receivers at once; ROUTE: a message
-# published here for FLSs `who`, received when the entry is handled.
-DELIVER, POSE, TIMER, MOVE_DONE, START, TRUTH, ROUTE = range(7)
+# Heap entry kinds. DELIVER: an event to FLSs `who`; POSE: one Pose to all its receivers at once.
+DELIVER, POSE, TIMER, MOVE_DONE, START = range(5)
 
 
 class Transport(Protocol):
@@ -58,6 +57,10 @@ class Transport(Protocol):
 
     def truth(self, message: World, now: float) -> None:
         """A body's true position (emulation only: it stands in for physics)."""
+
+    def flight(self, fid: int, start: tuple[float, float, float], destination: tuple[float, float, float],
+               now: float) -> None:
+        """FLS `fid`'s body starts flying from `start` to `destination` at `now` (emulation only)."""
 
 
 class FlightLogWriter(Protocol):
@@ -78,10 +81,8 @@ class Kernel:
     """Hosts the cores of FLS ids below `fls_count` that it is given (`host`), with their bodies and cameras."""
 
     def __init__(self, fls_count: int, clock: Callable[[], float], camera: EmulatedCamera, *,
-                 truth_period_s: float | None = None, flight_log: FlightLogWriter | None = None,
-                 lateness: deque[float] | None = None) -> None:
-        """`truth_period_s`: publish a flying body's truth this often (None: at the start and end of each flight
-        only); `lateness`: where `run_due` records how late each entry fired (seconds)."""
+                 flight_log: FlightLogWriter | None = None, lateness: deque[float] | None = None) -> None:
+        """`lateness`: where `run_due` records how late each entry fired (seconds)."""
         self.clock = clock
         self.camera = camera
         self.transport: Transport | None = None  # set by the runtime before anything runs
@@ -90,7 +91,6 @@ class Kernel:
         self.camera_types: list[object] = [None] * fls_count
         self.positions = np.full((fls_count, 3), np.nan)  # resting positions of hosted bodies
         self.truth_seq = [0] * fls_count
-        self.truth_period_s = truth_period_s
         self.flight_log = flight_log
         self.lateness = lateness
         self.interpolating = False  # some body is found along its flight (wall-clock runtimes)
@@ -117,8 +117,8 @@ class Kernel:
         return [fid for fid, b in enumerate(self.bodies) if b is not None]
 
     def announce(self, fid: int, now: float, moving: bool | None = None) -> None:
-        """Publish where FLS `fid`'s body is (before the show, at every flight's start and end, and during flights
-        every `truth_period_s` if set); `moving` overrides the body's own flag."""
+        """Publish where FLS `fid`'s body is (before the show, and at every flight's start and end); `moving`
+        overrides the body's own flag."""
         body = self.bodies[fid]
         self.truth_seq[fid] += 1
         p = body.position_at(now)
@@ -181,10 +181,6 @@ class Kernel:
                 self.events += 1
                 self.feed(fid, what)
             return
-        if kind == ROUTE:
-            self.events += len(who)
-            self.deliver(who, what)
-            return
         self.events += 1
         if kind == TIMER:
             name, token = what
@@ -194,15 +190,9 @@ class Kernel:
         elif kind == MOVE_DONE:
             x, y, z = self.bodies[who].finish_move()
             self.positions[who] = (x, y, z)
-            self._cancel(who, "\0truth")
             now = self.clock()
             self.announce(who, now)
             self.feed(who, MoveFinished(now))
-        elif kind == TRUTH:
-            if self.tokens.get((who, "\0truth")) == what:
-                now = self.clock()
-                self.announce(who, now)
-                self.schedule(now + self.truth_period_s, TRUTH, who, what)
         else:
             self.feed(who, Started(self.clock()))
 
@@ -273,15 +263,6 @@ class Kernel:
         body = self.bodies[fid]
         self.announce(fid, now, moving=True)  # from where it rests, about to fly
         duration = body.start_move((float(vector[0]), float(vector[1]), float(vector[2])), now)
+        self.transport.flight(fid, body.position, body.destination, now)
         self.moves += 1
         self.schedule(now + duration, MOVE_DONE, fid, None)
-        if self.truth_period_s is not None:
-            key = (fid, "\0truth")
-            token = self.tokens.get(key, 0) + 1
-            self.tokens[key] = token
-            self.schedule(now + min(self.truth_period_s, duration), TRUTH, fid, token)
-
-    def _cancel(self, fid: int, name: str) -> None:
-        key = (fid, name)
-        if key in self.tokens:
-            self.tokens[key] += 1
