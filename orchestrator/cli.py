@@ -27,6 +27,7 @@ COMMANDS = (
     "estimate-hd",
     "report",
     "demo",
+    "secure",
 )
 
 
