@@ -32,6 +32,7 @@ import numpy as np
 from agent import keys
 from agent.body import Body, DrawSource
 from agent.camera_emulation import EmulatedCamera
+from agent.envelope import Envelope, envelope_for
 from agent.events import Action, Event
 from agent.protocol import (
     Assignment,
@@ -119,7 +120,8 @@ class FlsNode:
 
     def __init__(self, session, show: str, assignments: Iterable[Assignment], core_factory: CoreFactory,
                  camera: EmulatedCamera, draws: DrawSource, clock: Callable[[], float] = time.monotonic,
-                 fls_count: int | None = None, flight_log: FlightLogWriter | None = None) -> None:
+                 fls_count: int | None = None, flight_log: FlightLogWriter | None = None,
+                 envelope: Envelope | None = None) -> None:
         import zenoh
 
         self._zenoh = zenoh
@@ -142,6 +144,8 @@ class FlsNode:
         self._swarm_members: dict[int, list[int]] = {}
         for fid, a in self._assignments.items():
             self._swarm_members.setdefault(a.sid, []).append(fid)
+        # [envelope hook, issue 10] the safety envelope of the FLSs hosted here (agent/envelope.py)
+        self._envelope = envelope or envelope_for(self._assignments.values())
         self._deployed = False
         self._stop = threading.Event()
         self._subscribers: list = []
@@ -227,6 +231,13 @@ class FlsNode:
             return
         if not keys.is_published_on(self._show, key, message):
             self.counts.dropped["key mismatch"] += 1
+            return
+        # [envelope hook, issue 10] a message that would fling an FLS away is counted by reason and dropped
+        movers = self._swarm_members.get(message.sid, ()) if isinstance(message, Follow) else ()
+        reason = self._envelope.judge(message, (self.kernel.bodies[f].position_at(self.now()) for f in movers
+                                                if f != message.src))
+        if reason is not None:
+            self.counts.dropped[reason] += 1
             return
         self.counts.received[message.KIND] += 1
         self._route(message)

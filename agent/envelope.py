@@ -1,0 +1,93 @@
+"""The safety envelope: no received message may make an FLS fly farther than a correction can be, or out of the show.
+
+Authentication and the router's access list (docs/SECURITY.md) decide who may speak; this decides what a message may
+ask, whoever sent it (a stolen host key, a hub-level credential, a bug). It is pure: built once from what an FLS has
+of the plan, it judges one received message and answers why it must be dropped, or None.
+
+- Vectors: a `Follow`'s vector and every vector a `Pose` carries (`rel`, `motion`, `sighted_vectors`) must be at most
+  `max_vector_m`. A camera measures nothing beyond its range, and a correction is a measured vector less a planned
+  one, so twice the range bounds every honest vector; the rule "search" zigzags a swarm up and down by at most twice
+  its reach (a share of the deployment length) plus a step, so the bound is the larger of the two. The simulator's
+  builtin:chess shows stay far inside (largest vectors over 60 s: sightings 0.30 m, `rel` 0.16 m, `motion` 0.08 m,
+  follows 0.04 m, against a bound of 0.58 m).
+- Destination: a `Follow` moves every receiving member of the swarm by its vector; where each would end
+  (`position + vector`) must lie in the show's box (all planned targets, anchors and dispatchers the FLS knows of)
+  grown by `margin_m`. A stream of small follows cannot walk a swarm away either.
+- A `Notify` carries no vector: it makes its receiver measure its anchor or parent with its own camera, so what it can
+  cause is bounded by the camera; it always passes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+
+from agent.config import CAMERA_RANGE_M, CoreConfig
+from agent.protocol import Assignment, Follow, Message, Pose, Vec3
+
+TOO_LONG = "envelope: vector too long"
+OUTSIDE = "envelope: leaves the show's box"
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """`max_vector_m`: the longest vector a message may carry; `low`/`high`: the show's box, already grown by the
+    margin (metres, show frame)."""
+
+    max_vector_m: float
+    low: Vec3
+    high: Vec3
+
+    def judge_vector(self, vector: Vec3 | None) -> str | None:
+        """Why `vector` (None: no vector) must be dropped, or None."""
+        if vector is None:
+            return None
+        x, y, z = vector
+        return TOO_LONG if x * x + y * y + z * z > self.max_vector_m * self.max_vector_m else None
+
+    def judge_destination(self, position: np.ndarray, vector: Vec3) -> str | None:
+        """Why flying `vector` from `position` must not happen (it ends outside the box), or None."""
+        end = np.asarray(position, dtype=float) + np.asarray(vector, dtype=float)
+        inside = bool(np.all(end >= np.asarray(self.low)) and np.all(end <= np.asarray(self.high)))
+        return None if inside else OUTSIDE
+
+    def judge(self, message: Message, positions: Iterable[np.ndarray] = ()) -> str | None:
+        """Why a received `message` must be dropped, or None. `positions`: where the FLSs it would move are (for a
+        `Follow`: the receiving members of its swarm)."""
+        if isinstance(message, Follow):
+            reason = self.judge_vector(message.vector)
+            if reason is None:
+                for position in positions:
+                    reason = self.judge_destination(position, message.vector)
+                    if reason is not None:
+                        break
+            return reason
+        if isinstance(message, Pose):
+            for vector in (message.rel, message.motion, *message.sighted_vectors):
+                reason = self.judge_vector(vector)
+                if reason is not None:
+                    return reason
+        return None
+
+
+def envelope_for(assignments: Iterable[Assignment], range_m: float = CAMERA_RANGE_M,
+                 config: CoreConfig | None = None) -> Envelope:
+    """The envelope of the FLSs of `assignments`: what they know of the plan (their swarms' targets, their anchors'
+    targets, their dispatchers), the sensor's `range_m` and the rule "search" of `config` (default: the core's
+    defaults)."""
+    c = config or CoreConfig()
+    points: list[Vec3] = []
+    longest_deploy = 0.0
+    for a in assignments:
+        points += [*a.member_targets, a.dispatcher, *(() if a.anchor_target is None else (a.anchor_target,))]
+        longest_deploy = max(longest_deploy, float(np.linalg.norm(np.subtract(a.target, a.dispatcher))))
+    search_m = 2.0 * c.search_reach * longest_deploy + c.search_step_m if c.search_step_m > 0 else 0.0
+    bound = max(2.0 * range_m, search_m)
+    if not points:  # hosts no FLS: nothing here can be moved, only vectors are judged
+        return Envelope(bound, (-np.inf,) * 3, (np.inf,) * 3)
+    cloud = np.array(points, dtype=float)
+    low, high = cloud.min(axis=0) - bound, cloud.max(axis=0) + bound
+    return Envelope(bound, (float(low[0]), float(low[1]), float(low[2])), (float(high[0]), float(high[1]),
+                                                                            float(high[2])))
