@@ -4,17 +4,24 @@ Authentication and the router's access list (docs/SECURITY.md) decide who may sp
 ask, whoever sent it (a stolen host key, a hub-level credential, a bug). It is pure: built once from what an FLS has
 of the plan, it judges one received message and answers why it must be dropped, or None.
 
-- Vectors: a `Follow`'s vector and every vector a `Pose` carries (`rel`, `motion`, `sighted_vectors`) must be at most
-  `max_vector_m`. A camera measures nothing beyond its range, and a correction is a measured vector less a planned
-  one, so twice the range bounds every honest vector; the rule "search" zigzags a swarm up and down by at most twice
-  its reach (a share of the deployment length) plus a step, so the bound is the larger of the two. The simulator's
-  builtin:chess shows stay far inside (largest vectors over 60 s: sightings 0.30 m, `rel` 0.16 m, `motion` 0.08 m,
-  follows 0.04 m, against a bound of 0.58 m).
+- Measured vectors: a `Follow`'s vector, a `Pose`'s measured `rel` and its `sighted_vectors` must be at most
+  `max_vector_m`.
+  A camera measures nothing beyond its range, and a follow is a measured vector less a planned one, so twice the
+  range bounds every honest one; the rule "search" zigzags a swarm up and down by at most twice its reach (a share of
+  the deployment length) plus a step, so the bound is the larger of the two.
+- Sums along the FLS-tree: a `Pose`'s `motion` (the sender's own correction) and a derived `rel` (planned offsets to
+  swarm-mates plus a measured vector) are not bounded by the range (a networked chess show had honest moves of 0.95 m
+  while swarm-mates were still settling, and derived edges of 0.86 m); they must be at most the diagonal of the show's
+  box (`max_tree_m`).
 - Destination: a `Follow` moves every receiving member of the swarm by its vector; where each would end
   (`position + vector`) must lie in the show's box (all planned targets, anchors and dispatchers the FLS knows of)
-  grown by `margin_m`. A stream of small follows cannot walk a swarm away either.
+  grown by `max_vector_m`, so a stream of small follows cannot walk a swarm away. The runtime also asks
+  `judge_destination` before it flies any move, whatever caused it.
 - A `Notify` carries no vector: it makes its receiver measure its anchor or parent with its own camera, so what it can
   cause is bounded by the camera; it always passes.
+
+The simulator's builtin:chess shows stay far inside (largest vectors over 60 s, ISR/HC/RSF and the sensor model:
+sightings 0.30 m, `rel` 0.16 m, `motion` 0.08 m, follows 0.04 m, against a bound of 0.58 m).
 """
 
 from __future__ import annotations
@@ -28,7 +35,9 @@ from agent.config import CAMERA_RANGE_M, CoreConfig
 from agent.protocol import Assignment, Follow, Message, Pose, Vec3
 
 TOO_LONG = "envelope: vector too long"
+TREE_TOO_LONG = "envelope: tree vector too long"
 OUTSIDE = "envelope: leaves the show's box"
+MOVE_REFUSED = "envelope: move out of the show's box not flown"
 
 
 @dataclass(frozen=True)
@@ -40,12 +49,18 @@ class Envelope:
     low: Vec3
     high: Vec3
 
-    def judge_vector(self, vector: Vec3 | None) -> str | None:
-        """Why `vector` (None: no vector) must be dropped, or None."""
+    @property
+    def max_tree_m(self) -> float:
+        """The longest move a swarm-mate may announce, or edge it may derive: the diagonal of the (grown) box."""
+        return float(np.linalg.norm(np.subtract(self.high, self.low)))
+
+    def judge_vector(self, vector: Vec3 | None, bound: float | None = None, reason: str = TOO_LONG) -> str | None:
+        """`reason` if `vector` (None: no vector) is longer than `bound` (default `max_vector_m`), else None."""
         if vector is None:
             return None
+        limit = self.max_vector_m if bound is None else bound
         x, y, z = vector
-        return TOO_LONG if x * x + y * y + z * z > self.max_vector_m * self.max_vector_m else None
+        return reason if x * x + y * y + z * z > limit * limit else None
 
     def judge_destination(self, position: np.ndarray, vector: Vec3) -> str | None:
         """Why flying `vector` from `position` must not happen (it ends outside the box), or None."""
@@ -65,8 +80,13 @@ class Envelope:
                         break
             return reason
         if isinstance(message, Pose):
-            for vector in (message.rel, message.motion, *message.sighted_vectors):
+            measured = message.sighted_vectors if message.derived else (message.rel, *message.sighted_vectors)
+            for vector in measured:
                 reason = self.judge_vector(vector)
+                if reason is not None:
+                    return reason
+            for vector in (message.motion, message.rel if message.derived else None):
+                reason = self.judge_vector(vector, self.max_tree_m, TREE_TOO_LONG)
                 if reason is not None:
                     return reason
         return None

@@ -32,7 +32,7 @@ import numpy as np
 from agent import keys
 from agent.body import Body, DrawSource
 from agent.camera_emulation import EmulatedCamera
-from agent.envelope import Envelope, envelope_for
+from agent.envelope import MOVE_REFUSED, Envelope, envelope_for
 from agent.events import Action, Event
 from agent.protocol import (
     Assignment,
@@ -146,6 +146,7 @@ class FlsNode:
             self._swarm_members.setdefault(a.sid, []).append(fid)
         # [envelope hook, issue 10] the safety envelope of the FLSs hosted here (agent/envelope.py)
         self._envelope = envelope or envelope_for(self._assignments.values())
+        self.kernel.move_guard = self._guard_move
         self._deployed = False
         self._stop = threading.Event()
         self._subscribers: list = []
@@ -275,6 +276,14 @@ class FlsNode:
             if self._flight_log is not None:
                 self._flight_log.header(a, core.config)
             self.kernel.add_core(fid, core, now + a.dispatch_index / rate)
+
+    def _guard_move(self, fid: int, vector: np.ndarray, now: float) -> np.ndarray:
+        """[envelope hook, issue 10] No move ends outside the show's box plus margin, whatever led the core to it: such
+        a move is counted and not flown (the FLS stays where it is)."""
+        if self._envelope.judge_destination(np.asarray(self.kernel.bodies[fid].position_at(now)), vector) is None:
+            return vector
+        self.counts.dropped[MOVE_REFUSED] += 1
+        return np.zeros(3)
 
     # ---- the kernel's transport -----------------------------------------------------------------------------------
     def send(self, fid: int, message: Message, now: float) -> None:

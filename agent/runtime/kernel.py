@@ -99,6 +99,8 @@ class Kernel:
         self.tokens: dict[tuple[int, str], int] = {}
         self.events = 0
         self.moves = 0
+        # [envelope hook, issue 10] (fid, vector, now) -> the vector to fly; the networked node's safety envelope
+        self.move_guard: Callable[[int, np.ndarray, float], np.ndarray] | None = None
 
     # ---- hosting ------------------------------------------------------------------------------------------------
     def host(self, fid: int, body: Body, camera_type: object) -> None:
@@ -242,7 +244,8 @@ class Kernel:
                 self.events += 1
                 self.feed(fid, MeasuredBatch(now, action.targets, self.measure(fid, action.targets, now)))
             elif kind is Move:
-                self._start_move(fid, action.vector, now)
+                guard = self.move_guard
+                self._start_move(fid, action.vector if guard is None else guard(fid, action.vector, now), now)
             elif kind is StartTimer:
                 key = (fid, action.name)
                 token = self.tokens.get(key, 0) + 1

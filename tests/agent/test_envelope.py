@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from agent.config import CAMERA_RANGE_M, CoreConfig, WorldConfig
-from agent.envelope import OUTSIDE, TOO_LONG, Envelope, envelope_for
+from agent.envelope import OUTSIDE, TOO_LONG, TREE_TOO_LONG, Envelope, envelope_for
 from agent.protocol import HUB_ID, Assignment, Follow, Notify, Pose, Status, decode
 from orchestrator.assignments import assignment_for
 from orchestrator.mcap_log import McapLog, read_messages
@@ -50,7 +50,13 @@ def test_follows_and_poses_with_long_vectors_are_dropped_short_ones_pass():
     pose = Pose(src=2, seq=1, sid=0, parent=0, rel=(0.05, 0.0, 0.0), epoch=0)
     assert env.judge(pose) is None
     assert env.judge(Pose(**{**pose.__dict__, "rel": (10.0, 0.0, 0.0)})) == TOO_LONG
-    assert env.judge(Pose(**{**pose.__dict__, "motion": (0.0, -10.0, 0.0)})) == TOO_LONG
+    # an announced move or a derived edge is a sum along the FLS-tree: up to the box's diagonal, not the range
+    assert env.max_tree_m == pytest.approx(float(np.linalg.norm(np.subtract(env.high, env.low))))
+    assert env.judge(Pose(**{**pose.__dict__, "motion": (0.0, -0.9, 0.0)})) is None
+    assert env.judge(Pose(**{**pose.__dict__, "motion": (0.0, -10.0, 0.0)})) == TREE_TOO_LONG
+    assert env.judge(Pose(**{**pose.__dict__, "rel": (0.0, 0.9, 0.0), "derived": True})) is None
+    assert env.judge(Pose(**{**pose.__dict__, "rel": (0.0, 0.9, 0.0)})) == TOO_LONG  # measured: within the range
+    assert env.judge(Pose(**{**pose.__dict__, "rel": (0.0, 10.0, 0.0), "derived": True})) == TREE_TOO_LONG
     assert env.judge(Pose(**{**pose.__dict__, "sighted_fids": (1, 0),
                              "sighted_vectors": ((0.1, 0.0, 0.0), (0.0, 0.0, 0.6))})) == TOO_LONG
 
