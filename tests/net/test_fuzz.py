@@ -1,4 +1,6 @@
-"""Random and truncated payloads on every key of a running show: every process lives on and counts them as dropped."""
+"""20,000 random and truncated payloads on every key of a running show, over plain TCP and over the mutual TLS of
+`hub secure init` (sent with hub-level credentials, so the router's access list lets them through): every process
+lives on and counts each one as dropped."""
 
 from __future__ import annotations
 
@@ -7,15 +9,19 @@ import time
 
 import msgpack
 import numpy as np
-from net_helpers import HUB, endpoint, finish, read_report, reaped, spawn, spawn_agents, wait_for_text
+import pytest
+import zenoh
+from net_helpers import AGENT, HUB, endpoint, finish, read_report, reaped, spawn, wait_for_text
+from secure_helpers import client, secure_init
 
 from agent import keys
+from agent.envelope import MOVE_REFUSED
 from agent.protocol import HUB_ID, Control, Follow, Notify, Pose, Status, World, encode
 from agent.zenoh_config import ZenohFlags, open_session
 
 SHOW = "fuzz"
-RANGES = ("0-12", "13-24")
-PER_KEY = 25
+HOSTS = {"a": "0-12", "b": "13-24"}
+MESSAGES = 20_000
 
 
 def _valid_messages() -> dict[str, bytes]:
@@ -49,34 +55,53 @@ def _garbage(valid: bytes, rng: np.random.Generator) -> bytes:
     return msgpack.packb(body)
 
 
-def test_garbage_on_every_key_is_counted_and_dropped_by_every_process(tmp_path, port, grid25):
+def _connectivity(tmp_path, grid25, port: int, transport: str) -> tuple[dict[str, list[str]], object]:
+    """Each process's connectivity flags, and a function opening the fuzzer's session."""
+    if transport == "tcp":
+        flags = {"hub": ["--listen", endpoint(port)], **{h: ["--connect", endpoint(port)] for h in HOSTS}}
+        return flags, lambda: open_session(ZenohFlags(mode="client", connect=(endpoint(port),)))
+    creds = secure_init(tmp_path / "creds", grid25, port, *(f"{h}={ids}" for h, ids in HOSTS.items()))
+    flags = {role: ["--config", str(creds / f"{role}.json5")] for role in ("hub", *HOSTS)}
+    return flags, lambda: client(creds / "hub-client.json5")
+
+
+@pytest.mark.parametrize("transport", ["tcp", "tls"])
+def test_garbage_on_every_key_is_counted_and_dropped_by_every_process(tmp_path, port, grid25, transport):
     rng = np.random.default_rng(2024)
     valid = _valid_messages()
+    targets = list(valid.items())
+    flags, fuzzer = _connectivity(tmp_path, grid25, port, transport)
     with reaped() as procs:
-        hub = spawn([*HUB, "serve", str(grid25), "--show", SHOW, "--listen", endpoint(port), "--duration", "10",
-                     "--join-timeout", "30", "--record", str(tmp_path / "fuzz.mcap")], tmp_path / "hub.log")
-        agents = spawn_agents(tmp_path, port, SHOW, RANGES)
+        hub = spawn([*HUB, "serve", str(grid25), "--show", SHOW, "--duration", "15", "--join-timeout", "30",
+                     "--record", str(tmp_path / "fuzz.mcap"), *flags["hub"]], tmp_path / "hub.log")
+        agents = [spawn([*AGENT, "--ids", ids, "--show", SHOW, "--report", str(tmp_path / f"{h}.json"), *flags[h]],
+                        tmp_path / f"{h}.log") for h, ids in HOSTS.items()]
         procs += [hub, *agents]
         wait_for_text(tmp_path / "hub.log", "launched 25", 30)
-        session = open_session(ZenohFlags(mode="client", connect=(endpoint(port),)))
+        session = fuzzer()
         sent = 0
+        started = time.monotonic()
         try:
-            for key, payload in valid.items():
-                for _ in range(PER_KEY):
-                    session.put(key, _garbage(payload, rng))
-                    sent += 1
+            for k in range(MESSAGES - 1):
+                key, payload = targets[k % len(targets)]
+                session.put(key, _garbage(payload, rng), congestion_control=zenoh.CongestionControl.BLOCK)
+                sent += 1
             # a valid message on a key that disagrees with it: a forged pose from FLS 3 on FLS 4's key
-            session.put(keys.swarm_pose(SHOW, 0, 4), valid[keys.swarm_pose(SHOW, 0, 3)])
+            session.put(keys.swarm_pose(SHOW, 0, 4), valid[keys.swarm_pose(SHOW, 0, 3)],
+                        congestion_control=zenoh.CongestionControl.BLOCK)
             sent += 1
         finally:
             session.close()
+        print(f"{transport}: {sent} garbage messages sent in {time.monotonic() - started:.2f} s")
         time.sleep(1.0)
         assert all(p.poll() is None for p in procs), "a process died under fuzzing"
-        assert [finish(p, 40) for p in (hub, *agents)] == [0, 0, 0]
-    reports = [read_report(tmp_path / f"{ids}.json") for ids in RANGES]
-    for report in reports:
+        assert [finish(p, 60) for p in (hub, *agents)] == [0, 0, 0]
+    assert sent == MESSAGES
+    for h in HOSTS:
+        report = read_report(tmp_path / f"{h}.json")
         assert report["ended"] == "stopped by the hub"
-        assert report["dropped"] == sent
+        garbage = {r: n for r, n in report["dropped_by_reason"].items() if r != MOVE_REFUSED}
+        assert sum(garbage.values()) == sent, (h, report["dropped_by_reason"])
     hub_text = (tmp_path / "hub.log").read_text()
     assert int(re.findall(r"malformed (\d+)", hub_text)[-1]) == sent
     assert "Traceback" not in hub_text
