@@ -69,8 +69,9 @@ def run(args: argparse.Namespace) -> int:
     summary = {"fids": len(fids), "ended": reason, **host.counts.as_dict(),
                "show_config": host.config.as_dict() if host.config is not None else None,
                "overridden": list(host.overridden)}
+    why = ", ".join(f"{n} {r}" for r, n in sorted(host.counts.dropped.items()))
     print(f"agent: {len(fids)} FLS(s) {reason}; sent {summary['sent']}, received {summary['received']}, "
-          f"dropped {summary['dropped']} malformed", file=sys.stderr)
+          f"dropped {summary['dropped']}{f' ({why})' if why else ''}", file=sys.stderr)
     if args.report:
         from swarical.files import atomic_output
 
