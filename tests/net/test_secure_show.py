@@ -4,11 +4,12 @@ attacked from outside while it runs, against the same show over plain TCP.
 Claims: the secure show converges as the plain one does (its best Hausdorff distance within 1.5x + 5 mm of the plain
 show's, which on 2 shared cores is the steadier figure: late timers make both wander up again); a session with no
 certificate, one with a certificate of another CA, or plain TCP cannot connect; with host A's credentials, puts on
-`control/stop` and on `world/<fid>` of one of host B's FLSs never reach either recording (and the show runs to its
-duration), while a put on `world/<fid>` of one of A's own does; A's session gets no answer for B's FLS's assignment and
-gets its own; a well-formed 10 m FOLLOW and poses carrying 10 m vectors, sent with hub-level credentials, reach both
-agent hosts and are dropped by the safety envelope there (counted by reason, in the reports), no FLS is ever outside the
-envelope's box (the show's box grown by the bound), and a NOTIFY (no vector) passes; every process exits 0.
+`control/stop` and on `world/<fid>` of one of host B's FLSs (and the read-only viewer's put) never reach either
+recording (and the show runs to its duration), while a put on `world/<fid>` of one of A's own does; A's session gets no
+answer for B's FLS's assignment and gets its own; a well-formed 10 m FOLLOW and poses carrying 10 m vectors, sent with
+hub-level credentials, reach both agent hosts and are dropped by the safety envelope there (counted by reason, in the
+reports), no FLS is ever outside the envelope's box (the show's box grown by the bound), and a NOTIFY (no vector)
+passes; every process exits 0.
 """
 
 from __future__ import annotations
@@ -101,6 +102,7 @@ def test_secure_chess_show_converges_and_keeps_out_whoever_has_no_business(tmp_p
     primary = int(plan.primaries[sid])
     member = next(int(f) for f in plan.members(sid) if int(f) != primary)
     notify = encode(Notify(src=int(plan.anchor[primary]), seq=10**6, dest=primary, scope="inter"))
+    viewed = encode(World(src=a_fid, seq=10**9 + 1, position=(0.0, 0.0, 0.0), moving=False))
     forged_stop = encode(Control(src=HUB_ID, seq=777_777, cmd="stop", technique="isr", rate_hz=0.0))
 
     def world(fid: int) -> bytes:
@@ -124,6 +126,11 @@ def test_secure_chess_show_converges_and_keeps_out_whoever_has_no_business(tmp_p
                               for fid in (a_fid, b_fid)}
         finally:
             host_a.close()
+        viewer = client(creds / "viewer.json5")  # read-only: its put is dropped, as any publisher's but the hosts'
+        try:
+            viewer.put(keys.world(SHOW, a_fid), viewed, congestion_control=BLOCK)
+        finally:
+            viewer.close()
         hub_level = client(creds / "hub-client.json5")
         try:
             hub_level.put(keys.swarm_follow(SHOW, sid), encode(Follow(src=primary, seq=10**6, sid=sid,
@@ -159,12 +166,12 @@ def test_secure_chess_show_converges_and_keeps_out_whoever_has_no_business(tmp_p
     for log in ("serve.mcap", "record.mcap"):
         records = [r for r in read_messages(tmp_path / "secure" / log) if "/alive/" not in r.key]
         payloads = {r.payload for r in records}
-        assert forged_stop not in payloads and world(b_fid) not in payloads, log
+        assert forged_stop not in payloads and world(b_fid) not in payloads and viewed not in payloads, log
         assert world(a_fid) in payloads and notify in payloads, log  # (and the envelope let the notify pass)
         after = [decode(r.payload) for r in records if r.publish_ns > attack_ns + 5e9]
         assert len(after) > 1000, log  # the show went on after the forged stop
         bodies = [m for m in (decode(r.payload) for r in records if r.publish_ns > attack_ns)
-                  if isinstance(m, World) and m.seq < 10**9]
+                  if isinstance(m, World) and m.seq < 10**9]  # honest bodies only
         outside = [m for m in bodies if envelope.judge_destination(np.array(m.position), (0.0, 0.0, 0.0))]
         assert not outside, (log, outside[:3])  # a 10 m follow obeyed would have lifted swarm 1 far above the box
         top = max(m.position[2] for m in bodies)
