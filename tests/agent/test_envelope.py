@@ -11,9 +11,9 @@ from agent.config import CAMERA_RANGE_M, CoreConfig, WorldConfig
 from agent.envelope import OUTSIDE, TOO_LONG, TREE_TOO_LONG, Envelope, envelope_for
 from agent.protocol import HUB_ID, Assignment, Follow, Notify, Pose, Status, decode
 from orchestrator.assignments import assignment_for
-from orchestrator.mcap_log import McapLog, read_messages
 from orchestrator.simulate import SimConfig, Simulation
 from planner.pipeline import PlanRequest, plan_from_input
+from swarical.mcap_log import McapLog, read_messages
 
 TARGETS = ((0.0, 0.0, 1.0), (0.1, 0.0, 1.0), (0.0, 0.1, 1.2))
 

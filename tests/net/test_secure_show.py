@@ -28,10 +28,10 @@ from agent.envelope import MOVE_REFUSED, TOO_LONG, TREE_TOO_LONG, envelope_for
 from agent.protocol import HUB_ID, Control, Follow, Notify, Pose, World, decode, encode
 from agent.zenoh_config import ZenohFlags, open_session
 from orchestrator.assignments import assignment_for
-from orchestrator.mcap_log import read_messages
 from orchestrator.metrics import compute_metrics
 from planner.plan_file import load_plan
 from swarical.errors import UserError
+from swarical.mcap_log import read_messages
 
 SHOW = "securechess"
 HOSTS = {"a": "0-146", "b": "147-294"}
