@@ -6,9 +6,10 @@ of the plan, it judges one received message and answers why it must be dropped, 
 
 - Measured vectors: a `Follow`'s vector, a `Pose`'s measured `rel` and its `sighted_vectors` must be at most
   `max_vector_m`.
-  A camera measures nothing beyond its range, and a follow is a measured vector less a planned one, so twice the
-  range bounds every honest one; the rule "search" zigzags a swarm up and down by at most twice its reach (a share of
-  the deployment length) plus a step, so the bound is the larger of the two.
+  A camera measures nothing beyond its range, and a follow is a measured vector less a planned one (to the anchor),
+  so the range plus the longest planned link (to a parent or an anchor), or twice the range, bounds every honest
+  one; the rule "search" zigzags a swarm up and down by at most twice its reach (a share of the deployment length)
+  plus a step, so the bound is the largest of these.
 - Sums along the FLS-tree: a `Pose`'s `motion` (the sender's own correction) and a derived `rel` (planned offsets to
   swarm-mates plus a measured vector) are not bounded by the range (a networked chess show had honest moves of 0.95 m
   while swarm-mates were still settling, and derived edges of 0.86 m); they must be at most the diagonal of the show's
@@ -100,11 +101,18 @@ def envelope_for(assignments: Iterable[Assignment], range_m: float = CAMERA_RANG
     c = config or CoreConfig()
     points: list[Vec3] = []
     longest_deploy = 0.0
+    longest_link = 0.0  # the longest planned vector a measurement is compared with (to a parent, to an anchor)
     for a in assignments:
         points += [*a.member_targets, a.dispatcher, *(() if a.anchor_target is None else (a.anchor_target,))]
         longest_deploy = max(longest_deploy, float(np.linalg.norm(np.subtract(a.target, a.dispatcher))))
+        targets = dict(zip(a.members, a.member_targets, strict=True))
+        pairs = [(targets[m], targets[p]) for m, p in zip(a.members, a.member_parents, strict=True) if p >= 0]
+        if a.anchor_target is not None:
+            pairs.append((a.target, a.anchor_target))
+        for start, end in pairs:
+            longest_link = max(longest_link, float(np.linalg.norm(np.subtract(start, end))))
     search_m = 2.0 * c.search_reach * longest_deploy + c.search_step_m if c.search_step_m > 0 else 0.0
-    bound = max(2.0 * range_m, search_m)
+    bound = max(2.0 * range_m, range_m + longest_link, search_m)
     if not points:  # hosts no FLS: nothing here can be moved, only vectors are judged
         return Envelope(bound, (-np.inf,) * 3, (np.inf,) * 3)
     cloud = np.array(points, dtype=float)

@@ -17,7 +17,9 @@ from pathlib import Path
 from agent import keys
 from agent.body import make_draws
 from agent.camera_emulation import EmulatedCamera, sensor_for
+from agent.config import CAMERA_RANGE_M
 from agent.core import FlsCore
+from agent.envelope import envelope_for
 from agent.id_ranges import format_ids
 from agent.node import FlsNode, NodeCounts
 from agent.protocol import Assignment, PlanMeta, ProtocolError, decode
@@ -92,9 +94,11 @@ class AgentHost:
         flight_log = None
         if self._flight_log_dir is not None:
             flight_log = FlightLog(Path(self._flight_log_dir) / f"agent-{min(self._fids)}.mcap")
+        # [envelope hook, issue 10] the envelope knows the show's sight and search rule (agent/envelope.py)
+        envelope = envelope_for(assignments, world.visibility_m or CAMERA_RANGE_M, config.core_config())
         self._node = FlsNode(self._session, self._show, assignments, self._make_core, camera,
                              draws=make_draws(world.dr_rng, config.seed, meta.fls), fls_count=meta.fls,
-                             flight_log=flight_log)
+                             flight_log=flight_log, envelope=envelope)
         self._node.counts.dropped.update(self.counts.dropped)  # what fetching the plan already dropped
         self.counts = self._node.counts
         self._node.start()

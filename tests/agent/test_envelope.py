@@ -31,9 +31,16 @@ def _follow(vector) -> Follow:
 
 def test_the_bound_is_twice_the_sensors_range_and_the_box_holds_targets_and_dispatchers_plus_the_bound():
     env = envelope_for([_assignment(1)], range_m=0.29, config=CoreConfig(search_step_m=0.0))
-    assert env.max_vector_m == pytest.approx(0.58)
+    assert env.max_vector_m == pytest.approx(0.58)  # the planned links (0.1 m, 0.22 m) are shorter than the range
     assert env.low == pytest.approx((-0.58, -0.58, -0.58))  # the dispatcher at the origin
     assert env.high == pytest.approx((0.68, 0.68, 1.78))
+
+
+def test_a_short_sight_is_widened_by_the_longest_planned_link():
+    """With 8 cm of sight (reference mode) a follow is a measured vector (up to 8 cm) less the planned one (up to the
+    longest link, here 0.2236 m from FLS 0 to FLS 2): the bound covers their sum."""
+    env = envelope_for([_assignment(f) for f in range(3)], range_m=0.08, config=CoreConfig(search_step_m=0.0))
+    assert env.max_vector_m == pytest.approx(0.08 + float(np.hypot(0.1, 0.2)))
 
 
 def test_a_long_deployment_widens_the_bound_to_the_height_searchs_zigzag():
