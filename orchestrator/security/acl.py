@@ -7,8 +7,8 @@ Default deny. Subjects are matched by their certificate's common name (mutual TL
 - `host-<NAME>`: publishes only keys that name one of its FLSs as the source (`world/<fid>`, `status/<fid>`,
   `swarm/<sid>/pose/<fid>`, the liveliness token `alive/<fid>`) and what its FLSs send to others, derived from the plan
   (a primary's `swarm/<sid>/follow`; `fls/<dest>/notify` for the primaries it anchors, its FLS-tree children and, for
-  a primary, its own anchor); asks only for `plan/meta` and its own FLSs' `plan/fls/<fid>`, so the router drops a
-  query for another host's assignment (the asker gets no reply).
+  a primary, its own anchor); asks only for `plan/meta`, its own FLSs' `plan/fls/<fid>` and `plan/swarm/<sid>` of
+  their swarms (`agent --swarms`), so the router drops a query for another host's assignment (no reply comes).
 Ingress rules say what a subject may send into the router; egress rules what the router may hand it (samples,
 replies, liveliness tokens and the declarations that route them).
 """
@@ -80,7 +80,9 @@ def access_control(plan: Plan, show: str, hosts: Mapping[str, Sequence[int]]) ->
         policies.append({"rules": [r["id"] for r in reader_rules], "subjects": [reader]})
     for name, fids in hosts.items():
         cn = host_cn(name)
-        host_rules = _reader_rules(cn, prefix, [meta, *(f"{prefix}/plan/fls/{fid}" for fid in fids)])
+        swarms = sorted({int(plan.swarm[fid]) for fid in fids})
+        host_rules = _reader_rules(cn, prefix, [meta, *(f"{prefix}/plan/swarm/{sid}" for sid in swarms),
+                                                *(f"{prefix}/plan/fls/{fid}" for fid in fids)])
         host_rules += [
             _rule(f"{cn} publishes as its FLSs", ["ingress"], ["put"], host_publish_keys(plan, prefix, fids)),
             _rule(f"{cn} announces its FLSs", ["ingress"], ["liveliness_token"],

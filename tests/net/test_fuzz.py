@@ -1,11 +1,13 @@
 """20,000 random and truncated payloads on every key of a running show, over plain TCP and over the mutual TLS of
 `hub secure init` (sent with hub-level credentials, so the router's access list lets them through): every process
-lives on and counts each one as dropped."""
+lives on and counts each one it subscribes to (the hub: all; an agent: those on its `agent.node.subscription_keys`)
+as dropped."""
 
 from __future__ import annotations
 
 import re
 import time
+from collections import Counter
 
 import msgpack
 import numpy as np
@@ -16,8 +18,12 @@ from secure_helpers import client, secure_init
 
 from agent import keys
 from agent.envelope import MOVE_REFUSED
+from agent.id_ranges import parse_ids
+from agent.node import subscription_keys
 from agent.protocol import HUB_ID, Control, Follow, Notify, Pose, Status, World, encode
 from agent.zenoh_config import ZenohFlags, open_session
+from orchestrator.assignments import assignment_for
+from planner.plan_file import load_plan
 
 SHOW = "fuzz"
 HOSTS = {"a": "0-12", "b": "13-24"}
@@ -80,16 +86,19 @@ def test_garbage_on_every_key_is_counted_and_dropped_by_every_process(tmp_path, 
         wait_for_text(tmp_path / "hub.log", "launched 25", 30)
         session = fuzzer()
         sent = 0
+        per_key: Counter[str] = Counter()
         started = time.monotonic()
         try:
             for k in range(MESSAGES - 1):
                 key, payload = targets[k % len(targets)]
                 session.put(key, _garbage(payload, rng), congestion_control=zenoh.CongestionControl.BLOCK)
                 sent += 1
+                per_key[key] += 1
             # a valid message on a key that disagrees with it: a forged pose from FLS 3 on FLS 4's key
             session.put(keys.swarm_pose(SHOW, 0, 4), valid[keys.swarm_pose(SHOW, 0, 3)],
                         congestion_control=zenoh.CongestionControl.BLOCK)
             sent += 1
+            per_key[keys.swarm_pose(SHOW, 0, 4)] += 1
         finally:
             session.close()
         print(f"{transport}: {sent} garbage messages sent in {time.monotonic() - started:.2f} s")
@@ -97,11 +106,15 @@ def test_garbage_on_every_key_is_counted_and_dropped_by_every_process(tmp_path, 
         assert all(p.poll() is None for p in procs), "a process died under fuzzing"
         assert [finish(p, 60) for p in (hub, *agents)] == [0, 0, 0]
     assert sent == MESSAGES
-    for h in HOSTS:
+    plan = load_plan(grid25)
+    for h, ids in HOSTS.items():
         report = read_report(tmp_path / f"{h}.json")
         assert report["ended"] == "stopped by the hub"
+        heard = [zenoh.KeyExpr(k) for k in subscription_keys(SHOW, [assignment_for(plan, f) for f in parse_ids(ids)])]
+        expected = sum(n for key, n in per_key.items() if any(sub.intersects(zenoh.KeyExpr(key)) for sub in heard))
+        assert expected >= MESSAGES // 3  # its swarm's keys and the control keys at least
         garbage = {r: n for r, n in report["dropped_by_reason"].items() if r != MOVE_REFUSED}
-        assert sum(garbage.values()) == sent, (h, report["dropped_by_reason"])
+        assert sum(garbage.values()) == expected, (h, report["dropped_by_reason"])
     hub_text = (tmp_path / "hub.log").read_text()
     assert int(re.findall(r"malformed (\d+)", hub_text)[-1]) == sent
     assert "Traceback" not in hub_text

@@ -79,7 +79,9 @@ def test_the_access_list_denies_by_default_and_lets_each_host_speak_only_for_its
             assert follow in a_puts  # a primary hosted by A moves its swarm
         if int(plan.anchor[fid]) >= 0 and int(plan.anchor[fid]) < 60:
             assert f"swarical/*/fls/{fid}/notify" in a_puts  # A's anchor notifies the primary it anchors
+    a_swarms = {int(plan.swarm[f]) for f in range(60)}
     assert _policy_keys(acl, "host-a", "query", "ingress") == {"swarical/*/plan/meta",
+                                                               *(f"swarical/*/plan/swarm/{s}" for s in a_swarms),
                                                                *(f"swarical/*/plan/fls/{f}" for f in range(60))}
     assert _policy_keys(acl, "recorder", "put", "ingress") == set()  # readers publish nothing
     assert _policy_keys(acl, "recorder", "put", "egress") == {"swarical/*/**"}
