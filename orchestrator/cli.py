@@ -28,6 +28,7 @@ COMMANDS = (
     "estimate-hd",
     "report",
     "demo",
+    "secure",
 )
 
 
