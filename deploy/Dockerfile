@@ -1,8 +1,13 @@
-# One image for every swarical role: the hub (`hub serve`, `hub record`) and agent hosts (`agent --ids ...`).
+# One image for every swarical role: the router (`hub router`), the hub (`hub serve`), the recorder (`hub record`)
+# and agent hosts (`agent --ids ...`).
 # Build from the repository root:  docker build -f deploy/Dockerfile -t swarical .
-FROM python:3.11-slim
+# BASE is any Debian-like image with python3 (>= 3.11) and its venv module: python:3.11-slim by default, or a local
+# image where no registry can be reached (deploy/test-compose.sh makes one with debootstrap). The package goes into a
+# venv, so a distribution's python (which refuses a root `pip install`) works as well as the python image's.
+ARG BASE=python:3.11-slim
+FROM ${BASE}
 
-ENV PYTHONDONTWRITEBYTECODE=1 PYTHONUNBUFFERED=1
+ENV PYTHONDONTWRITEBYTECODE=1 PYTHONUNBUFFERED=1 PATH=/opt/venv/bin:$PATH
 WORKDIR /opt/swarical
 COPY pyproject.toml README.md ./
 COPY swarical ./swarical
@@ -10,7 +15,10 @@ COPY planner ./planner
 COPY sensing ./sensing
 COPY agent ./agent
 COPY orchestrator ./orchestrator
-RUN pip install --no-cache-dir . && useradd --create-home swarical
+RUN python3 -m venv /opt/venv && /opt/venv/bin/pip install --no-cache-dir . \
+    && useradd --create-home --uid 1000 swarical \
+    && mkdir /runs && chown swarical /runs
+# /runs belongs to the recorder's user: a named volume mounted there starts with that owner (compose.yaml)
 USER swarical
 WORKDIR /home/swarical
 # No default command: compose.yaml (or `docker run swarical hub ...`) says which role a container plays.

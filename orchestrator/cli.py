@@ -19,6 +19,7 @@ COMMANDS = (
     "inspect",
     "serve",
     "record",
+    "router",
     "replay",
     "sense",
     "calibrate",

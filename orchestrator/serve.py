@@ -48,6 +48,7 @@ class ShowSettings:
     config: ShowConfig = field(default_factory=ShowConfig)  # sensing and behaviour of every agent (plan/meta)
     record: Path | None = None
     progress_period_s: float = 1.0
+    wait_s: float = 0.0  # how long a client hub waits for its router (compose starts them together)
     manifest: dict[str, str] = field(default_factory=dict)
 
 
@@ -82,7 +83,7 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
             "plan_seed": str(plan.seed), "started_unix_ns": str(time.time_ns()), **settings.config.manifest(),
             **settings.manifest})
     printer = ProgressPrinter(settings.progress_period_s)
-    session = open_session(settings.flags)
+    session = open_session(settings.flags, settings.wait_s)
     tap = Tap(session, settings.show, [s for s in (presence, live, recorder) if s is not None])
     service = Dissemination(session, settings.show, meta, settings.plan_bytes, plan.fls_count, assignment_of)
     control = ShowControl(session, settings.show, settings.technique, settings.rate_hz)

@@ -14,6 +14,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--output", required=True, metavar="RUN.mcap", help="MCAP file to write")
     parser.add_argument("--show", required=True, help="show name: the key prefix swarical/<show>/")
     parser.add_argument("--duration", type=float, help="stop recording after this many seconds")
+    parser.add_argument("--wait", type=float, default=0.0, metavar="S",
+                        help="seconds to wait for the router and then for the hub's plan (default 0: no router is an "
+                             f"error at once; the plan is waited for {PLAN_WAIT_S:g} s at least)")
     parser.add_argument("--keep-going", action="store_true",
                         help="do not end when the show stops (record until --duration or a signal)")
     add_zenoh_arguments(parser, default_mode="client")
@@ -33,6 +36,8 @@ def run(args: argparse.Namespace) -> int:
     from swarical.errors import UserError
     from swarical.stop_signals import WRITER_STOP_GRACE_S, on_stop_signal
 
+    if not args.wait >= 0:
+        raise UserError(f"--wait {args.wait}: expected a number of seconds >= 0")
     try:
         prefix = keys.show_prefix(args.show)
     except ValueError as exc:
@@ -46,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
             if sample.key == keys.control(args.show, "stop"):
                 stop_seen.set()
 
-    session = open_session(flags_from_args(args))
+    session = open_session(flags_from_args(args), args.wait)
     try:
         presence = Presence(f"{prefix}/alive")
         recorder = Recorder(args.output, None, {"show": args.show, "recorder": "hub record",
@@ -57,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"hub: recording {keys.everything(args.show)} to {args.output}", file=sys.stderr, flush=True)
         end = None if args.duration is None else time.monotonic() + args.duration
         try:
-            _fetch_plan(session, args.show, recorder, stop)
+            _fetch_plan(session, args.show, recorder, stop, max(PLAN_WAIT_S, args.wait))
             while not stop.wait(0.1):
                 if end is not None and time.monotonic() >= end:
                     break
@@ -74,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _fetch_plan(session, show: str, recorder, stop) -> None:
+def _fetch_plan(session, show: str, recorder, stop, wait_s: float) -> None:
     """Ask the hub for the plan file and summary (while recording already runs) and hand them to the recorder."""
     import sys
     import time
@@ -83,7 +88,7 @@ def _fetch_plan(session, show: str, recorder, stop) -> None:
     from agent.protocol import PlanMeta, ProtocolError, decode
     from agent.show_config import SHOW_FIELDS
 
-    deadline = time.monotonic() + PLAN_WAIT_S
+    deadline = time.monotonic() + wait_s
     while time.monotonic() < deadline and not stop.is_set():
         for reply in session.get(keys.plan_file(show), timeout=2.0):
             if reply.ok is not None:
@@ -98,5 +103,5 @@ def _fetch_plan(session, show: str, recorder, stop) -> None:
                                               **{name: str(getattr(meta, name)) for name in SHOW_FIELDS})
                 return
         time.sleep(0.2)
-    print(f"hub: warning: nothing answered {keys.plan_file(show)} within {PLAN_WAIT_S:g} s; recording without the "
+    print(f"hub: warning: nothing answered {keys.plan_file(show)} within {wait_s:g} s; recording without the "
           "plan attachment", file=sys.stderr)

@@ -37,6 +37,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                       help="the show's seed: each FLS draws dead reckoning and camera error from its own stream of it "
                            "(default 0)")
     parser.add_argument("--progress", type=float, default=1.0, help="seconds between progress lines (default 1)")
+    parser.add_argument("--wait", type=float, default=0.0, metavar="S",
+                        help="as a client: seconds to wait for the router to answer (default 0: fail at once)")
     add_zenoh_arguments(parser, default_mode="router")
 
 
@@ -53,8 +55,8 @@ def run(args: argparse.Namespace) -> int:
     from swarical.errors import UserError
     from swarical.stop_signals import WRITER_STOP_GRACE_S, on_stop_signal
 
-    if args.duration < 0 or args.join_timeout < 0 or args.dispatch_rate < 0 or args.progress <= 0:
-        raise UserError("--duration, --join-timeout and --dispatch-rate must be >= 0 and --progress > 0")
+    if args.duration < 0 or args.join_timeout < 0 or args.dispatch_rate < 0 or args.wait < 0 or args.progress <= 0:
+        raise UserError("--duration, --join-timeout, --dispatch-rate and --wait must be >= 0 and --progress > 0")
     source = load_plan_source(args.plan)
     plan = source.plan
     try:
@@ -70,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
         flags=flags_from_args(args), technique=args.technique, dispatchers=parse_dispatchers(args.dispatchers),
         rate_hz=args.dispatch_rate, config=config,
         duration_s=args.duration, expect=expect, join_timeout_s=args.join_timeout,
-        record=Path(args.record) if args.record else None, progress_period_s=args.progress,
+        record=Path(args.record) if args.record else None, progress_period_s=args.progress, wait_s=args.wait,
         manifest={"plan": args.plan, "dispatchers": args.dispatchers})
     stop = threading.Event()
     on_stop_signal(stop.set, grace_s=WRITER_STOP_GRACE_S)

@@ -62,32 +62,48 @@ def load_compose_subset(text: str) -> dict:
 
 def test_compose_file_is_valid_and_starts_only_real_commands_of_ours():
     compose = load_compose_subset((DEPLOY / "compose.yaml").read_text())
+    assert set(compose) == {"services", "volumes"}, "compose 1.29 rejects a top-level name: (use -p)"
     services = compose["services"]
     scripts = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["scripts"]
     agent_ids: list[int] = []
     expect = None
     for name, service in services.items():
         assert set(service) <= {"image", "build", "command", "volumes", "ports", "depends_on"}, name
+        assert service["image"] == "swarical", f"{name}: every role runs the project's own image"
         for dependency in service.get("depends_on", []):
             assert dependency in services, f"{name} depends on unknown service {dependency}"
+        for volume in service.get("volumes", []):
+            source = volume.split(":")[0]
+            assert source in compose["volumes"] or (DEPLOY / source).is_file(), f"{name} mounts unknown {source}"
         command = service["command"]
-        if name == "router":
-            assert service["image"].startswith("eclipse/zenoh:")
-            config = command[command.index("--config") + 1]
-            mount = next(v for v in service["volumes"] if v.endswith(f":{config}:ro"))
-            zenoh.Config.from_file(str(DEPLOY / mount.split(":")[0]))  # a valid Zenoh configuration
-            continue
         assert command[0] in scripts, f"{name} runs {command[0]!r}, not one of our console scripts"
         parser = hub_parser() if scripts[command[0]].startswith("orchestrator.") else agent_parser()
         args = parser.parse_args(command[1:])  # exits (fails the test) on anything our CLI would reject
+        if getattr(args, "command", None) == "router":
+            mount = next(v for v in service["volumes"] if v.endswith(f":{args.zenoh_config}:ro"))
+            zenoh.Config.from_file(str(DEPLOY / mount.split(":")[0]))  # a valid Zenoh configuration
+            continue
         assert args.connect == ["tcp/router:7447"], f"{name} must reach the router service"
         if command[0] == "agent":
             agent_ids += parse_ids(args.ids)
-        elif args.command == "serve":
-            expect = args.expect
-            assert load_plan_source(args.plan).plan.fls_count == expect, "the hub must expect the whole plan"
+        else:
+            assert args.wait > 0, f"{name} must wait for the router (compose starts them together)"
+            if args.command == "serve":
+                expect = args.expect
+                assert load_plan_source(args.plan).plan.fls_count == expect, "the hub must expect the whole plan"
     assert sorted(agent_ids) == list(range(expect)), "the agent hosts must run exactly the FLSs the hub expects"
-    assert services["hub"]["build"]["dockerfile"] == "deploy/Dockerfile"
+    built = [service["build"] for service in services.values() if "build" in service]
+    assert len(built) == 1 and built[0]["dockerfile"] == "deploy/Dockerfile" and "BASE" in built[0]["args"]
+    published = [p for service in services.values() for p in service.get("ports", [])]
+    assert published == ["${SWARICAL_PUBLISH:-127.0.0.1}:7447:7447"], "only the router, on loopback by default"
+
+
+def test_dockerignore_keeps_the_build_context_to_the_package_sources():
+    lines = [line for line in (REPO / ".dockerignore").read_text().splitlines() if line and not line.startswith("#")]
+    assert lines[0] == "*", "ignore everything, then allow what the Dockerfile copies"
+    allowed = {line[1:] for line in lines if line.startswith("!")}
+    copied = set(re.findall(r"^COPY (.+) \./", (DEPLOY / "Dockerfile").read_text(), re.MULTILINE))
+    assert {word for entry in copied for word in entry.split()} == allowed
 
 
 def test_dockerfile_copies_every_package_the_distribution_installs():
@@ -105,7 +121,8 @@ def test_router_configs_load_and_scripts_parse():
                "FIRST": "0-199", "IDS": "200-399"}
     commands = 0
     for script in sorted(DEPLOY.glob("*.sh")):
-        subprocess.run(["sh", "-n", str(script)], check=True)
+        shell = "bash" if script.read_text().startswith("#!/usr/bin/env bash") else "sh"
+        subprocess.run([shell, "-n", str(script)], check=True)
         text = script.read_text().replace("\\\n", " ")
         for line in re.findall(r"^\s*(?:exec )?((?:hub|agent) [^&\n]*)", text, re.MULTILINE):
             words = shlex.split(re.sub(r"\$(\w+)", lambda m: samples[m.group(1)], line))
