@@ -1,10 +1,13 @@
 """The hub's live view: how far the show has got, from what crosses the bus (a tap sink, plus a printer).
 
-From `world/` it keeps every FLS's latest true position (emulation only), from `status/` its state; it counts all
-messages, and those malformed or on a key that disagrees with their content (dropped). A snapshot says how many FLSs
-joined, launched (seen flying at least once), what states they report, the current Hausdorff and Chamfer distance of
-the illuminating FLSs to their targets (orchestrator.metrics: after centroid alignment, as `hub metrics`), and
-messages per second.
+From `world/` it keeps every FLS's latest true position (emulation only), from `status/` its state and last
+correction, from its poses whether it is astray, from liveliness whether it left before the show's stop; it counts
+all messages, and those malformed or on a key that disagrees with their content (dropped). What the hub shows of an
+FLS (`display_states`) is one of: failed (left before the stop), astray, settled (localizing and its last correction
+below the threshold, i.e. converged), or the state it reports (idle, deploying, localizing, waiting). A snapshot
+says how many FLSs joined, launched (seen flying at least once), those states, the current Hausdorff and Chamfer
+distance of the illuminating FLSs to their targets (orchestrator.metrics: after centroid alignment, as `hub
+metrics`), and messages per second.
 """
 
 from __future__ import annotations
@@ -19,8 +22,10 @@ from typing import TextIO
 import numpy as np
 
 from agent import keys
-from agent.protocol import ProtocolError, Status, World, decode
-from orchestrator.tap import TapSample
+from agent.protocol import Control, Pose, ProtocolError, Status, World, decode
+from orchestrator.tap import ALIVE_DELETE, TapSample
+
+SETTLED_BELOW_M = 5e-4  # the paper's convergence threshold (agent.config.CoreConfig.threshold_m)
 
 
 @dataclass(frozen=True)
@@ -36,6 +41,8 @@ class LiveSnapshot:
 
     def line(self) -> str:
         states = ", ".join(f"{name} {count}" for name, count in sorted(self.states.items())) or "-"
+        if self.states and set(self.states) == {"settled"}:
+            states += " (all converged)"
         hd = "-" if self.hd_m is None else f"{self.hd_m * 1000:.1f} mm"
         cd = "-" if self.cd_m2 is None else f"{self.cd_m2 * 1e6:.1f} mm²"
         return (f"[{self.elapsed_s:6.1f} s] joined {self.joined}, launched {self.launched}, states: {states}; "
@@ -45,9 +52,16 @@ class LiveSnapshot:
 class LiveView:
     """Tap sink keeping the show's latest truth and states; `snapshot()` may be called from any thread."""
 
-    def __init__(self, show: str, targets: np.ndarray, dark: np.ndarray) -> None:
+    def __init__(self, show: str, targets: np.ndarray, dark: np.ndarray,
+                 settled_below_m: float = SETTLED_BELOW_M) -> None:
         self._show = show
         self._alive_prefix = keys.alive(show, "")
+        self._stop_key = keys.control(show, "stop")
+        self._settled_below_m = settled_below_m
+        self._corrections: dict[int, float] = {}
+        self._astray: set[int] = set()
+        self._failed: set[int] = set()
+        self._stopping = False
         self._targets = np.asarray(targets, dtype=float)
         self._lit = ~np.asarray(dark, dtype=bool)
         self._positions = np.full_like(self._targets, np.nan)
@@ -63,6 +77,7 @@ class LiveView:
         with self._lock:
             self._messages += 1
         if sample.key.startswith(self._alive_prefix):
+            self._on_alive(sample)
             return
         try:
             message = decode(sample.payload)
@@ -79,6 +94,39 @@ class LiveView:
                     self._launched.add(message.src)
             elif isinstance(message, Status):
                 self._states[message.src] = message.state
+                self._corrections[message.src] = message.correction_m
+            elif isinstance(message, Pose):
+                (self._astray.add if message.astray else self._astray.discard)(message.src)
+            elif isinstance(message, Control) and sample.key == self._stop_key:
+                self._stopping = True
+
+    def _on_alive(self, sample: TapSample) -> None:
+        try:
+            fid = int(sample.key[len(self._alive_prefix):])
+        except ValueError:
+            with self._lock:
+                self.malformed += 1
+            return
+        with self._lock:
+            if sample.payload != ALIVE_DELETE:
+                self._failed.discard(fid)
+            elif fid in self._launched and not self._stopping:
+                self._failed.add(fid)
+
+    def display_states(self) -> list[str]:
+        """What the hub shows of each FLS (index = fid): failed, astray, settled or its own state; "" if unheard."""
+        with self._lock:
+            return [self._display_state(fid) for fid in range(len(self._targets))]
+
+    def _display_state(self, fid: int) -> str:
+        if fid in self._failed:
+            return "failed"
+        if fid in self._astray:
+            return "astray"
+        state = self._states.get(fid, "")
+        if state == "localizing" and self._corrections.get(fid, float("inf")) < self._settled_below_m:
+            return "settled"
+        return state
 
     def positions(self) -> np.ndarray:
         """(N, 3) latest true positions, NaN where none was heard yet."""
@@ -89,7 +137,8 @@ class LiveView:
         now = time.monotonic()
         with self._lock:
             positions = self._positions[self._lit]
-            states = Counter(self._states.values())
+            heard = set(self._states) | self._failed | self._astray
+            states = Counter(self._display_state(fid) for fid in heard if 0 <= fid < len(self._targets))
             launched = len(self._launched)
             count = self._messages
         known = ~np.isnan(positions).any(axis=1)

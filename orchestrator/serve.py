@@ -49,6 +49,8 @@ class ShowSettings:
     record: Path | None = None
     progress_period_s: float = 1.0
     wait_s: float = 0.0  # how long a client hub waits for its router (compose starts them together)
+    foxglove_port: int | None = None  # serve the show live to Foxglove on 127.0.0.1:PORT (orchestrator.foxglove_live)
+    foxglove_rate_hz: float = 5.0
     manifest: dict[str, str] = field(default_factory=dict)
 
 
@@ -83,7 +85,25 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
             "plan_seed": str(plan.seed), "started_unix_ns": str(time.time_ns()), **settings.config.manifest(),
             **settings.manifest})
     printer = ProgressPrinter(settings.progress_period_s)
-    session = open_session(settings.flags, settings.wait_s)
+    viewer = None
+    if settings.foxglove_port is not None:
+        from orchestrator.foxglove_live import FoxgloveLive
+
+        viewer = FoxgloveLive(settings.show, plan, live, lambda: len(presence.alive()), settings.foxglove_port,
+                              settings.foxglove_rate_hz)
+        viewer.start()
+        printer.say(f"live view for Foxglove on ws://127.0.0.1:{viewer.port}")
+
+    def phase(text: str) -> None:
+        if viewer is not None:
+            viewer.phase = text
+
+    try:
+        session = open_session(settings.flags, settings.wait_s)
+    except BaseException:
+        if viewer is not None:
+            viewer.stop()
+        raise
     tap = Tap(session, settings.show, [s for s in (presence, live, recorder) if s is not None])
     service = Dissemination(session, settings.show, meta, settings.plan_bytes, plan.fls_count, assignment_of)
     control = ShowControl(session, settings.show, settings.technique, settings.rate_hz)
@@ -107,6 +127,7 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
                         f"missing {format_ids(missing)}")
         if not stop.is_set():
             control.send("deploy")
+            phase("running")
             printer.say(f"deployed: {len(presence.alive())} FLS(s), technique {settings.technique}, "
                         f"{settings.duration_s:g} s")
             end = time.monotonic() + settings.duration_s
@@ -115,6 +136,7 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
             printer.maybe_print(live, len(presence.alive()), force=True)
         if not stop.is_set():
             control.send("stop")
+            phase("stopping")
             if not presence.wait_until(lambda a: not a, LEAVE_TIMEOUT_S):
                 printer.say(f"{len(presence.alive())} FLS(s) did not leave within {LEAVE_TIMEOUT_S:g} s: "
                             f"{format_ids(presence.alive())}")
@@ -128,4 +150,6 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
             recorder.stop()  # keep what was recorded (an interrupted show is still a show worth reading)
         service.stop()
         session.close()
+        if viewer is not None:
+            viewer.stop()
     return ShowResult(len(alive), missing, stop.is_set(), counts, presence.rejoins)

@@ -37,6 +37,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                       help="the show's seed: each FLS draws dead reckoning and camera error from its own stream of it "
                            "(default 0)")
     parser.add_argument("--progress", type=float, default=1.0, help="seconds between progress lines (default 1)")
+    parser.add_argument("--foxglove", type=int, metavar="PORT",
+                        help="serve the show live to Foxglove (WebSocket) on 127.0.0.1:PORT (docs/DEPLOY.md)")
+    parser.add_argument("--foxglove-rate", type=float, default=5.0, metavar="HZ",
+                        help="updates per second of the live view's FLS and metric channels (default 5)")
     parser.add_argument("--wait", type=float, default=0.0, metavar="S",
                         help="as a client: seconds to wait for the router to answer (default 0: fail at once)")
     add_zenoh_arguments(parser, default_mode="router")
@@ -57,6 +61,10 @@ def run(args: argparse.Namespace) -> int:
 
     if args.duration < 0 or args.join_timeout < 0 or args.dispatch_rate < 0 or args.wait < 0 or args.progress <= 0:
         raise UserError("--duration, --join-timeout, --dispatch-rate and --wait must be >= 0 and --progress > 0")
+    if args.foxglove is not None and not 0 <= args.foxglove <= 65535:
+        raise UserError(f"--foxglove {args.foxglove}: expected a TCP port (0 picks a free one)")
+    if not 0 < args.foxglove_rate <= 100:
+        raise UserError(f"--foxglove-rate {args.foxglove_rate}: expected updates per second in (0, 100]")
     source = load_plan_source(args.plan)
     plan = source.plan
     try:
@@ -73,6 +81,7 @@ def run(args: argparse.Namespace) -> int:
         rate_hz=args.dispatch_rate, config=config,
         duration_s=args.duration, expect=expect, join_timeout_s=args.join_timeout,
         record=Path(args.record) if args.record else None, progress_period_s=args.progress, wait_s=args.wait,
+        foxglove_port=args.foxglove, foxglove_rate_hz=args.foxglove_rate,
         manifest={"plan": args.plan, "dispatchers": args.dispatchers})
     stop = threading.Event()
     on_stop_signal(stop.set, grace_s=WRITER_STOP_GRACE_S)
