@@ -34,7 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--show", required=True, help="show name (the key prefix swarical/<show>/)")
     show = parser.add_argument_group("overrides of the show's configuration (default: the hub's, `hub serve`)")
     show.add_argument("--sensor", choices=SENSORS, help="emulated camera's sensor model")
-    show.add_argument("--reference-mode", "--reference", dest="reference_mode", action=argparse.BooleanOptionalAction,
+    show.add_argument("--reference-mode", dest="reference_mode", action=argparse.BooleanOptionalAction,
                       help="behave as the public reference implementation (its rules, 8 cm visibility, shared "
                            "dead-reckoning draws), or not")
     show.add_argument("--lens", help="the camera the sensor models (preset or calibration file)")

@@ -46,9 +46,9 @@ def add_zenoh_arguments(parser: argparse.ArgumentParser, default_mode: str) -> N
     group.add_argument("--mode", choices=MODES, default=default_mode,
                        help=f"Zenoh session mode (default: {default_mode})")
     group.add_argument("-e", "--connect", action="append", default=[], metavar="ENDPOINT",
-                       help="endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable)")
+                       help=f"endpoint to connect to, repeatable (default: {DEFAULT_HUB_ENDPOINT} in client mode)")
     group.add_argument("-l", "--listen", action="append", default=[], metavar="ENDPOINT",
-                       help="endpoint to listen on, e.g. tcp/127.0.0.1:7447 (repeatable)")
+                       help=f"endpoint to listen on, repeatable (default: {DEFAULT_HUB_ENDPOINT} in router mode)")
     group.add_argument("-c", "--config", dest="zenoh_config", metavar="FILE",
                        help="Zenoh JSON5 configuration file; the flags above override it")
 

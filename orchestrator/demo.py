@@ -99,6 +99,8 @@ def run_demo(options: DemoOptions) -> dict:
           f"{metrics['convergence_s']} s, {sum(metrics['messages'].values())} messages recorded")
     for path in written:
         print(f"demo: wrote {path}")
+    print(f"demo: the plan's statistics and pictures are in {out / 'plan-report'}, each command's output in {logs}, "
+          f"every message in {run_path}")
     return metrics
 
 

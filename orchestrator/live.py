@@ -166,11 +166,12 @@ class ProgressPrinter:
         """A message of its own line (it does not overwrite the progress line)."""
         print(("\n" if self._tty else "") + text, file=self._out, flush=True)
 
-    def maybe_print(self, view: LiveView, joined: int, force: bool = False) -> None:
+    def maybe_print(self, view: LiveView, joined: int, force: bool = False, note: str = "") -> None:
+        """The snapshot line (at most one per period unless `force`), `note` (what the hub waits for) in front."""
         now = time.monotonic()
         if not force and now < self._next:
             return
         self._next = now + self._period_s
         snap = view.snapshot(joined)
         end = "" if self._tty and not force else "\n"
-        print(("\r" if self._tty else "") + snap.line(), end=end, file=self._out, flush=True)
+        print(("\r" if self._tty else "") + note + snap.line(), end=end, file=self._out, flush=True)

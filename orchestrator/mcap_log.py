@@ -13,6 +13,7 @@ encoding `json`, each channel with a `jsonschema` schema named after the type it
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import struct
@@ -122,8 +123,9 @@ class McapLog:
         self._output.__exit__(None, None, None)
 
     def abort(self) -> None:
-        """Drop the partial file (used when the run fails)."""
-        self._stream.close()
+        """Drop the partial file (used when the run fails, also after a `close()` that failed half-way)."""
+        with contextlib.suppress(OSError, ValueError):
+            self._stream.close()
         error = RuntimeError("aborted")
         self._output.__exit__(RuntimeError, error, None)
 

@@ -2,7 +2,9 @@
 
 Samples arrive on Zenoh's threads and go into an unbounded queue; one writer thread (the mcap writer is not
 thread-safe) drains it. On close the recorder writes the manifest with what it saw and what it could not write, so a
-reader can tell a complete log from a lossy one.
+reader can tell a complete log from a lossy one. A recording that cannot be completed (its folder vanished during
+the show, the disk is full) is dropped whole and `stop()` says so with `RecordingLost`, at once: the caller still
+closes its session and exits instead of tripping over a half-closed writer.
 """
 
 from __future__ import annotations
@@ -10,11 +12,16 @@ from __future__ import annotations
 import os
 import queue
 import threading
+from pathlib import Path
 
 from orchestrator.mcap_log import McapLog
 from orchestrator.tap import TapSample
 
 _CLOSE = None
+
+
+class RecordingLost(Exception):
+    """The recording could not be completed and nothing of it was kept; the message is one line naming the file."""
 
 
 class Recorder:
@@ -29,6 +36,7 @@ class Recorder:
         self._log: McapLog | None = None
         self.written = 0
         self.unwritable = 0
+        self._counts: dict[str, int] | None = None
 
     def start(self) -> None:
         self._log = McapLog(self.path)
@@ -56,17 +64,29 @@ class Recorder:
                 self.unwritable += 1
 
     def stop(self) -> dict[str, int]:
-        """Flush, write the manifest (with the counts) and close the file; returns the counts.
+        """Flush, write the manifest (with the counts) and close the file; returns the counts. A second call returns
+        the same counts. Raises `RecordingLost` if the file could not be completed (then nothing is left of it).
 
         Stop the tap first: what arrives after this call is not recorded.
         """
+        if self._counts is not None:
+            return self._counts
         assert self._log is not None and self._thread is not None
         self._queue.put(_CLOSE)
         self._thread.join()
         counts = {"seen": self.written + self.unwritable, "written": self.written, "unwritable": self.unwritable}
-        if self._plan_bytes is not None:
-            self._log.attach_plan(self._plan_bytes)
-        self._log.add_manifest({**self._manifest, **{f"recorder_{k}": str(v) for k, v in counts.items()}})
-        self._log.close()
-        self._log = None
+        self._counts = counts
+        log, self._log = self._log, None
+        try:
+            if self._plan_bytes is not None:
+                log.attach_plan(self._plan_bytes)
+            log.add_manifest({**self._manifest, **{f"recorder_{k}": str(v) for k, v in counts.items()}})
+            log.close()
+        except (OSError, ValueError) as exc:
+            log.abort()
+            folder = Path(self.path).parent
+            reason = (f"its folder {folder} disappeared during the show" if not folder.is_dir()
+                      else getattr(exc, "strerror", None) or str(exc))
+            raise RecordingLost(f"{self.path}: the recording was lost ({reason}); "
+                                f"{counts['seen']} messages not kept") from None
         return counts

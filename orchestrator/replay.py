@@ -19,7 +19,7 @@ from pathlib import Path
 from agent.wire import publish_time_attachment
 from orchestrator.mcap_log import LoggedMessage
 from orchestrator.tap import ALIVE_DELETE, ALIVE_PUT
-from swarical.files import atomic_output
+from swarical.files import staged_directory
 
 
 @dataclass(frozen=True)
@@ -81,10 +81,10 @@ def recompute(log: str | os.PathLike[str], directory: str | os.PathLike[str]) ->
 
     metrics, plan = compute_metrics(os.fspath(log))
     out = Path(directory)
-    path = out / "metrics.json"
-    with atomic_output(path) as tmp:
-        tmp.write_text(json.dumps(metrics.as_json()))
-    return [path, *write_report([(Path(log).stem, metrics, plan)], out)]
+    with staged_directory(out) as stage:  # all of it or nothing
+        (stage / "metrics.json").write_text(json.dumps(metrics.as_json()))
+        names = [p.name for p in write_report([(Path(log).stem, metrics, plan)], stage)]
+    return [out / "metrics.json", *(out / name for name in names)]
 
 
 def default_output_dir(path: str | os.PathLike[str]) -> str:

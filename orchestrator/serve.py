@@ -115,14 +115,18 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
         service.start()
         expect = settings.expect
 
+        join_deadline = time.monotonic() + settings.join_timeout_s
+
         def joined_or_stopped(alive: frozenset[int]) -> bool:
-            printer.maybe_print(live, len(alive))
+            left = max(0.0, join_deadline - time.monotonic())
+            printer.maybe_print(live, len(alive), note=f"waiting for {expect} FLS(s) ({left:.0f} s of --join-timeout "
+                                                       f"left; --expect N starts with fewer) ")
             return len(alive) >= expect or stop.is_set()
 
         presence.wait_until(joined_or_stopped, settings.join_timeout_s)
         alive = presence.alive()
         missing = tuple(sorted(set(range(plan.fls_count)) - alive)) if len(alive) < expect else ()
-        if missing:
+        if missing and not stop.is_set():
             printer.say(f"join timeout after {settings.join_timeout_s:g} s: {len(alive)} of {expect} FLSs joined; "
                         f"missing {format_ids(missing)}")
         if not stop.is_set():
@@ -145,11 +149,13 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
             counts = recorder.stop()
             recorder = None
     finally:
-        if recorder is not None:
-            tap.stop()
-            recorder.stop()  # keep what was recorded (an interrupted show is still a show worth reading)
-        service.stop()
-        session.close()
-        if viewer is not None:
-            viewer.stop()
+        try:
+            if recorder is not None:
+                tap.stop()
+                recorder.stop()  # keep what was recorded (an interrupted show is still a show worth reading)
+        finally:
+            service.stop()
+            session.close()
+            if viewer is not None:
+                viewer.stop()
     return ShowResult(len(alive), missing, stop.is_set(), counts, presence.rejoins)

@@ -30,6 +30,12 @@ def run(args: argparse.Namespace) -> int:
     f = out["final"]
     hd = "n/a" if f["hd_mm"] is None else f"{f['hd_mm']:.3f} mm"
     cd = "n/a" if f["cd_mm2"] is None else f"{f['cd_mm2']:.3f} mm²"
-    print(f"{args.log}: final HD {hd}, CD {cd}, convergence {out['convergence_s']} s, "
+    if f["hd_mm"] is None:
+        convergence = "n/a (no HD: a shape distance needs at least 2 landed FLSs)"
+    elif out["convergence_s"] is None:
+        convergence = "none (the HD was still changing at the end)"
+    else:
+        convergence = f"{out['convergence_s']:g} s"
+    print(f"{args.log}: final HD {hd}, CD {cd}, convergence {convergence}, "
           f"distance total {out['distance_m']['total']:.2f} m, messages {sum(out['messages'].values())}")
     return 0

@@ -75,8 +75,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"{args.output}: {summary_line(stats)}")
     if outcome.sampling is not None:
         report = outcome.sampling
-        print(f"sampled {report.count} FLSs on {report.area_m2:.3g} m² (paper's density bounds "
-              f"{report.count_min:.0f}–{report.count_max:.0f}); nearest-neighbour spacing "
+        print(f"sampled {report.count} FLSs on {report.area_m2:.3g} m² ({density_verdict(report)}); "
+              "nearest-neighbour spacing "
               f"{1000 * report.nn_min_m:.1f}/{1000 * report.nn_median_m:.1f}/{1000 * report.nn_max_m:.1f} mm "
               f"min/median/max, {100 * report.nn_in_range:.1f} % in [TMIN, TMAX], {report.iterations} relaxation steps")
     return 0
@@ -97,3 +97,14 @@ def _tracking_range(args: argparse.Namespace) -> tuple[float, float]:
           f"≤ {args.max_error_pct} % error: {1000 * tmin_m:.1f}–{1000 * tmax_m:.1f} mm")
     return tmin_m, tmax_m
 
+
+
+def density_verdict(report) -> str:
+    """Where the count lies against the paper's density bounds, and whether that matters (docs/PLANNER.md step 1)."""
+    bounds = f"paper's density bounds {report.count_min:.0f}–{report.count_max:.0f}"
+    if report.count < report.count_min:
+        return (f"under the {bounds}, as expected: the spacing limit binds first; what matters is that the spacings "
+                "below lie in [TMIN, TMAX]")
+    if report.count > report.count_max:
+        return f"over the {bounds}: FLSs closer than the sensor's Tmin"
+    return f"within the {bounds}"

@@ -30,7 +30,7 @@ def run(args: argparse.Namespace) -> int:
     from agent import keys
     from agent.zenoh_config import flags_from_args, open_session
     from orchestrator.presence import Presence
-    from orchestrator.recorder import Recorder
+    from orchestrator.recorder import Recorder, RecordingLost
     from orchestrator.serve import LEAVE_TIMEOUT_S
     from orchestrator.tap import Tap, TapSample
     from swarical.errors import UserError
@@ -51,6 +51,7 @@ def run(args: argparse.Namespace) -> int:
             if sample.key == keys.control(args.show, "stop"):
                 stop_seen.set()
 
+    lost: RecordingLost | None = None
     session = open_session(flags_from_args(args), args.wait)
     try:
         presence = Presence(f"{prefix}/alive")
@@ -71,9 +72,15 @@ def run(args: argparse.Namespace) -> int:
                     break
         finally:
             tap.stop()
-            counts = recorder.stop()
+            try:
+                counts = recorder.stop()
+            except RecordingLost as exc:
+                lost = exc
     finally:
         session.close()
+    if lost is not None:
+        print(f"hub: error: {lost}", file=sys.stderr)
+        return 1
     print(f"hub: recorded {counts['written']} of {counts['seen']} messages to {args.output} "
           f"({counts['unwritable']} unwritable)", file=sys.stderr)
     return 0

@@ -20,11 +20,14 @@ def run(args: argparse.Namespace) -> int:
     from orchestrator.metrics import compute_metrics
     from orchestrator.report import write_report
     from swarical.errors import UserError
+    from swarical.files import staged_directory
 
     labels = args.labels or [Path(p).stem for p in args.logs]
     if len(labels) != len(args.logs):
         raise UserError(f"--labels: {len(labels)} labels for {len(args.logs)} runs")
     runs = [(label, *compute_metrics(path, args.interval)) for label, path in zip(labels, args.logs, strict=True)]
-    for path in write_report(runs, args.output):
-        print(path)
+    with staged_directory(args.output) as stage:  # all plots or none
+        names = [p.name for p in write_report(runs, stage)]
+    for name in names:
+        print(Path(args.output) / name)
     return 0

@@ -9,6 +9,8 @@ from agent.zenoh_config import add_zenoh_arguments
 HELP = "serve a plan over Zenoh and run the show with `agent` processes (router on tcp/127.0.0.1:7447 by default)"
 
 TECHNIQUES = ("hc", "isr", "rsf")
+EXIT_NOBODY_JOINED = 1  # a show nobody flew is a failed show, not a user error
+EXIT_RECORDING_LOST = 1
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -91,7 +93,13 @@ def run(args: argparse.Namespace) -> int:
         show_prefix(args.show)
     except ValueError as exc:
         raise UserError(f"--show: {exc}") from None
-    result = serve(settings, stop)
+    from orchestrator.recorder import RecordingLost
+
+    try:
+        result = serve(settings, stop)
+    except RecordingLost as exc:
+        print(f"hub: error: {exc}", file=sys.stderr)
+        return EXIT_RECORDING_LOST
     print(f"hub: show {args.show!r}: {result.joined} FLS(s) joined"
           + (f", missing {len(result.missing)}" if result.missing else "")
           + (f", {result.rejoins} re-join(s)" if result.rejoins else "")
@@ -100,4 +108,8 @@ def run(args: argparse.Namespace) -> int:
         c = result.recorder_counts
         print(f"hub: recorded {c['written']} of {c['seen']} messages to {args.record} ({c['unwritable']} unwritable)",
               file=sys.stderr)
+    if result.joined == 0 and expect > 0 and not result.interrupted:
+        print(f"hub: error: nobody joined show {args.show!r} within --join-timeout {args.join_timeout:g} s (start "
+              f"`agent --ids 0-{plan.fls_count - 1} --show {args.show}`)", file=sys.stderr)
+        return EXIT_NOBODY_JOINED
     return 0

@@ -26,4 +26,8 @@ def test_demo_flies_the_builtin_chess_piece_and_localizes(tmp_path, capsys):
     assert sum(metrics["messages"].values()) > 1000
     for png in ("hd_cd.png", "distance.png"):
         assert (out / "report" / png).stat().st_size > 10_000
-    assert "final HD" in capsys.readouterr().out
+    said = capsys.readouterr().out
+    assert "final HD" in said
+    summary = said.strip().splitlines()[-1]
+    for folder in ("plan-report", "logs"):
+        assert str(out / folder) in summary and (out / folder).is_dir() and any((out / folder).iterdir()), folder

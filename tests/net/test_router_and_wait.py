@@ -51,7 +51,7 @@ def test_record_waits_for_a_router_that_starts_later_and_fails_at_once_without_w
     assert (tmp_path / "w.mcap").stat().st_size > 0
 
 
-def test_serve_waits_for_a_router_that_starts_later(tmp_path, port, grid25):
+def test_serve_waits_for_a_router_that_starts_later_and_fails_when_nobody_joins(tmp_path, port, grid25):
     with reaped() as procs:
         hub = spawn([*HUB, "serve", str(grid25), "--show", "w", "--mode", "client", "--connect", endpoint(port),
                      "--wait", "30", "--join-timeout", "1", "--duration", "0"], tmp_path / "hub.log")
@@ -59,7 +59,10 @@ def test_serve_waits_for_a_router_that_starts_later(tmp_path, port, grid25):
         time.sleep(2)
         assert hub.poll() is None, "hub serve --wait 30 gave up before a router came"
         procs.append(spawn([*HUB, "router", "--listen", endpoint(port)], tmp_path / "router.log"))
-        finish(hub, 60)
+        assert finish(hub, 60) == 1, "a show nobody joined is a failed show"
     text = (tmp_path / "hub.log").read_text()
+    assert "waiting for 25 FLS(s) (1 s of --join-timeout left; --expect N starts with fewer)" in text, text
     assert "join timeout after 1 s: 0 of 25 FLSs joined" in text, text
+    assert text.rstrip().endswith("hub: error: nobody joined show 'w' within --join-timeout 1 s (start "
+                                  "`agent --ids 0-24 --show w`)"), text
     assert "cannot open" not in text
