@@ -32,6 +32,7 @@ from swarical import __version__
 from swarical.errors import UserError
 from swarical.files import atomic_output
 
+FAST_PATH = True  # write through the writer's internals (see McapLog.__init__); tests turn it off
 PROFILE = "swarical"
 ENCODING = "msgpack"
 PLAN_ATTACHMENT = "plan"
@@ -67,11 +68,18 @@ class McapLog:
         # `Writer.add_message` costs ~10 µs a message (a record object, five struct calls, two seeks) and a simulation
         # writes up to half a million. `write` appends the very same record to the writer's open chunk and keeps the
         # writer's statistics and message index the same way (test_mcap_log checks the file is byte for byte what
-        # add_message writes), through the writer's private state: mcap 1.6's `Writer` internals.
-        self._chunk = self._writer._Writer__chunk_builder
-        self._statistics = self._writer._Writer__statistics
-        self._chunk_size = self._writer._Writer__chunk_size
-        self._finish_chunk = self._writer._Writer__finalize_chunk
+        # add_message writes), through the writer's private state: mcap 1.6's `Writer` internals. pyproject.toml pins
+        # mcap to the 1.6 series it was tested with; should those internals be missing all the same, `write` falls
+        # back to the public `add_message` (slower, same file).
+        self._chunk = None
+        if FAST_PATH:
+            try:
+                self._chunk = self._writer._Writer__chunk_builder
+                self._statistics = self._writer._Writer__statistics
+                self._chunk_size = self._writer._Writer__chunk_size
+                self._finish_chunk = self._writer._Writer__finalize_chunk
+            except AttributeError:
+                self._chunk = None
         self._channels: dict[str, int] = {}
         self._sequence = 0
         self.messages = 0
@@ -82,6 +90,11 @@ class McapLog:
             channel = self._writer.register_channel(topic=key, message_encoding=ENCODING, schema_id=0)
             self._channels[key] = channel
         self._sequence += 1
+        if self._chunk is None:
+            self._writer.add_message(channel_id=channel, log_time=log_ns, data=payload, publish_time=publish_ns,
+                                     sequence=self._sequence)
+            self.messages += 1
+            return
         stats = self._statistics
         _widen(stats, stats.message_count == 0, log_ns)
         stats.channel_message_counts[channel] += 1

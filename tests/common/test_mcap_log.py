@@ -37,9 +37,15 @@ def test_reading_a_file_that_is_not_mcap_names_it(tmp_path):
         list(read_messages(tmp_path / "missing.mcap"))
 
 
-def test_write_puts_the_same_bytes_in_the_file_as_the_mcap_writers_add_message(tmp_path):
-    """`McapLog.write` bypasses `Writer.add_message` for speed; the file must not tell the difference."""
+@pytest.mark.parametrize("fast_path", [True, False])
+def test_write_puts_the_same_bytes_in_the_file_as_the_mcap_writers_add_message(tmp_path, monkeypatch, fast_path):
+    """`McapLog.write` bypasses `Writer.add_message` for speed (or not, where mcap's internals are missing); the file
+    must not tell the difference."""
     import random
+
+    from orchestrator import mcap_log
+
+    monkeypatch.setattr(mcap_log, "FAST_PATH", fast_path)
 
     from mcap.writer import CompressionType, Writer
 
