@@ -128,3 +128,15 @@ def _color(rgba: tuple[float, ...]) -> Color:
 def _scene_update(entity_id: str, t_ns: int, spheres: list | None = None, lines: list | None = None) -> SceneUpdate:
     return SceneUpdate(entities=[SceneEntity(timestamp=timestamp(t_ns), frame_id=FRAME, id=entity_id,
                                              spheres=spheres or [], lines=lines or [])])
+
+
+def message_class(schema_name: str, schema_data: bytes):
+    """The protobuf message class a channel's schema (a serialized FileDescriptorSet, as foxglove-sdk writes and
+    advertises it) describes: how a reader decodes these messages without Foxglove. Needs `protobuf` (the test
+    extra)."""
+    from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+
+    pool = descriptor_pool.DescriptorPool()
+    for file in descriptor_pb2.FileDescriptorSet.FromString(schema_data).file:
+        pool.Add(file)
+    return message_factory.GetMessageClass(pool.FindMessageTypeByName(schema_name))

@@ -7,8 +7,8 @@ The plan file rides along as the attachment `plan` and the run's manifest (plan 
 versions) as the metadata record `manifest`. Liveliness changes are messages on `<prefix>/alive/<fid>` with the
 payload `b"put"` or `b"delete"`.
 
-Views derived for viewers (docs/FORMATS.md "Foxglove view") use the same writer with JSON channels instead: message
-encoding `json`, each channel with a `jsonschema` schema named after the type it holds (e.g. `foxglove.PointCloud`).
+Views derived for viewers (docs/FORMATS.md "Foxglove view") use the same writer with channels that carry a schema
+instead: Foxglove's own types in protobuf (their schemas from foxglove-sdk), our own records in JSON.
 """
 
 from __future__ import annotations
@@ -116,11 +116,15 @@ class McapLog:
 
     def add_json_channel(self, topic: str, schema_name: str, schema: dict) -> None:
         """Register `topic` as a JSON channel described by a JSON schema; then `write(topic, json_bytes, ...)`."""
+        self.add_schema_channel(topic, schema_name, JSON_SCHEMA_ENCODING, json.dumps(schema).encode(), JSON_ENCODING)
+
+    def add_schema_channel(self, topic: str, schema_name: str, schema_encoding: str, schema_data: bytes,
+                           message_encoding: str) -> None:
+        """Register `topic` with a schema (e.g. a Foxglove SDK type's protobuf schema); then `write(topic, ...)`."""
         if topic in self._channels:
             raise ValueError(f"channel {topic!r} is already registered")
-        schema_id = self._writer.register_schema(name=schema_name, encoding=JSON_SCHEMA_ENCODING,
-                                                 data=json.dumps(schema).encode())
-        self._channels[topic] = self._writer.register_channel(topic=topic, message_encoding=JSON_ENCODING,
+        schema_id = self._writer.register_schema(name=schema_name, encoding=schema_encoding, data=schema_data)
+        self._channels[topic] = self._writer.register_channel(topic=topic, message_encoding=message_encoding,
                                                               schema_id=schema_id)
 
     def attach_plan(self, plan_bytes: bytes, at_ns: int = 0) -> None:

@@ -1,4 +1,7 @@
-"""`hub replay RUN.mcap --foxglove VIEW.mcap`: a real simulated run converted, read back and checked field by field."""
+"""`hub replay RUN.mcap --foxglove VIEW.mcap`: a real simulated run converted, read back and checked field by field.
+
+The scene channels carry foxglove-sdk's protobuf schemas; they are decoded here with the schema the file carries
+(not with the SDK), so a message that does not match its channel's schema fails."""
 
 import json
 from pathlib import Path
@@ -9,13 +12,13 @@ from mcap.reader import make_reader
 
 from orchestrator import foxglove_schemas as fs
 from orchestrator.cli import main
+from orchestrator.foxglove_scene import decode_points, message_class
 from orchestrator.foxglove_view import (
     TOPIC_FLS,
     TOPIC_FLS_TREE,
     TOPIC_METRICS,
     TOPIC_SWARM_TREE,
     TOPIC_TARGETS,
-    decode_point_cloud,
     positions_at,
 )
 from orchestrator.mcap_log import McapLog
@@ -42,60 +45,38 @@ def run(tmp_path_factory):
 
 
 def _read_view(path):
-    schemas, messages = {}, {}
+    """{topic: (schema name, schema encoding, message encoding)} and {topic: [(log_time, message)]}: JSON records as
+    dicts, protobuf messages decoded with the schema in the file."""
+    schemas, messages, classes = {}, {}, {}
     with open(path, "rb") as stream:
         for schema, channel, message in make_reader(stream).iter_messages(log_time_order=True):
-            schemas[channel.topic] = (schema.name, schema.encoding, json.loads(schema.data), channel.message_encoding)
-            messages.setdefault(channel.topic, []).append((message.log_time, json.loads(message.data)))
+            schemas[channel.topic] = (schema.name, schema.encoding, channel.message_encoding)
+            if channel.message_encoding == "json":
+                decoded = json.loads(message.data)
+            else:
+                if channel.topic not in classes:
+                    classes[channel.topic] = message_class(schema.name, schema.data)
+                decoded = classes[channel.topic].FromString(message.data)
+            messages.setdefault(channel.topic, []).append((message.log_time, decoded))
     return schemas, messages
 
 
-def _conforms(value, schema, where="$"):
-    """Structural check against the subset of JSON schema the view's schemas use."""
-    kinds = schema.get("type")
-    kinds = [kinds] if isinstance(kinds, str) else kinds
-    python = {"object": dict, "array": list, "string": str, "boolean": bool, "null": type(None),
-              "integer": int, "number": (int, float)}
-    if kinds is not None:
-        assert any(isinstance(value, python[k]) and not (k in ("integer", "number") and isinstance(value, bool))
-                   for k in kinds), f"{where}: {value!r} is not {kinds}"
-    if "enum" in schema:
-        assert value in schema["enum"], where
-    if isinstance(value, int | float) and not isinstance(value, bool):
-        assert value >= schema.get("minimum", value) and value <= schema.get("maximum", value), where
-    if isinstance(value, dict):
-        for key in schema.get("required", []):
-            assert key in value, f"{where}: missing required {key!r}"
-        for key, sub in schema.get("properties", {}).items():
-            if key in value:
-                _conforms(value[key], sub, f"{where}.{key}")
-    if isinstance(value, list) and "items" in schema:
-        for i, item in enumerate(value):
-            _conforms(item, schema["items"], f"{where}[{i}]")
-
-
-def test_view_has_foxglove_channels_with_json_schemas(run):
+def test_view_has_foxglove_channels_with_the_sdks_schemas(run):
     _, _, view = run
     schemas, _ = _read_view(view)
     assert {topic: s[0] for topic, s in schemas.items()} == {
         TOPIC_TARGETS: "foxglove.SceneUpdate", TOPIC_FLS_TREE: "foxglove.SceneUpdate",
         TOPIC_SWARM_TREE: "foxglove.SceneUpdate", TOPIC_FLS: "foxglove.PointCloud", TOPIC_METRICS: fs.METRICS}
-    for name, schema_encoding, schema, message_encoding in schemas.values():
-        assert (schema_encoding, message_encoding) == ("jsonschema", "json")
-        assert schema["title"] == name and schema["type"] == "object"
+    for topic, (_name, schema_encoding, message_encoding) in schemas.items():
+        expected = ("jsonschema", "json") if topic == TOPIC_METRICS else ("protobuf", "protobuf")
+        assert (schema_encoding, message_encoding) == expected, topic
 
 
-def test_every_view_message_has_what_its_schema_requires(run):
+def test_metrics_records_have_what_their_schema_requires(run):
     _, _, view = run
-    schemas, messages = _read_view(view)
-    for topic, timed in messages.items():
-        for _, message in timed:
-            _conforms(message, schemas[topic][2], topic)
-    # and the checker does catch a message missing a field Foxglove needs
-    broken = dict(messages[TOPIC_FLS][0][1])
-    del broken["point_stride"]
-    with pytest.raises(AssertionError, match="point_stride"):
-        _conforms(broken, schemas[TOPIC_FLS][2])
+    _, messages = _read_view(view)
+    required = set(fs.METRICS_SCHEMA["required"])
+    assert all(set(record) == required for _, record in messages[TOPIC_METRICS])
 
 
 def test_positions_are_sampled_at_the_rate_and_equal_the_trajectories(run):
@@ -108,8 +89,9 @@ def test_positions_are_sampled_at_the_rate_and_equal_the_trajectories(run):
     np.testing.assert_array_equal(times, np.round(samples * 1e9).astype(np.int64))
     for (t_ns, message), expected in zip(messages[TOPIC_FLS], positions_at(trajectories, samples, plan.fls_count),
                                          strict=True):
-        assert message["timestamp"] == {"sec": t_ns // 10**9, "nsec": t_ns % 10**9} and message["frame_id"] == "show"
-        points = decode_point_cloud(message)
+        assert (message.timestamp.seconds, message.timestamp.nanos) == (t_ns // 10**9, t_ns % 10**9)
+        assert message.frame_id == "show" and message.point_stride == 36
+        points = decode_points(message.data)
         present = np.flatnonzero(~np.isnan(expected[:, 0]))
         np.testing.assert_array_equal(points["fid"], present)
         np.testing.assert_array_equal(np.stack([points["x"], points["y"], points["z"]], axis=1), expected[present])
@@ -118,7 +100,7 @@ def test_positions_are_sampled_at_the_rate_and_equal_the_trajectories(run):
         k = np.searchsorted(trajectories.t, t_ns / 1e9 + 1e-12, side="right")
         for f, x in zip(points["fid"][:5], points["x"][:5], strict=False):
             assert x == trajectories.position[:k][trajectories.fid[:k] == f][-1, 0]
-    first, last = (decode_point_cloud(messages[TOPIC_FLS][i][1]) for i in (0, -1))
+    first, last = (decode_points(messages[TOPIC_FLS][i][1].data) for i in (0, -1))
     assert first.size == last.size == plan.fls_count  # every FLS is shown from the start (at its dispatcher) ...
     assert np.median(np.abs(last["z"] - first["z"]) + np.abs(last["x"] - first["x"])) > 0.01  # ... and flew
 
@@ -126,7 +108,7 @@ def test_positions_are_sampled_at_the_rate_and_equal_the_trajectories(run):
 def test_swarms_get_distinct_colours_in_the_cloud(run):
     plan, _, view = run
     _, messages = _read_view(view)
-    points = decode_point_cloud(messages[TOPIC_FLS][-1][1])
+    points = decode_points(messages[TOPIC_FLS][-1][1].data)
     colours = {tuple(c) for c in np.stack([points["red"], points["green"], points["blue"]], axis=1).tolist()}
     assert len(np.unique(points["swarm"])) == plan.swarm_count == len(colours) == 2
 
@@ -136,16 +118,17 @@ def test_ground_truth_and_tree_links_are_static_at_the_targets(run):
     _, messages = _read_view(view)
     for topic in (TOPIC_TARGETS, TOPIC_FLS_TREE, TOPIC_SWARM_TREE):
         assert [t for t, _ in messages[topic]] == [0]
-    spheres = messages[TOPIC_TARGETS][0][1]["entities"][0]["spheres"]
-    centres = np.array([[s["pose"]["position"][a] for a in "xyz"] for s in spheres])
+    spheres = messages[TOPIC_TARGETS][0][1].entities[0].spheres
+    centres = np.array([[s.pose.position.x, s.pose.position.y, s.pose.position.z] for s in spheres])
     np.testing.assert_array_equal(centres, plan.positions)
-    colours = [tuple(s["color"].values()) for s in spheres]
+    colours = [(s.color.r, s.color.g, s.color.b, s.color.a) for s in spheres]
     assert plan.dark.any() and ~plan.dark.all()
     assert {colours[i] for i in np.flatnonzero(plan.dark)}.isdisjoint(colours[i] for i in np.flatnonzero(~plan.dark))
 
     def segments(topic):
-        points = messages[topic][0][1]["entities"][0]["lines"][0]["points"]
-        return np.array([[p[a] for a in "xyz"] for p in points]).reshape(-1, 2, 3)
+        line = messages[topic][0][1].entities[0].lines[0]
+        assert line.type == 2  # LINE_LIST
+        return np.array([[p.x, p.y, p.z] for p in line.points]).reshape(-1, 2, 3)
 
     children = np.flatnonzero(plan.parent != NO_FLS)
     fls = segments(TOPIC_FLS_TREE)

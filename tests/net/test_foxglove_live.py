@@ -9,22 +9,17 @@ import struct
 import time
 
 import websocket
-from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from net_helpers import AGENT, HUB, endpoint, finish, free_port, reaped, spawn, wait_for_text
 
 from orchestrator import foxglove_live as fl
-from orchestrator.foxglove_scene import POINT_DTYPE, STATE_COLORS, decode_points
+from orchestrator.foxglove_scene import POINT_DTYPE, STATE_COLORS, decode_points, message_class
 
 SUBPROTOCOL = "foxglove.sdk.v1"
 
 
 def _protobuf_class(channel: dict):
     """The message class the channel's advertised schema (a base64 FileDescriptorSet) describes."""
-    files = descriptor_pb2.FileDescriptorSet.FromString(base64.b64decode(channel["schema"]))
-    pool = descriptor_pool.DescriptorPool()
-    for file in files.file:
-        pool.Add(file)
-    return message_factory.GetMessageClass(pool.FindMessageTypeByName(channel["schemaName"]))
+    return message_class(channel["schemaName"], base64.b64decode(channel["schema"]))
 
 
 def test_live_view_advertises_sdk_schemas_and_streams_the_show(tmp_path, port, grid25):
