@@ -51,10 +51,16 @@ class LiveViewClient:
 
     def messages(self, timeout_s: float) -> Iterator[tuple[str, int, object]]:
         """(topic, log time ns, message) for every message of the subscribed channels until `timeout_s` is up:
-        protobuf messages decoded with their channel's advertised schema, JSON ones as dicts."""
+        protobuf messages decoded with their channel's advertised schema, JSON ones as dicts; ends early when the
+        server closes."""
+        import websocket
+
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
-            op, data = self._ws.recv_data()
+            try:
+                op, data = self._ws.recv_data()
+            except (websocket.WebSocketConnectionClosedException, ConnectionError):
+                return  # the hub ended its show (and its server)
             if op != self._binary_opcode or data[0] != MESSAGE_DATA:
                 continue
             subscription, log_ns = struct.unpack_from("<IQ", data, 1)

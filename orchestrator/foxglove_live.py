@@ -7,8 +7,9 @@ Channels (frame `show`, metres; orchestrator.foxglove_scene builds the messages 
   astray, settled, localizing, ...: orchestrator.live and foxglove_scene.STATE_COLORS);
 - `/metrics` (JSON): HD and CD of the illuminating FLSs now, for a Plot panel (`/metrics.hd_mm`);
 - `/hub/status` (JSON): the hub's phase and its progress line's numbers.
-A message is built only for a channel somebody subscribes to (`has_sinks`), at `rate_hz`, on one thread of its own:
-a hub nobody watches pays nothing, and a watched one a few numpy copies per tick.
+A message is built only for a channel somebody subscribes to (`has_sinks`), on one thread of its own: the FLS clouds
+at `rate_hz`, the metrics and status once a second (the HD is the dear part), the static scene every few seconds. A
+hub nobody watches pays nothing; bench/bench_live_view.py measures what a watched one pays.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from planner.plan import Plan
 
 DEFAULT_RATE_HZ = 5.0
 STATIC_EVERY_S = 2.0
+METRICS_EVERY_S = 1.0  # HD/CD cost more than the clouds (bench/bench_live_view.py): as often as the progress line
 HOST = "127.0.0.1"
 TOPIC_TARGETS = "/targets"
 TOPIC_FLS_TREE = "/links/fls_tree"
@@ -71,6 +73,7 @@ class FoxgloveLive:
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
         self.ticks = 0
+        self._next_metrics = 0.0
 
     @property
     def port(self) -> int:
@@ -123,7 +126,9 @@ class FoxgloveLive:
                 states = self._view.display_states()
                 rgba = scene.state_colors([states[fid] for fid in present.tolist()])
                 self._by_state.log(scene.fls_cloud(t_ns, present, positions[present], swarm, rgba))
-        if self._metrics.has_sinks() or self._status.has_sinks():
+        now = time.monotonic()
+        if (self._metrics.has_sinks() or self._status.has_sinks()) and now >= self._next_metrics:
+            self._next_metrics = now + METRICS_EVERY_S
             snap = self._view.snapshot(self._joined())
             self._metrics.log({"t_s": snap.elapsed_s, "hd_mm": None if snap.hd_m is None else snap.hd_m * 1e3,
                                "cd_mm2": None if snap.cd_m2 is None else snap.cd_m2 * 1e6})

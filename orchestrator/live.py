@@ -42,7 +42,7 @@ class LiveSnapshot:
     def line(self) -> str:
         states = ", ".join(f"{name} {count}" for name, count in sorted(self.states.items())) or "-"
         if self.states and set(self.states) == {"settled"}:
-            states += " (all converged)"
+            states += " (every FLS settled)"
         hd = "-" if self.hd_m is None else f"{self.hd_m * 1000:.1f} mm"
         cd = "-" if self.cd_m2 is None else f"{self.cd_m2 * 1e6:.1f} mm²"
         return (f"[{self.elapsed_s:6.1f} s] joined {self.joined}, launched {self.launched}, states: {states}; "

@@ -46,11 +46,11 @@ def test_states_settled_astray_failed_and_left_after_the_stop():
     assert view.malformed == 1
 
 
-def test_progress_line_says_when_every_fls_converged():
+def test_progress_line_says_when_every_fls_settled():
     view = LiveView(SHOW, np.zeros((2, 3)), np.zeros(2, dtype=bool))
     _status(view, 0, "localizing", 0.0001)
     _status(view, 1, "localizing", 0.0)
     line = view.snapshot(2).line()
-    assert "states: settled 2 (all converged)" in line, line
+    assert "states: settled 2 (every FLS settled)" in line, line
     _status(view, 1, "localizing", 0.01)
-    assert "converged" not in view.snapshot(2).line()
+    assert "every FLS" not in view.snapshot(2).line()
