@@ -20,9 +20,9 @@ import numpy as np
 
 from orchestrator import foxglove_scene as scene
 from orchestrator import foxglove_schemas as fs
-from orchestrator.mcap_log import McapLog, read_manifest
 from orchestrator.metrics import Trajectories, measure_run, read_run
 from swarical.errors import UserError
+from swarical.mcap_log import McapLog, read_manifest
 
 FRAME = scene.FRAME
 DEFAULT_RATE_HZ = 10.0
