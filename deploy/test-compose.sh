@@ -12,7 +12,11 @@
 # can reach each other and nothing else. Only the build uses the host's network (pip and the Debian mirror); the
 # router's port is published on 127.0.0.1 only.
 #
-# usage: deploy/test-compose.sh        (env: KEEP=1 keeps the temporary folder; TIMEOUT_S bounds the show, default 300)
+# The debootstrapped rootfs (without the certificates) is kept in CACHE_DIR (default /var/cache/swarical-compose) and
+# reused for 7 days: on a fresh machine the script does everything from nothing, a second run saves the debootstrap.
+#
+# usage: deploy/test-compose.sh   (env: FRESH=1 ignores the cached rootfs; KEEP=1 keeps the temporary folder;
+#                                  TIMEOUT_S bounds the show, default 300)
 set -euo pipefail
 REPO=$(cd "$(dirname "$0")/.." && pwd)
 PROJECT=swarical-test
@@ -69,12 +73,21 @@ for _ in $(seq 1 150); do "$DOCKER" version >/dev/null 2>&1 && break; sleep 0.2;
 MIRROR=$(grep -hE '^URIs:' /etc/apt/sources.list.d/*.sources 2>/dev/null | awk '{print $2}' | grep -v security | head -1)
 [ -n "$MIRROR" ] || MIRROR=$(grep -hE '^deb ' /etc/apt/sources.list 2>/dev/null | awk '{print $2}' | grep -v security | head -1)
 [ -n "$MIRROR" ] || fail "no Debian mirror in apt's sources"
-say "debootstrap --variant=minbase bookworm from $MIRROR"
-debootstrap --variant=minbase --include=python3,python3-venv,ca-certificates bookworm "$WORK/rootfs" "$MIRROR" \
-    >"$WORK/debootstrap.log" 2>&1 || { tail -20 "$WORK/debootstrap.log" >&2; fail "debootstrap"; }
-# this host's trusted CA certificates (pip in the build must trust the same ones); nothing of them is committed
+CACHE_DIR=${CACHE_DIR:-/var/cache/swarical-compose}
+CACHED_ROOTFS="$CACHE_DIR/bookworm-python-rootfs.tar"
+if [ "${FRESH:-0}" != 1 ] && [ -n "$(find "$CACHED_ROOTFS" -mtime -7 2>/dev/null)" ]; then
+    say "base rootfs from $CACHED_ROOTFS (debootstrap of under 7 days ago; FRESH=1 makes a new one)"
+    mkdir "$WORK/rootfs" && tar -C "$WORK/rootfs" -xf "$CACHED_ROOTFS"
+else
+    say "debootstrap --variant=minbase bookworm from $MIRROR"
+    debootstrap --variant=minbase --include=python3,python3-venv,ca-certificates bookworm "$WORK/rootfs" "$MIRROR" \
+        >"$WORK/debootstrap.log" 2>&1 || { tail -20 "$WORK/debootstrap.log" >&2; fail "debootstrap"; }
+    rm -rf "$WORK/rootfs/var/cache/apt/archives/"*.deb "$WORK/rootfs/var/lib/apt/lists/"*
+    mkdir -p "$CACHE_DIR" && tar -C "$WORK/rootfs" -cf "$CACHED_ROOTFS.tmp" . && mv "$CACHED_ROOTFS.tmp" "$CACHED_ROOTFS"
+fi
+# this host's trusted CA certificates (pip in the build must trust the same ones): copied at every run, never cached
+# nor committed
 cp /etc/ssl/certs/ca-certificates.crt "$WORK/rootfs/etc/ssl/certs/ca-certificates.crt"
-rm -rf "$WORK/rootfs/var/cache/apt/archives/"*.deb "$WORK/rootfs/var/lib/apt/lists/"*
 tar -C "$WORK/rootfs" -c . | "$DOCKER" import --change 'ENV PIP_CERT=/etc/ssl/certs/ca-certificates.crt' \
     - local/bookworm-python >/dev/null
 rm -rf "$WORK/rootfs"
@@ -102,7 +115,9 @@ for service in hub recorder agents-a agents-b; do
     code=$("$DOCKER" inspect -f '{{.State.ExitCode}}' "$cid")
     [ "$code" = 0 ] || { grep -E "^$service" "$WORK/show.log" | tail -20 >&2; fail "$service exited $code"; }
 done
-grep -E '^(hub|recorder)[_ -]' "$WORK/show.log" | grep -E 'joined|recorded' | sed 's/^/  /' >&2 || true
+# the hub's progress every 10 s, then its and the recorder's summaries
+grep -E '^hub[_ -]' "$WORK/show.log" | grep -F ' s] joined' | awk 'NR % 10 == 1' | sed 's/^/  /' >&2 || true
+grep -E '^(hub|recorder)[_ -]' "$WORK/show.log" | grep -E 'FLS\(s\) joined|recorded' | sed 's/^/  /' >&2 || true
 say "hub metrics on the recording"
 "${COMPOSE[@]}" run --rm --no-deps -T recorder hub metrics /runs/demo.mcap --json >"$WORK/metrics.json" \
     2>"$WORK/metrics.err" || { cat "$WORK/metrics.err" >&2; fail "hub metrics"; }
@@ -112,6 +127,8 @@ m = json.load(open(sys.argv[1]))
 hd = [v for v in m["series"]["hd_mm"] if v is not None]
 print(f"test-compose: HD {hd[0]:.1f} -> {hd[-1]:.2f} mm, convergence {m['convergence_s']} s, "
       f"{sum(m['messages'].values())} messages recorded, {m['malformed']} malformed", file=sys.stderr)
-sys.exit(0 if m["convergence_s"] is not None and hd[-1] < hd[0] and m["malformed"] == 0 else 1)
+# converged: the HD settled (within 5 % of its final value) and came down by an order of magnitude at least (a
+# real-time show on shared cores is not repeatable to the millimetre; tests/common/test_demo_show.py asks the same)
+sys.exit(0 if m["convergence_s"] is not None and hd[-1] < hd[0] / 10 and m["malformed"] == 0 else 1)
 EOF
 say "passed"
