@@ -46,3 +46,20 @@ def test_serve_recognises_a_plan_file_by_content_whatever_its_name(tmp_path, por
     assert "deployed: 0 FLS(s)" in (tmp_path / "hub.log").read_text()
     said = (tmp_path / "b.log").read_text().strip()
     assert said.startswith(f"hub: error: {not_a_plan}") and len(said.splitlines()) == 1, said
+
+
+def test_hub_record_says_in_one_line_that_its_recording_was_lost(tmp_path, port):
+    folder = tmp_path / "runs"
+    folder.mkdir()
+    with reaped() as procs:
+        procs.append(spawn([*HUB, "router", "--listen", endpoint(port)], tmp_path / "router.log"))
+        recorder = spawn([*HUB, "record", "-o", str(folder / "r.mcap"), "--show", "gone", "--connect", endpoint(port),
+                          "--wait", "20", "--duration", "4"], tmp_path / "record.log")
+        procs.append(recorder)
+        wait_for_text(tmp_path / "record.log", "hub: recording", 30)
+        shutil.rmtree(folder)
+        assert finish(recorder, 40) == 1
+    text = (tmp_path / "record.log").read_text()
+    assert "Traceback" not in text, text
+    assert text.rstrip().splitlines()[-1].startswith(
+        f"hub: error: {folder / 'r.mcap'}: the recording was lost (its folder {folder} disappeared during the show)")
