@@ -57,3 +57,20 @@ def test_live_view_advertises_sdk_schemas_and_streams_the_show(tmp_path, port, g
     assert cloud is not None and sorted(cloud["fid"].tolist()) == list(range(25)), "every FLS in the cloud"
     assert settled_seen >= 20, f"only {settled_seen} of 25 FLSs ever showed as settled while the show ran"
     assert len(hd_mm) > 1 and min(hd_mm) < hd_mm[0] / 2, f"HD never halved: {hd_mm}"
+
+
+def test_a_taken_live_view_port_is_a_one_line_error(tmp_path, port, grid25):
+    import socket
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        view_port = taken.getsockname()[1]
+        with reaped() as procs:
+            hub = spawn([*HUB, "serve", str(grid25), "--show", "taken", "--listen", endpoint(port), "--foxglove",
+                         str(view_port)], tmp_path / "hub.log")
+            procs.append(hub)
+            assert finish(hub, 60) == 2
+    said = (tmp_path / "hub.log").read_text().strip()
+    assert said.startswith(f"hub: error: --foxglove {view_port}: cannot serve on 127.0.0.1:{view_port}"), said
+    assert len(said.splitlines()) == 1
