@@ -104,7 +104,8 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
             viewer.stop()
         raise
     tap = Tap(session, settings.show, [s for s in (presence, live, recorder) if s is not None])
-    service = Dissemination(session, settings.show, meta, settings.plan_bytes, plan.fls_count, assignment_of)
+    service = Dissemination(session, settings.show, meta, settings.plan_bytes, plan.fls_count, assignment_of,
+                            lambda sid: int(plan.members(sid)[0]))
     control = ShowControl(session, settings.show, settings.config.technique, settings.rate_hz)
     counts = None
     try:
