@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from agent.zenoh_config import add_zenoh_arguments
+from agent.zenoh_flags import add_zenoh_arguments
 
 HELP = "run a Zenoh router (e.g. --config deploy/zenoh/router.json5) until a stop signal"
 
