@@ -20,6 +20,7 @@ COMMANDS = (
     "inspect",
     "serve",
     "record",
+    "router",
     "replay",
     "sense",
     "calibrate",

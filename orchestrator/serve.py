@@ -47,6 +47,9 @@ class ShowSettings:
     config: ShowConfig = field(default_factory=ShowConfig)  # sensing and behaviour of every agent (plan/meta)
     record: Path | None = None
     progress_period_s: float = 1.0
+    wait_s: float = 0.0  # how long a client hub waits for its router (compose starts them together)
+    foxglove_port: int | None = None  # serve the show live to Foxglove on 127.0.0.1:PORT (orchestrator.foxglove_live)
+    foxglove_rate_hz: float = 5.0
     manifest: dict[str, str] = field(default_factory=dict)
 
 
@@ -81,7 +84,25 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
             "plan_seed": str(plan.seed), "started_unix_ns": str(time.time_ns()), **settings.config.manifest(),
             **settings.manifest})
     printer = ProgressPrinter(settings.progress_period_s)
-    session = open_session(settings.flags)
+    viewer = None
+    if settings.foxglove_port is not None:
+        from orchestrator.foxglove_live import FoxgloveLive
+
+        viewer = FoxgloveLive(settings.show, plan, live, lambda: len(presence.alive()), settings.foxglove_port,
+                              settings.foxglove_rate_hz)
+        viewer.start()
+        printer.say(f"live view for Foxglove on ws://127.0.0.1:{viewer.port}")
+
+    def phase(text: str) -> None:
+        if viewer is not None:
+            viewer.phase = text
+
+    try:
+        session = open_session(settings.flags, settings.wait_s)
+    except BaseException:
+        if viewer is not None:
+            viewer.stop()
+        raise
     tap = Tap(session, settings.show, [s for s in (presence, live, recorder) if s is not None])
     service = Dissemination(session, settings.show, meta, settings.plan_bytes, plan.fls_count, assignment_of,
                             lambda sid: int(plan.members(sid)[0]))
@@ -94,18 +115,23 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
         service.start()
         expect = settings.expect
 
+        join_deadline = time.monotonic() + settings.join_timeout_s
+
         def joined_or_stopped(alive: frozenset[int]) -> bool:
-            printer.maybe_print(live, len(alive))
+            left = max(0.0, join_deadline - time.monotonic())
+            printer.maybe_print(live, len(alive), note=f"waiting for {expect} FLS(s) ({left:.0f} s of --join-timeout "
+                                                       f"left; --expect N starts with fewer) ")
             return len(alive) >= expect or stop.is_set()
 
         presence.wait_until(joined_or_stopped, settings.join_timeout_s)
         alive = presence.alive()
         missing = tuple(sorted(set(range(plan.fls_count)) - alive)) if len(alive) < expect else ()
-        if missing:
+        if missing and not stop.is_set():
             printer.say(f"join timeout after {settings.join_timeout_s:g} s: {len(alive)} of {expect} FLSs joined; "
                         f"missing {format_ids(missing)}")
         if not stop.is_set():
             control.send("deploy")
+            phase("running")
             printer.say(f"deployed: {len(presence.alive())} FLS(s), technique {settings.config.technique}, "
                         f"{settings.duration_s:g} s")
             end = time.monotonic() + settings.duration_s
@@ -114,6 +140,7 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
             printer.maybe_print(live, len(presence.alive()), force=True)
         if not stop.is_set():
             control.send("stop")
+            phase("stopping")
             if not presence.wait_until(lambda a: not a, LEAVE_TIMEOUT_S):
                 printer.say(f"{len(presence.alive())} FLS(s) did not leave within {LEAVE_TIMEOUT_S:g} s: "
                             f"{format_ids(presence.alive())}")
@@ -122,9 +149,13 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
             counts = recorder.stop()
             recorder = None
     finally:
-        if recorder is not None:
-            tap.stop()
-            recorder.stop()  # keep what was recorded (an interrupted show is still a show worth reading)
-        service.stop()
-        session.close()
+        try:
+            if recorder is not None:
+                tap.stop()
+                recorder.stop()  # keep what was recorded (an interrupted show is still a show worth reading)
+        finally:
+            service.stop()
+            session.close()
+            if viewer is not None:
+                viewer.stop()
     return ShowResult(len(alive), missing, stop.is_set(), counts, presence.rejoins)

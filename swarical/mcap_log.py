@@ -7,12 +7,13 @@ The plan file rides along as the attachment `plan` and the run's manifest (plan 
 versions) as the metadata record `manifest`. Liveliness changes are messages on `<prefix>/alive/<fid>` with the
 payload `b"put"` or `b"delete"`.
 
-Views derived for viewers (docs/FORMATS.md "Foxglove view") use the same writer with JSON channels instead: message
-encoding `json`, each channel with a `jsonschema` schema named after the type it holds (e.g. `foxglove.PointCloud`).
+Views derived for viewers (docs/FORMATS.md "Foxglove view") use the same writer with channels that carry a schema
+instead: Foxglove's own types in protobuf (their schemas from foxglove-sdk), our own records in JSON.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import struct
@@ -31,6 +32,7 @@ from swarical import __version__
 from swarical.errors import UserError
 from swarical.files import atomic_output
 
+FAST_PATH = True  # write through the writer's internals (see McapLog.__init__); tests turn it off
 PROFILE = "swarical"
 ENCODING = "msgpack"
 PLAN_ATTACHMENT = "plan"
@@ -66,11 +68,18 @@ class McapLog:
         # `Writer.add_message` costs ~10 µs a message (a record object, five struct calls, two seeks) and a simulation
         # writes up to half a million. `write` appends the very same record to the writer's open chunk and keeps the
         # writer's statistics and message index the same way (test_mcap_log checks the file is byte for byte what
-        # add_message writes), through the writer's private state: mcap 1.6's `Writer` internals.
-        self._chunk = self._writer._Writer__chunk_builder
-        self._statistics = self._writer._Writer__statistics
-        self._chunk_size = self._writer._Writer__chunk_size
-        self._finish_chunk = self._writer._Writer__finalize_chunk
+        # add_message writes), through the writer's private state: mcap 1.6's `Writer` internals. pyproject.toml pins
+        # mcap to the 1.6 series it was tested with; should those internals be missing all the same, `write` falls
+        # back to the public `add_message` (slower, same file).
+        self._chunk = None
+        if FAST_PATH:
+            try:
+                self._chunk = self._writer._Writer__chunk_builder
+                self._statistics = self._writer._Writer__statistics
+                self._chunk_size = self._writer._Writer__chunk_size
+                self._finish_chunk = self._writer._Writer__finalize_chunk
+            except AttributeError:
+                self._chunk = None
         self._channels: dict[str, int] = {}
         self._sequence = 0
         self.messages = 0
@@ -81,6 +90,11 @@ class McapLog:
             channel = self._writer.register_channel(topic=key, message_encoding=ENCODING, schema_id=0)
             self._channels[key] = channel
         self._sequence += 1
+        if self._chunk is None:
+            self._writer.add_message(channel_id=channel, log_time=log_ns, data=payload, publish_time=publish_ns,
+                                     sequence=self._sequence)
+            self.messages += 1
+            return
         stats = self._statistics
         _widen(stats, stats.message_count == 0, log_ns)
         stats.channel_message_counts[channel] += 1
@@ -102,11 +116,15 @@ class McapLog:
 
     def add_json_channel(self, topic: str, schema_name: str, schema: dict) -> None:
         """Register `topic` as a JSON channel described by a JSON schema; then `write(topic, json_bytes, ...)`."""
+        self.add_schema_channel(topic, schema_name, JSON_SCHEMA_ENCODING, json.dumps(schema).encode(), JSON_ENCODING)
+
+    def add_schema_channel(self, topic: str, schema_name: str, schema_encoding: str, schema_data: bytes,
+                           message_encoding: str) -> None:
+        """Register `topic` with a schema (e.g. a Foxglove SDK type's protobuf schema); then `write(topic, ...)`."""
         if topic in self._channels:
             raise ValueError(f"channel {topic!r} is already registered")
-        schema_id = self._writer.register_schema(name=schema_name, encoding=JSON_SCHEMA_ENCODING,
-                                                 data=json.dumps(schema).encode())
-        self._channels[topic] = self._writer.register_channel(topic=topic, message_encoding=JSON_ENCODING,
+        schema_id = self._writer.register_schema(name=schema_name, encoding=schema_encoding, data=schema_data)
+        self._channels[topic] = self._writer.register_channel(topic=topic, message_encoding=message_encoding,
                                                               schema_id=schema_id)
 
     def attach_plan(self, plan_bytes: bytes, at_ns: int = 0) -> None:
@@ -122,8 +140,9 @@ class McapLog:
         self._output.__exit__(None, None, None)
 
     def abort(self) -> None:
-        """Drop the partial file (used when the run fails)."""
-        self._stream.close()
+        """Drop the partial file (used when the run fails, also after a `close()` that failed half-way)."""
+        with contextlib.suppress(OSError, ValueError):
+            self._stream.close()
         error = RuntimeError("aborted")
         self._output.__exit__(RuntimeError, error, None)
 

@@ -8,6 +8,9 @@ from agent.zenoh_flags import add_zenoh_arguments
 
 HELP = "serve a plan over Zenoh and run the show with `agent` processes (router on tcp/127.0.0.1:7447 by default)"
 
+EXIT_NOBODY_JOINED = 1  # a show nobody flew is a failed show, not a user error
+EXIT_RECORDING_LOST = 1
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from agent.show_config import add_show_arguments  # numpy and the FLS core: only for this command
@@ -26,6 +29,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="FLSs each dispatcher launches per second (default 0: all at once, as the simulator)")
     add_show_arguments(parser)
     parser.add_argument("--progress", type=float, default=1.0, help="seconds between progress lines (default 1)")
+    parser.add_argument("--foxglove", type=int, metavar="PORT",
+                        help="serve the show live to Foxglove (WebSocket) on 127.0.0.1:PORT (docs/DEPLOY.md)")
+    parser.add_argument("--foxglove-rate", type=float, default=5.0, metavar="HZ",
+                        help="updates per second of the live view's FLS and metric channels (default 5)")
+    parser.add_argument("--wait", type=float, default=0.0, metavar="S",
+                        help="as a client: seconds to wait for the router to answer (default 0: fail at once)")
     add_zenoh_arguments(parser, default_mode="router")
 
 
@@ -42,8 +51,12 @@ def run(args: argparse.Namespace) -> int:
     from swarical.errors import UserError
     from swarical.stop_signals import WRITER_STOP_GRACE_S, on_stop_signal
 
-    if args.duration < 0 or args.join_timeout < 0 or args.dispatch_rate < 0 or args.progress <= 0:
-        raise UserError("--duration, --join-timeout and --dispatch-rate must be >= 0 and --progress > 0")
+    if args.duration < 0 or args.join_timeout < 0 or args.dispatch_rate < 0 or args.wait < 0 or args.progress <= 0:
+        raise UserError("--duration, --join-timeout, --dispatch-rate and --wait must be >= 0 and --progress > 0")
+    if args.foxglove is not None and not 0 <= args.foxglove <= 65535:
+        raise UserError(f"--foxglove {args.foxglove}: expected a TCP port (0 picks a free one)")
+    if not 0 < args.foxglove_rate <= 100:
+        raise UserError(f"--foxglove-rate {args.foxglove_rate}: expected updates per second in (0, 100]")
     source = load_plan_source(args.plan)
     plan = source.plan
     config = from_args(args, plan.sensor.camera)
@@ -55,7 +68,8 @@ def run(args: argparse.Namespace) -> int:
         flags=flags_from_args(args), dispatchers=parse_dispatchers(args.dispatchers),
         rate_hz=args.dispatch_rate, config=config,
         duration_s=args.duration, expect=expect, join_timeout_s=args.join_timeout,
-        record=Path(args.record) if args.record else None, progress_period_s=args.progress,
+        record=Path(args.record) if args.record else None, progress_period_s=args.progress, wait_s=args.wait,
+        foxglove_port=args.foxglove, foxglove_rate_hz=args.foxglove_rate,
         manifest={"plan": args.plan, "dispatchers": args.dispatchers})
     stop = threading.Event()
     on_stop_signal(stop.set, grace_s=WRITER_STOP_GRACE_S)
@@ -65,7 +79,13 @@ def run(args: argparse.Namespace) -> int:
         show_prefix(args.show)
     except ValueError as exc:
         raise UserError(f"--show: {exc}") from None
-    result = serve(settings, stop)
+    from orchestrator.recorder import RecordingLost
+
+    try:
+        result = serve(settings, stop)
+    except RecordingLost as exc:
+        print(f"hub: error: {exc}", file=sys.stderr)
+        return EXIT_RECORDING_LOST
     print(f"hub: show {args.show!r}: {result.joined} FLS(s) joined"
           + (f", missing {len(result.missing)}" if result.missing else "")
           + (f", {result.rejoins} re-join(s)" if result.rejoins else "")
@@ -74,4 +94,8 @@ def run(args: argparse.Namespace) -> int:
         c = result.recorder_counts
         print(f"hub: recorded {c['written']} of {c['seen']} messages to {args.record} ({c['unwritable']} unwritable)",
               file=sys.stderr)
+    if result.joined == 0 and expect > 0 and not result.interrupted:
+        print(f"hub: error: nobody joined show {args.show!r} within --join-timeout {args.join_timeout:g} s (start "
+              f"`agent --ids 0-{plan.fls_count - 1} --show {args.show}`)", file=sys.stderr)
+        return EXIT_NOBODY_JOINED
     return 0
