@@ -70,19 +70,12 @@ def plan_skateboard(work: Path) -> Path:
 
 
 def by_swarm(plan: Path, n: int) -> list[tuple[str, str]]:
-    """`n` placements of whole swarms (`--swarms`), contiguous runs of swarm ids with about equal FLS counts."""
+    """`n` placements of whole swarms (`--swarms`), as `hub demo` places them (orchestrator.demo.swarm_ranges)."""
+    from orchestrator.demo import swarm_ranges
     from planner.plan_file import load_plan
 
     p = load_plan(plan)
-    sizes = [len(p.members(s)) for s in range(p.swarm_count)]
-    out, start, acc = [], 0, 0
-    for sid, size in enumerate(sizes):
-        acc += size
-        if acc >= (len(out) + 1) * p.fls_count / n and len(out) < n - 1:
-            out.append(("--swarms", f"{start}-{sid}"))
-            start = sid + 1
-    out.append(("--swarms", f"{start}-{p.swarm_count - 1}"))
-    return out
+    return [("--swarms", r) for r in swarm_ranges([len(p.members(s)) for s in range(p.swarm_count)], n)]
 
 
 def by_ids(fls: int, n: int) -> list[tuple[str, str]]:

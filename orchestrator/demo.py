@@ -1,13 +1,12 @@
 """The whole show on one machine: plan a shape, run the hub with its recorder and agent processes over Zenoh on
 loopback, then measure and plot the recording. This is what the README's first command runs.
 
-Every step is one of our own commands (`hub plan`, `hub serve --record`, `agent --ids`, then the metrics and report
+Every step is one of our own commands (`hub plan`, `hub serve --record`, `agent --swarms`, then the metrics and report
 of `hub replay`), started as the user would start them, so the demo exercises exactly the deployed code path.
 """
 
 from __future__ import annotations
 
-import itertools
 import json
 import os
 import socket
@@ -44,11 +43,19 @@ def free_loopback_port() -> int:
         return int(s.getsockname()[1])
 
 
-def id_ranges(fls_count: int, processes: int) -> list[str]:
-    """Split FLS ids 0..fls_count-1 into `processes` contiguous `A-B` ranges of nearly equal size."""
-    processes = max(1, min(processes, fls_count))
-    bounds = [round(i * fls_count / processes) for i in range(processes + 1)]
-    return [f"{a}-{b - 1}" for a, b in itertools.pairwise(bounds) if b > a]
+def swarm_ranges(swarm_sizes: list[int], processes: int) -> list[str]:
+    """Split swarms 0..n-1 into at most `processes` contiguous `A-B` runs of about equal FLS counts: each agent process
+    then hosts whole swarms, so a swarm's poses and FOLLOWs stay inside one process (docs/DEPLOY.md)."""
+    processes = max(1, min(processes, len(swarm_sizes)))
+    total = sum(swarm_sizes)
+    out, start, acc = [], 0, 0
+    for sid, size in enumerate(swarm_sizes):
+        acc += size
+        if len(out) < processes - 1 and acc >= (len(out) + 1) * total / processes and sid < len(swarm_sizes) - 1:
+            out.append(f"{start}-{sid}")
+            start = sid + 1
+    out.append(f"{start}-{len(swarm_sizes) - 1}")
+    return out
 
 
 def run_demo(options: DemoOptions) -> dict:
@@ -62,7 +69,8 @@ def run_demo(options: DemoOptions) -> dict:
     plan_path, run_path = out / "plan.npz", out / "run.mcap"
     _step("plan", [*HUB, "plan", options.shape, "-o", str(plan_path), "--group", str(options.group),
                    "--seed", str(options.seed), "--report", str(out / "plan-report")], logs)
-    fls = load_plan(plan_path).fls_count
+    plan = load_plan(plan_path)
+    fls = plan.fls_count
     endpoint = f"tcp/127.0.0.1:{free_loopback_port()}"
     print(f"demo: {fls} FLSs, {options.agent_processes} agent processes, {options.technique}, "
           f"{options.duration_s:g} s show, router {endpoint}", flush=True)
@@ -72,9 +80,9 @@ def run_demo(options: DemoOptions) -> dict:
                            start_new_session=True)
     agents = []
     try:
-        for ids in id_ranges(fls, options.agent_processes):
-            log = open(logs / f"agent-{ids}.log", "w")  # noqa: SIM115 (closed after the process ends)
-            agents.append((subprocess.Popen([*AGENT, "--ids", ids, "--show", SHOW, "--connect", endpoint,
+        for sids in swarm_ranges([len(plan.members(s)) for s in range(plan.swarm_count)], options.agent_processes):
+            log = open(logs / f"agent-swarms-{sids}.log", "w")  # noqa: SIM115 (closed after the process ends)
+            agents.append((subprocess.Popen([*AGENT, "--swarms", sids, "--show", SHOW, "--connect", endpoint,
                                              "--wait", "60"],
                                             stdout=log, stderr=subprocess.STDOUT, start_new_session=True), log))
         limit = options.duration_s + 120

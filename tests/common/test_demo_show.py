@@ -3,15 +3,17 @@
 import json
 
 from orchestrator.cli import main
-from orchestrator.demo import id_ranges
+from orchestrator.demo import swarm_ranges
 from swarical.mcap_log import read_messages
 
 
-def test_id_ranges_cover_every_fls_once_in_contiguous_blocks():
-    assert id_ranges(227, 2) == ["0-113", "114-226"]
-    assert id_ranges(5, 9) == ["0-0", "1-1", "2-2", "3-3", "4-4"]
-    covered = [i for r in id_ranges(1412, 3) for i in range(int(r.split("-")[0]), int(r.split("-")[1]) + 1)]
-    assert covered == list(range(1412))
+def test_swarm_ranges_cover_every_swarm_once_in_contiguous_runs_of_about_equal_size():
+    assert swarm_ranges([106, 47, 54, 27, 61], 2) == ["0-1", "2-4"]
+    assert swarm_ranges([10, 10], 5) == ["0-0", "1-1"]  # never more processes than swarms
+    assert swarm_ranges([5], 3) == ["0-0"]
+    runs = swarm_ranges([50] * 28, 4)
+    covered = [s for r in runs for s in range(int(r.split("-")[0]), int(r.split("-")[1]) + 1)]
+    assert covered == list(range(28)) and len(runs) == 4
 
 
 def test_demo_flies_the_builtin_chess_piece_and_localizes(tmp_path, capsys):
