@@ -5,23 +5,21 @@
 #   export SWARICAL_SECURE=$PWD/deploy/secure
 #   init: hub secure init $SWARICAL_SECURE --plan builtin:grid --show demo --host a=0-112 --host b=113-224 --listen tls/0.0.0.0:7447 --connect tls/router:7447
 #   chown -R 1000 $SWARICAL_SECURE    (the image's user `swarical` must read its key; keys stay mode 0600)
-#   docker compose -f deploy/compose.secure.yaml up --build
-# The router (zenohd) runs with the hub's configuration (its certificate and the access list); the hub is a client of
+#   docker-compose -p swarical-secure -f deploy/compose.secure.yaml build && docker-compose -p swarical-secure -f deploy/compose.secure.yaml up
+# The router (`hub router`, the project's own image) runs with the hub's configuration (its certificate and the access list); the hub is a client of
 # it with the same identity (hub-client.json5). Only the router publishes a port (7447, TLS only).
 # tests/net/test_deploy_secure.py runs the init line above and checks every command and file against it.
-name: swarical-secure
-
 services:
   router:
-    image: eclipse/zenoh:1.10.2
-    command: ["--config", "${SWARICAL_SECURE}/hub.json5"]
+    image: swarical
+    command: ["hub", "router", "--config", "${SWARICAL_SECURE}/hub.json5"]
     volumes:
       - "${SWARICAL_SECURE:?run hub secure init first}/hub.json5:${SWARICAL_SECURE}/hub.json5:ro"
       - "${SWARICAL_SECURE}/hub.key:${SWARICAL_SECURE}/hub.key:ro"
       - "${SWARICAL_SECURE}/hub.pem:${SWARICAL_SECURE}/hub.pem:ro"
       - "${SWARICAL_SECURE}/ca.pem:${SWARICAL_SECURE}/ca.pem:ro"
     ports:
-      - "7447:7447"
+      - "${SWARICAL_PUBLISH:-127.0.0.1}:7447:7447"
 
   hub:
     build:
@@ -31,7 +29,7 @@ services:
     depends_on:
       - router
       - recorder
-    command: ["hub", "serve", "builtin:grid", "--show", "demo", "--mode", "client", "--config", "${SWARICAL_SECURE}/hub-client.json5", "--duration", "60", "--expect", "225", "--join-timeout", "120"]
+    command: ["hub", "serve", "builtin:grid", "--show", "demo", "--mode", "client", "--config", "${SWARICAL_SECURE}/hub-client.json5", "--wait", "60", "--duration", "45", "--expect", "225", "--join-timeout", "120"]
     volumes:
       - "${SWARICAL_SECURE}/hub-client.json5:${SWARICAL_SECURE}/hub-client.json5:ro"
       - "${SWARICAL_SECURE}/hub.key:${SWARICAL_SECURE}/hub.key:ro"
@@ -42,7 +40,7 @@ services:
     image: swarical
     depends_on:
       - router
-    command: ["hub", "record", "-o", "/runs/demo.mcap", "--show", "demo", "--config", "${SWARICAL_SECURE}/recorder.json5"]
+    command: ["hub", "record", "-o", "/runs/demo.mcap", "--show", "demo", "--config", "${SWARICAL_SECURE}/recorder.json5", "--wait", "60"]
     volumes:
       - ./runs:/runs
       - "${SWARICAL_SECURE}/recorder.json5:${SWARICAL_SECURE}/recorder.json5:ro"

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from agent.protocol import ProtocolError, World, decode
+from agent.protocol import Flight, ProtocolError, World, decode
 from planner.plan import Plan
 from planner.plan_file import plan_from_bytes
 from swarical.errors import UserError
@@ -59,6 +59,9 @@ def read_trajectories(path: str, fls_count: int) -> Trajectories:
             message = decode(logged.payload)
         except ProtocolError:
             malformed += 1
+            continue
+        if isinstance(message, Flight):  # a flight's profile (agent.node): the truth is in its World records
+            counts["flight"] += 1
             continue
         if not isinstance(message, World) or not 0 <= message.src < fls_count:
             malformed += 1

@@ -23,7 +23,7 @@ from agent.events import (
     TimerFired,
 )
 from agent.node import FlsNode
-from agent.protocol import HUB_ID, Assignment, Control, Pose, World, decode, encode
+from agent.protocol import HUB_ID, Assignment, Control, Flight, Pose, World, decode, encode
 from agent.zenoh_config import ZenohFlags, open_session
 from sensing.error_models import ExactSensor
 
@@ -107,18 +107,20 @@ def test_node_flies_in_real_time_routes_by_swarm_and_stops_on_the_hubs_command()
     assert node.counts.dropped["undecodable"] == 3
     assert node.counts.dropped["key mismatch"] == 1  # a pose from FLS 1 on FLS 2's key
     sent_by_node = [(k, decode(p), t) for k, p, t in seen if _from_node(k, p)]
-    worlds = [(m, t) for k, m, t in sent_by_node if k == keys.world(SHOW, 1)]
-    # flight of FLS 1: launched 1/rate_hz = 0.1 s after deploy, ~1 m takes 2*sqrt(1/2) = 1.41 s, World at ~10 Hz
-    moving = [t for w, t in worlds if w.moving]
-    assert 1.2 < moving[-1] - moving[0] < 1.6
-    assert 11 <= len(moving) <= 17
-    assert moving[0] - deploy_at > 0.05
-    final = np.array(worlds[-1][0].position)
-    assert not worlds[-1][0].moving
+    truths = [(m, t) for k, m, t in sent_by_node if k == keys.world(SHOW, 1)]
+    worlds = [(m, t) for m, t in truths if isinstance(m, World)]
+    flights = [(m, t) for m, t in truths if isinstance(m, Flight)]
+    # FLS 1: launched 1/rate_hz = 0.1 s after deploy; ~1 m takes 2*sqrt(1/2) = 1.41 s: a World as it leaves (moving),
+    # one Flight right after it (start, destination, wall-clock start) and a World as it lands (resting)
+    assert [w.moving for w, _ in worlds] == [False, True, False] and len(flights) == 1
+    (start, t_start), (landed, t_end) = worlds[1], worlds[2]
+    flight, t_flight = flights[0]
+    assert t_start <= t_flight <= t_end and 1.2 < t_end - t_start < 1.6 and t_start - deploy_at > 0.05
+    assert flight.start == start.position and flight.destination == landed.position
+    assert abs(flight.started_unix_ns * 1e-9 - time.time() + (time.monotonic() - t_flight)) < 0.5
+    final = np.array(landed.position)
     assert np.linalg.norm(final - TARGETS[1]) <= 0.0873 * np.linalg.norm(TARGETS[1]) + 1e-9
     assert np.linalg.norm(final - TARGETS[1]) > 0  # dead reckoning erred
-    heights = [w.position[2] for w, _ in worlds]
-    assert heights == sorted(heights)  # the truth climbs along the profile, never jumps back
     # FLS 1 and 2 measured their parent and published poses; FLS 0 heard both, and 1 and 2 heard each other
     poses = [m for k, m, _ in sent_by_node if isinstance(m, Pose)]
     assert {p.src for p in poses if p.rel is not None} == {1, 2}
