@@ -200,6 +200,18 @@ class FlsNode:
                 if not self.kernel.run_due(1):
                     break
                 self._deliver_local()
+        self._count_the_rest()
+
+    def _count_the_rest(self) -> None:
+        """The stop jumps the queue, so samples that arrived before it may still wait in the inbox: count them
+        (received, or dropped by reason) without acting on them, so the report tells what reached the process."""
+        for _ in range(100 * DRAIN_BATCH):
+            try:
+                item = self._inbox.get_nowait()
+            except queue.Empty:
+                return
+            if item is not _WAKE:
+                self._on_payload(*item, act=False)
 
     def stop(self) -> None:
         """End `run` at its next turn; safe from a signal handler. The wake-up item matters: CPython 3.11's
@@ -235,7 +247,8 @@ class FlsNode:
         key = str(sample.key_expr)
         (self._commands if key.startswith(self._control_prefix) else self._inbox).put((key, sample.payload.to_bytes()))
 
-    def _on_payload(self, key: str, payload: bytes) -> None:
+    def _on_payload(self, key: str, payload: bytes, act: bool = True) -> None:
+        """Decode, check and count one sample, then (if `act`) hand it to whom it concerns."""
         self.counts.received_bytes += len(payload)
         try:
             message = decode(payload)
@@ -253,7 +266,8 @@ class FlsNode:
             self.counts.dropped[reason] += 1
             return
         self.counts.received[message.KIND] += 1
-        self._route(message)
+        if act:
+            self._route(message)
 
     def _route(self, message: Message) -> None:
         """Hand a valid message from another process to whom it concerns here."""
