@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-Vec = tuple[float, float, float]
+from agent.protocol import Vec3 as Vec  # the protocol's 3-vector, named for the core's use
 
 
 def close(a: Vec | None, b: Vec | None, tol: float) -> bool:

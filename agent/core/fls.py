@@ -135,11 +135,6 @@ class FlsCore:
         self.last_notify_time = -math.inf
         self.last_inter_time = -math.inf
 
-    @property
-    def state(self) -> str:
-        """The phase as the status messages say it."""
-        return self.phase.value
-
     # ---- dispatch: which event goes where ---------------------------------------------------------------------
     def handle(self, event: Event) -> list[Action]:
         kind = type(event)

@@ -94,6 +94,7 @@ class Kernel:
         self.flight_log = flight_log
         self.lateness = lateness
         self.interpolating = False  # some body is found along its flight (wall-clock runtimes)
+        self.batch_poses = True  # every core is an FlsCore, so a broadcast pose may go through FlsCore.deliver_pose
         self.heap: list[tuple] = []
         self.counter = 0
         self.tokens: dict[tuple[int, str], int] = {}
@@ -113,10 +114,8 @@ class Kernel:
     def add_core(self, fid: int, core: FlsCore, start_at: float) -> None:
         """Install FLS `fid`'s core; it is started (deployed from its dispatcher) at `start_at`."""
         self.cores[fid] = core
+        self.batch_poses = self.batch_poses and type(core) is FlsCore  # (tests host cores of their own)
         self.schedule(start_at, START, fid, None)
-
-    def hosted(self) -> Sequence[int]:
-        return [fid for fid, b in enumerate(self.bodies) if b is not None]
 
     def announce(self, fid: int, now: float, moving: bool | None = None) -> None:
         """Publish where FLS `fid`'s body is (before the show, and at every flight's start and end); `moving`
@@ -170,13 +169,7 @@ class Kernel:
         if kind == POSE:
             self.events += len(who)
             message, receivers = what
-            if self.flight_log is None:
-                for i, actions in FlsCore.deliver_pose(receivers, t, message):
-                    self._carry_out(who[i], actions)
-            else:
-                event = MessageReceived(t, message)
-                for fid in who:
-                    self.feed(fid, event)
+            self._pose_to(who, receivers, t, message)
             return
         if kind == DELIVER:
             for fid in who:
@@ -213,13 +206,21 @@ class Kernel:
     def deliver(self, fids: Sequence[int], message: Message) -> None:
         """A message for the hosted FLSs `fids`, now (from another process)."""
         now = self.clock()
-        if type(message) is Pose and self.flight_log is None:
+        if type(message) is Pose:
             hosts = [f for f in fids if self.cores[f] is not None]
-            receivers = [self.cores[f] for f in hosts]
-            if receivers and all(type(c) is FlsCore for c in receivers):  # (tests host other cores too)
-                for i, actions in FlsCore.deliver_pose(receivers, now, message):
-                    self._carry_out(hosts[i], actions)
-                return
+            self._pose_to(hosts, [self.cores[f] for f in hosts], now, message)
+            return
+        event = MessageReceived(now, message)
+        for fid in fids:
+            self.feed(fid, event)
+
+    def _pose_to(self, fids: Sequence[int], cores: list[FlsCore], now: float, message: Pose) -> None:
+        """One broadcast pose to the cores of `fids`: in one `FlsCore.deliver_pose` call, unless a flight log wants
+        each receiver's input on its own (or a core is not an FlsCore)."""
+        if self.flight_log is None and self.batch_poses:
+            for i, actions in FlsCore.deliver_pose(cores, now, message):
+                self._carry_out(fids[i], actions)
+            return
         event = MessageReceived(now, message)
         for fid in fids:
             self.feed(fid, event)

@@ -108,9 +108,7 @@ def _redrive(args: argparse.Namespace) -> int:
         raise UserError(f"{args.log}: --redrive takes a folder of flight logs, not a recording")
     try:
         report = redrive(args.redrive, args.core)
-    except FileNotFoundError as exc:
-        raise UserError(str(exc)) from None
-    except ValueError as exc:
+    except (FileNotFoundError, ValueError) as exc:  # no flight logs there, or a bad --core option
         raise UserError(str(exc)) from None
     if args.json:
         print(json.dumps(report.as_dict()))
