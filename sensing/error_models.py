@@ -196,6 +196,16 @@ class CameraVisibility:
         """Detection probability and error spreads at these depths (at Z ≤ 0: never detected, errors NaN)."""
         p, cam = self.params, self.camera
         z = np.asarray(depth_m, dtype=float)
+        side, inv, detection, bias, sd, lateral = self.range_errors(z)
+        with np.errstate(invalid="ignore"):
+            tilt = p.tilt_coef_deg * (cam.fx * inv * inv) ** p.tilt_exp
+            yaw = p.yaw_coef_deg * inv**p.yaw_exp
+        return MarkerErrors(z, side, detection, bias, sd, lateral, tilt, yaw)
+
+    def range_errors(self, z: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(side px, 1/side, detection, range mean %, range sd %, lateral sd m) at depths `z`: the terms a
+        measurement draws from (an emulated camera takes thousands of frames a second, so the angles are left out)."""
+        p, cam = self.params, self.camera
         side = np.divide(cam.fx * self.marker_m, z, out=np.zeros_like(z), where=z > 0)
         inv = np.divide(1.0, side, out=np.full_like(side, np.nan), where=side > 0)
         detection = np.where(side > 0, _sigmoid((side - p.min_side_px) / p.min_side_width_px) * self._in_focus(z), 0.0)
@@ -203,9 +213,7 @@ class CameraVisibility:
             bias = p.range_bias_pct + p.range_bias_coef * inv**p.range_bias_exp
             sd = np.hypot(p.range_sd_floor_pct, p.range_sd_coef * inv**p.range_sd_exp)
             lateral = (z / cam.fx) * p.lateral_coef_px * inv**p.lateral_exp
-            tilt = p.tilt_coef_deg * (cam.fx * inv * inv) ** p.tilt_exp
-            yaw = p.yaw_coef_deg * inv**p.yaw_exp
-        return MarkerErrors(z, side, detection, bias, sd, lateral, tilt, yaw)
+        return side, inv, detection, bias, sd, lateral
 
     def _in_focus(self, z: np.ndarray) -> np.ndarray:
         p, ratio = self.params, self.marker_m / REFERENCE_MARKER_M
@@ -251,17 +259,17 @@ class MarkerSensor:
             depth = depth_along_axis(cameras, true)
         else:
             depth = np.sqrt(np.einsum("ij,ij->i", true, true))
-        err = self.visibility.errors(depth)
+        _side, _inv, detection, range_mean_pct, range_sd_pct, lateral_sd_m = self.visibility.range_errors(depth)
         if self.mean:
-            visible = fov & (err.detection >= 0.5)
-            scale = 1.0 + err.range_mean_pct / 100.0
+            visible = fov & (detection >= 0.5)
+            scale = 1.0 + range_mean_pct / 100.0
             measured = true * scale[:, None]
         else:
             draws = rng.random(n)
             noise = rng.standard_normal((n, 4))
-            visible = fov & (draws < err.detection)
-            pct = err.range_mean_pct + err.range_sd_pct * noise[:, 0]
-            measured = true * (1.0 + pct / 100.0)[:, None] + _across(true, noise[:, 1:], err.lateral_sd_m)
+            visible = fov & (draws < detection)
+            pct = range_mean_pct + range_sd_pct * noise[:, 0]
+            measured = true * (1.0 + pct / 100.0)[:, None] + _across(true, noise[:, 1:], lateral_sd_m)
         measured[~visible] = np.nan
         return measured, visible
 

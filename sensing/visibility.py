@@ -91,12 +91,20 @@ def camera_sees(camera_types, vectors: np.ndarray, lens: str | Lens | Camera) ->
     """
     lens = get_lens(lens)
     v = np.asarray(vectors, dtype=float).reshape(-1, 3)
-    codes = camera_codes(camera_types, v.shape[0])
     cos_up, nonzero = cosine_from_up(v)
     cos_half_h = math.cos(math.radians(lens.hfov_deg / 2))
     sin_half_v = math.sin(math.radians(lens.vfov_deg / 2))
-    sees = np.where(codes == TOP, cos_up >= cos_half_h,
-                    np.where(codes == BOTTOM, -cos_up >= cos_half_h, np.abs(cos_up) <= sin_half_v))
+    code = _one_code(camera_types)
+    if code == TOP:
+        sees = cos_up >= cos_half_h
+    elif code == BOTTOM:
+        sees = -cos_up >= cos_half_h
+    elif code == SIDE:
+        sees = np.abs(cos_up) <= sin_half_v
+    else:
+        codes = camera_codes(camera_types, v.shape[0])
+        sees = np.where(codes == TOP, cos_up >= cos_half_h,
+                        np.where(codes == BOTTOM, -cos_up >= cos_half_h, np.abs(cos_up) <= sin_half_v))
     return sees & nonzero
 
 
@@ -104,5 +112,20 @@ def depth_along_axis(camera_types, vectors: np.ndarray) -> np.ndarray:
     """(n,) distance along the optical axis of each row's camera (for a side camera yawed toward the target: the
     horizontal distance), metres; negative when the target is behind the camera."""
     v = np.asarray(vectors, dtype=float).reshape(-1, 3)
+    code = _one_code(camera_types)
+    if code == TOP:
+        return v[:, 2].copy()
+    if code == BOTTOM:
+        return -v[:, 2]
+    if code == SIDE:
+        return np.hypot(v[:, 0], v[:, 1])
     codes = camera_codes(camera_types, v.shape[0])
     return np.where(codes == TOP, v[:, 2], np.where(codes == BOTTOM, -v[:, 2], np.hypot(v[:, 0], v[:, 1])))
+
+
+def _one_code(camera_types) -> int | None:
+    """The code of a single camera type given as a string (the emulated camera's case, once per frame: the
+    per-row selection is then not needed), else None."""
+    if isinstance(camera_types, str) and camera_types in CAMERA_TYPES:
+        return CAMERA_TYPES.index(camera_types)
+    return None  # several, a code, or a bad name (which `camera_codes` names in its error)

@@ -1,7 +1,11 @@
 """20,000 random and truncated payloads on every key of a running show, over plain TCP and over the mutual TLS of
 `hub secure init` (sent with hub-level credentials, so the router's access list lets them through): every process
 lives on and counts each one it subscribes to (the hub: all; an agent: those on its `agent.node.subscription_keys`)
-as dropped."""
+as dropped.
+
+The fuzzer sends in paced bursts: a burst faster than a loaded receiver drains fills the router's queue towards it, and
+Zenoh takes a link down whose BLOCK queue stays full past `wait_before_close` (5 s by default), losing what it held
+(seen once in CI over TLS: 5,778 of 7,274 counted). What is measured here is counting, not throughput."""
 
 from __future__ import annotations
 
@@ -28,6 +32,7 @@ from planner.plan_file import load_plan
 SHOW = "fuzz"
 HOSTS = {"a": "0-12", "b": "13-24"}
 MESSAGES = 20_000
+BURST, PAUSE_S = 500, 0.15  # about 3,000 messages/s at most, a third of them to each agent
 
 
 def _valid_messages() -> dict[str, bytes]:
@@ -78,7 +83,7 @@ def test_garbage_on_every_key_is_counted_and_dropped_by_every_process(tmp_path, 
     targets = list(valid.items())
     flags, fuzzer = _connectivity(tmp_path, grid25, port, transport)
     with reaped() as procs:
-        hub = spawn([*HUB, "serve", str(grid25), "--show", SHOW, "--duration", "15", "--join-timeout", "30",
+        hub = spawn([*HUB, "serve", str(grid25), "--show", SHOW, "--duration", "20", "--join-timeout", "30",
                      "--record", str(tmp_path / "fuzz.mcap"), *flags["hub"]], tmp_path / "hub.log")
         agents = [spawn([*AGENT, "--ids", ids, "--show", SHOW, "--report", str(tmp_path / f"{h}.json"), *flags[h]],
                         tmp_path / f"{h}.log") for h, ids in HOSTS.items()]
@@ -94,6 +99,8 @@ def test_garbage_on_every_key_is_counted_and_dropped_by_every_process(tmp_path, 
                 session.put(key, _garbage(payload, rng), congestion_control=zenoh.CongestionControl.BLOCK)
                 sent += 1
                 per_key[key] += 1
+                if sent % BURST == 0:
+                    time.sleep(PAUSE_S)
             # a valid message on a key that disagrees with it: a forged pose from FLS 3 on FLS 4's key
             session.put(keys.swarm_pose(SHOW, 0, 4), valid[keys.swarm_pose(SHOW, 0, 3)],
                         congestion_control=zenoh.CongestionControl.BLOCK)

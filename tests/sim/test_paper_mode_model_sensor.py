@@ -22,11 +22,11 @@ def _our_plan(name: str, scale: float):
                                        group=50)).plan
 
 
-def _run(plan, core: CoreConfig) -> tuple[float, float]:
-    sim = Simulation(plan, core, WorldConfig(sensor="model"), SimConfig(duration_s=DURATION_S, seed=0), None)
+def _run(plan, core: CoreConfig, duration_s: float = DURATION_S) -> tuple[float, float]:
+    sim = Simulation(plan, core, WorldConfig(sensor="model"), SimConfig(duration_s=duration_s, seed=0), None)
     moves_at: dict[int, int] = {}
     sim.run(lambda t: moves_at.__setitem__(round(t), sim.moves))
-    end = round(DURATION_S)
+    end = round(duration_s)
     quiet = (moves_at[end] - moves_at[end - 4]) / plan.fls_count / 4
     return hausdorff_chamfer(sim.positions, plan.positions)[0], quiet
 
@@ -42,6 +42,8 @@ def test_the_model_sensor_chess_swarm_reaches_the_sensors_own_hd_and_goes_quiet(
 def test_on_the_skateboard_the_field_of_view_rules_make_the_difference():
     plan = _our_plan("skateboard_1372", 3.4)
     hd_m, _ = _run(plan, CoreConfig())
-    without_m, _ = _run(plan, replace(CoreConfig(), sight_astray_mates=False, derive_edges=False, search_step_m=0.0))
+    # The ablated run is shorter: an FLS that sees nobody keeps its deployment error however long the show lasts.
+    without_m, _ = _run(plan, replace(CoreConfig(), sight_astray_mates=False, derive_edges=False, search_step_m=0.0),
+                        duration_s=8.0)
     assert hd_m < 1.5 * estimated_hd_m(plan.positions, 0.37)
     assert without_m > 10 * hd_m  # FLSs that see nobody keep their deployment error (tens of centimetres)
