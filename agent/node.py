@@ -24,7 +24,7 @@ import threading
 import time
 from collections import Counter, deque
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Protocol
 
 import numpy as np
@@ -129,6 +129,7 @@ class FlsNode:
         self._show = show
         self._clock = clock
         self._t0 = clock()
+        self._unix_minus_now = time.time()  # a Pose's `at` is unix time on the wire, the cores' clock here
         self._core_factory = core_factory
         self._assignments = {a.fid: a for a in assignments}
         n = fls_count if fls_count is not None else 1 + max(
@@ -267,6 +268,8 @@ class FlsNode:
             return
         self.counts.received[message.KIND] += 1
         if act:
+            if isinstance(message, Pose) and message.at is not None:
+                message = replace(message, at=message.at - self._unix_minus_now)
             self._route(message)
 
     def _route(self, message: Message) -> None:
@@ -342,6 +345,8 @@ class FlsNode:
         self._put(Flight(fid, seq, start, destination, time.time_ns()))
 
     def _put(self, message: Message) -> None:
+        if isinstance(message, Pose) and message.at is not None:
+            message = replace(message, at=message.at + self._unix_minus_now)
         self._session.put(keys.key_for(self._show, message), encode(message),
                           congestion_control=self._zenoh.CongestionControl.BLOCK,
                           attachment=publish_time_attachment(), allowed_destination=self._zenoh.Locality.REMOTE)

@@ -17,7 +17,7 @@ from typing import Any, ClassVar
 
 import msgspec
 
-SCHEMA_VERSION = 2  # 2: Pose says whether its sender is astray and carries sightings of astray mates
+SCHEMA_VERSION = 3  # 2: Pose says whether its sender is astray and carries sightings of astray mates; 3: Pose `at`
 HUB_ID = -1
 
 Vec3 = tuple[float, float, float]
@@ -52,7 +52,9 @@ class Pose(Message):
     subtree cannot tell where the rest of the swarm is. `sighted_fids` / `sighted_vectors`: astray swarm-mates (or the
     anchor its primary looks for) the sender's camera saw in the same frame, with the measured vector from the sender
     to each (rule "seen by others"). `looking_for`: a primary that cannot see its anchor names it here (-1: none), so
-    its swarm-mates look for it.
+    its swarm-mates look for it. `at`: when the sender measured `rel` and began `motion`, seconds on the show's clock
+    (unix time on the wire, synchronised hosts assumed; a runtime converts it to its cores' clock): with it a receiver
+    tells whether an edge already includes a move it hears of only later (None: take the time of receipt).
     """
 
     KIND: ClassVar[str] = "pose"
@@ -67,6 +69,7 @@ class Pose(Message):
     looking_for: int = -1
     sighted_fids: tuple[int, ...] = ()
     sighted_vectors: tuple[Vec3, ...] = ()
+    at: float | None = None
 
 
 @dataclass(frozen=True)

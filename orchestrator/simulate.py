@@ -2,7 +2,10 @@
 
 One heap of timed entries drives everything: a broadcast is one entry that fans out to its receivers when it is
 delivered (after `latency_s`, each receiver losing it with probability `loss`; a Pose is handed to all its receivers
-in one `FlsCore.deliver_pose` call), timers and flight ends are one entry each. A camera frame (`MeasureBatch`) is
+in one `FlsCore.deliver_pose` call), timers and flight ends are one entry each. With `hosts` > 1 the FLSs are placed on
+that many emulated agent processes (whole swarms each, as `hub demo` and `agent --swarms` place them, or contiguous id
+ranges, as `agent --ids` splits a show) and `latency_s` applies only between processes: a process's own FLSs hear each
+other at once, as `agent.node` hands local messages over. A camera frame (`MeasureBatch`) is
 answered at once with one vectorised sensor call, FLS k's noise drawn from `camera_rng(seed, k)` as the networked
 agents draw it. Every message is encoded with the protocol codec and logged on its Zenoh key in the one MCAP layout
 (`swarical.mcap_log`), together with the bodies' `World` truth at the start and end of every move, so metrics read
@@ -46,6 +49,8 @@ class SimConfig:
     loss: float = 0.0
     show: str = "sim"
     dispatchers: tuple[Vec3, ...] = ORIGIN
+    hosts: int = 1
+    placement: str = "swarms"
 
     def __post_init__(self) -> None:
         if not (self.duration_s > 0 and math.isfinite(self.duration_s)):
@@ -54,6 +59,31 @@ class SimConfig:
             raise ValueError(f"loss {self.loss}: expected a probability in [0, 1)")
         if not (self.latency_s >= 0 and math.isfinite(self.latency_s)):
             raise ValueError(f"latency {self.latency_s}: expected a non-negative number of seconds")
+        if self.hosts < 1:
+            raise ValueError(f"hosts {self.hosts}: expected at least 1 emulated agent process")
+        if self.placement not in PLACEMENTS:
+            raise ValueError(f"placement {self.placement!r}: expected one of {', '.join(PLACEMENTS)}")
+
+
+PLACEMENTS = ("swarms", "ids")
+
+
+def host_of(plan: Plan, hosts: int, placement: str) -> list[int] | None:
+    """The emulated agent process of every FLS (None for one process): whole swarms in contiguous runs of about equal
+    FLS counts (`orchestrator.demo.swarm_ranges`), or `hosts` contiguous id ranges of about equal size."""
+    if hosts == 1:
+        return None
+    n = plan.fls_count
+    if placement == "ids":
+        return [fid * hosts // n for fid in range(n)]
+    from orchestrator.demo import swarm_ranges
+
+    sizes = np.bincount(plan.swarm, minlength=plan.swarm_count).tolist()
+    host_of_swarm = np.zeros(plan.swarm_count, dtype=int)
+    for host, run in enumerate(swarm_ranges(sizes, hosts)):  # "A-B" runs of swarm ids
+        first, last = (int(part) for part in run.split("-"))
+        host_of_swarm[first:last + 1] = host
+    return host_of_swarm[plan.swarm].tolist()
 
 
 @dataclass(frozen=True)
@@ -88,7 +118,8 @@ class Simulation:
                 flight_log.header(a, core)
         mates = [tuple(int(f) for f in plan.members(a.sid) if f != a.fid) for a in self.assignments]
         loss_rng = np.random.default_rng(np.random.SeedSequence(sim.seed, spawn_key=LOSS_STREAM))
-        self.bus = InProcessBus(self.kernel, sim.show, mates, sim.latency_s, sim.loss, loss_rng, log)
+        self.bus = InProcessBus(self.kernel, sim.show, mates, sim.latency_s, sim.loss, loss_rng, log,
+                                host_of(plan, sim.hosts, sim.placement))
         self.kernel.transport = self.bus
 
     @property

@@ -55,7 +55,8 @@ TICK, DEBOUNCE = "tick", "debounce"
 UNKNOWN_CORRECTION = -1.0
 LANDING_MARGIN_S = 0.02
 
-PoseNews = tuple[float, np.ndarray | None]  # (when the sender lands, its announced move as an array)
+# (when I expect the sender to land, its announced move as an array, when it lands on the sender's clock)
+PoseNews = tuple[float, np.ndarray | None, float]
 
 
 class FlsCore:
@@ -240,9 +241,11 @@ class FlsCore:
     @staticmethod
     def _pose_news(now: float, msg: Pose) -> PoseNews:
         if msg.motion is None:
-            return 0.0, None
+            return 0.0, None, 0.0
         mx, my, mz = msg.motion
-        return now + flight_time(math.sqrt(mx * mx + my * my + mz * mz)) + LANDING_MARGIN_S, np.array(msg.motion)
+        flight = flight_time(math.sqrt(mx * mx + my * my + mz * mz))
+        at = now if msg.at is None else msg.at
+        return now + flight + LANDING_MARGIN_S, np.array(msg.motion), at + flight
 
     def _mark_heard(self, msg: Pose) -> list[Action]:
         k = self.tree.index.get(msg.src)
@@ -272,22 +275,26 @@ class FlsCore:
             view.known[k] = False
         else:
             view.known[k] = True
-            # Rule "edge before the parent's flight" (agent.rules.parent_flight), inline: every pose passes here.
+            # Rule "edge before the parent's flight" (agent.rules.parent_flight), inline: every pose passes here. The
+            # edge's own time, not its arrival, says whether it was measured before the parent landed.
             up = self.tree.parent[k]
-            if self.config.parent_flight and up >= 0 and ((up == self.me and self.moving) or now < view.landing[up]):
+            at = now if msg.at is None else msg.at
+            if self.config.parent_flight and up >= 0 and ((up == self.me and self.moving)
+                                                          or at < view.landed[up] + LANDING_MARGIN_S):
                 view.rel[k] = edge_with_parent_flight(msg.rel, view.motion[up])
             else:
                 view.rel[k] = msg.rel
+            view.measured_at[k] = at
         view.motion[k] = msg.motion
         if msg.motion is not None:
-            landing, shift = news if news is not None else self._pose_news(now, msg)
+            landing, shift, landed = news if news is not None else self._pose_news(now, msg)
             sightings = self.sightings
             if sightings.of_me or sightings.of_anchor:
                 sightings.follow_move(k, shift)
-            view.dead_reckon(k, shift)
-            view.landing[k] = landing
+            view.dead_reckon(k, shift, landed)
+            view.landing[k], view.landed[k] = landing, landed
         else:
-            view.landing[k] = 0.0
+            view.landing[k] = view.landed[k] = 0.0
         if self.config.relocalize_on_pose and not self.debounce_armed and self.phase in IN_SHOW:
             self.debounce_armed = True
             return [StartTimer(DEBOUNCE, self.config.debounce_s)]
@@ -386,9 +393,10 @@ class FlsCore:
             return self._inter(now, vectors[0])
         return self.technique.on_parent_frame(self, now, vectors[0])
 
-    def _sort_frame(self, vectors: np.ndarray) -> tuple[list[tuple[int, np.ndarray]], Sighted]:
-        """A frame's rows: my edge to my parent (into my view), the swarm-mates I relate myself through (nearest
-        first, others' sightings of me included) and what I pass on to others (astray mates, my primary's anchor)."""
+    def _sort_frame(self, now: float, vectors: np.ndarray) -> tuple[list[tuple[int, np.ndarray]], Sighted]:
+        """A frame taken at `now`, its rows: my edge to my parent (into my view), the swarm-mates I relate myself
+        through (nearest first, others' sightings of me included) and what I pass on to others (astray mates, my
+        primary's anchor)."""
         me, parent, view = self.me, self.assignment.parent, self.view
         mates = []
         sighted: Sighted = []
@@ -403,6 +411,7 @@ class FlsCore:
                 view.known[me] = seen
                 if seen:
                     view.rel[me] = m
+                    view.measured_at[me] = now
             elif seen and view.astray_mates[k]:  # astray: tell it where it is, but do not lean on it
                 sighted.append((target, (float(m[0]), float(m[1]), float(m[2]))))
             elif seen:
@@ -418,7 +427,7 @@ class FlsCore:
         """Paper: tree-path sums, then (primaries, anchors) the technique's inter-swarm step."""
         c = self.config
         me, view = self.me, self.view
-        mates, sighted = self._sort_frame(vectors)
+        mates, sighted = self._sort_frame(now, vectors)
         v, own_part, related, with_root = tree_path_correction(self.layouts, me, view.rel, np.array(view.known),
                                                                mates, self.memo)
         self.need_fallback = own_part < self.tree.size
@@ -615,7 +624,7 @@ class FlsCore:
         fids = tuple(f for f, _ in sighted) if sighted else ()
         seen_at = tuple(m for _, m in sighted) if sighted else ()
         return [Publish(Pose(self.fid, self._next_seq(), self.sid, self.assignment.parent, rel, self.epoch,
-                             self.last_correction, motion, derived, self.astray, self.looking_for, fids, seen_at))]
+                             self.last_correction, motion, derived, self.astray, self.looking_for, fids, seen_at, now))]
 
     def move(self, v: np.ndarray) -> list[Action]:
         """Fly `v`: what was seen before no longer describes where I am."""

@@ -23,10 +23,12 @@ class MessageLog(Protocol):
 
 
 class InProcessBus:
-    """`mates[fid]`: the FLSs that hear fid's swarm broadcasts (its swarm but itself)."""
+    """`mates[fid]`: the FLSs that hear fid's swarm broadcasts (its swarm but itself). `host_of[fid]`, if given: the
+    emulated process of each FLS; a message then reaches receivers on the sender's process at once and the others
+    after `latency_s` (without it, every receiver after `latency_s`)."""
 
     def __init__(self, kernel: Kernel, show: str, mates: list[tuple[int, ...]], latency_s: float, loss: float,
-                 loss_rng: np.random.Generator, log: MessageLog | None) -> None:
+                 loss_rng: np.random.Generator, log: MessageLog | None, host_of: list[int] | None = None) -> None:
         self.kernel, self.show, self.log = kernel, show, log
         self.mates = mates
         self.mate_cores: list[list] | None = None  # the receivers' cores, per sender (made once cores exist)
@@ -34,6 +36,7 @@ class InProcessBus:
         self.truth_keys = [keys.key_for(show, World(fid, 0, (0.0, 0.0, 0.0), False)) for fid in range(len(mates))]
         self.keys: dict[tuple, str] = {}  # (message type, src, sid or dest) -> key
         self.messages = 0
+        self.host_of = host_of
 
     def truth(self, message: World, now: float) -> None:
         self.messages += 1
@@ -63,14 +66,26 @@ class InProcessBus:
             receivers = tuple(r for r, k in zip(receivers, kept, strict=True) if k)
         if not receivers:
             return
+        if self.host_of is None:
+            self._deliver(fid, message, receivers, arrival, bool(lossy))
+            return
+        here = self.host_of[fid]
+        near = tuple(r for r in receivers if self.host_of[r] == here)
+        far = tuple(r for r in receivers if self.host_of[r] != here)
+        for group, at in ((near, now), (far, arrival)):
+            if group:
+                self._deliver(fid, message, group, at, True)
+
+    def _deliver(self, fid: int, message: Message, receivers: tuple[int, ...], at: float, subset: bool) -> None:
+        """One kernel entry handing `message` to `receivers` at `at` (`subset`: not all of the sender's mates)."""
         kernel = self.kernel
-        if kind is Pose:
+        if type(message) is Pose:
             if self.mate_cores is None:
                 self.mate_cores = [[kernel.cores[f] for f in mates] for mates in self.mates]
-            cores = [kernel.cores[r] for r in receivers] if lossy else self.mate_cores[fid]
-            kernel.schedule(arrival, POSE, receivers, (message, cores))
+            cores = [kernel.cores[r] for r in receivers] if subset else self.mate_cores[fid]
+            kernel.schedule(at, POSE, receivers, (message, cores))
         else:
-            kernel.schedule(arrival, DELIVER, receivers, MessageReceived(arrival, message))
+            kernel.schedule(at, DELIVER, receivers, MessageReceived(at, message))
 
     def _log(self, message: Message, sent: float, received: float) -> None:
         self.messages += 1

@@ -15,7 +15,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", metavar="S", type=float, default=60.0, help="virtual seconds (default 60)")
     parser.add_argument("--loss", metavar="P", type=float, default=0.0, help="per-receiver message loss (default 0)")
     parser.add_argument("--latency", metavar="S", type=float, default=0.001,
-                        help="one-way message latency, seconds (default 0.001)")
+                        help="one-way message latency, seconds (default 0.001); with --hosts, between processes only")
+    parser.add_argument("--hosts", metavar="N", type=int, default=1,
+                        help="emulate N agent processes: messages inside one arrive at once, between two after "
+                        "--latency (default 1: every message after --latency)")
+    parser.add_argument("--placement", choices=("swarms", "ids"), default="swarms",
+                        help="with --hosts: whole swarms per process (as agent --swarms) or contiguous id ranges "
+                        "(as agent --ids, which splits swarms); default swarms")
     parser.add_argument("--flight-log", metavar="DIR",
                         help="also write every input of every FLS core, with its answer, to DIR/sim.mcap "
                         "(for `hub replay --redrive DIR`)")
@@ -43,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     config = from_args(args, plan.sensor.camera)
     try:
         sim = SimConfig(duration_s=args.duration, seed=args.seed, latency_s=args.latency, loss=args.loss,
-                        show=args.show)
+                        show=args.show, hosts=args.hosts, placement=args.placement)
     except ValueError as exc:
         raise UserError(str(exc)) from None
     core, world = config.core_config(), config.world()

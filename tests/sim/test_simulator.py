@@ -101,11 +101,12 @@ def test_bad_input_is_one_line_and_exit_2(tiny_plan_file, tmp_path, capsys):
     assert main(["simulate", str(tiny_plan_file), "-o", str(tmp_path / "x.mcap"), "--loss", "1.5"]) == 2
     assert main(["simulate", str(tiny_plan_file), "-o", str(tmp_path / "x.mcap"), "--core", "tick_s=soon"]) == 2
     assert main(["simulate", str(tiny_plan_file), "-o", str(tmp_path / "x.mcap"), "--sight", "0"]) == 2
+    assert main(["simulate", str(tiny_plan_file), "-o", str(tmp_path / "x.mcap"), "--hosts", "0"]) == 2
     (tmp_path / "junk.mcap").write_bytes(b"not an mcap")
     assert main(["metrics", str(tmp_path / "junk.mcap")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 5 and all(line.startswith("hub: error: ") for line in err)
-    assert "tick_s takes a float" in err[2] and "--sight 0" in err[3]
+    assert len(err) == 6 and all(line.startswith("hub: error: ") for line in err)
+    assert "tick_s takes a float" in err[2] and "--sight 0" in err[3] and "hosts 0" in err[4]
     assert not (tmp_path / "x.mcap").exists()
 
 
