@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from agent.protocol import HUB_ID, Control, Flight, Follow, Message, Notify, Pose, Status, World
+from agent.protocol import HUB_ID, Control, Fault, Flight, Follow, Message, Notify, Pose, Status, World
 
 ROOT = "swarical"
 
@@ -62,6 +62,11 @@ def world(show: str, fid: int) -> str:
     return f"{show_prefix(show)}/world/{fid}"
 
 
+def fault(show: str, fid: int) -> str:
+    """The hub's `Fault` record of FLS `fid` (docs/KEYSPACE.md)."""
+    return f"{show_prefix(show)}/fault/{fid}"
+
+
 def alive(show: str, fid: int) -> str:
     return f"{show_prefix(show)}/alive/{fid}"
 
@@ -84,13 +89,15 @@ def key_for(show: str, message: Message) -> str:
         return world(show, message.src)
     if isinstance(message, Control):
         return control(show, message.cmd)
+    if isinstance(message, Fault):
+        return fault(show, message.fid)
     raise ValueError(f"{message.KIND} messages are not published (they are query replies)")
 
 
 def is_published_on(show: str, key: str, message: Message) -> bool:
     """Does `message` belong on `key` (sender, swarm, destination agree; control comes from the hub)? Receivers drop
     messages that fail this, so a forged or misrouted payload cannot pass for another FLS's."""
-    if isinstance(message, Control) and message.src != HUB_ID:
+    if isinstance(message, Control | Fault) and message.src != HUB_ID:
         return False
     try:
         return key == key_for(show, message)

@@ -137,6 +137,19 @@ class Control(Message):
 
 
 @dataclass(frozen=True)
+class Fault(Message):
+    """The hub's word on FLS `fid`: it failed (`failed`, `reason` "left": its liveliness token went away during the
+    show, a lease running out included; "injected": a simulated failure), or it came back (`failed` false, "rejoined").
+    A failed FLS lights nothing until it comes back (orchestrator.failures, orchestrator.metrics). Published by the hub
+    (src -1) on `fault/<fid>`, so that recordings keep it."""
+
+    KIND: ClassVar[str] = "fault"
+    fid: int
+    failed: bool
+    reason: str
+
+
+@dataclass(frozen=True)
 class Assignment(Message):
     """One FLS's slice of the plan, the hub's answer to the query `plan/fls/<fid>`.
 
@@ -185,9 +198,11 @@ class PlanMeta(Message):
 
 
 MESSAGE_TYPES: dict[str, type[Message]] = {
-    cls.KIND: cls for cls in (Pose, Notify, Follow, Status, World, Flight, Control, Assignment, PlanMeta)
+    cls.KIND: cls for cls in (Pose, Notify, Follow, Status, World, Flight, Control, Fault, Assignment,
+                               PlanMeta)
 }
 NOTIFY_SCOPES = ("inter", "internal")
+FAULT_REASONS = ("left", "injected", "rejoined")
 CONTROL_COMMANDS = ("deploy", "start", "stop")
 
 
@@ -290,6 +305,8 @@ def _check_semantics(message: Message) -> None:
     """Rules a well-typed message must still obey."""
     if isinstance(message, Notify) and message.scope not in NOTIFY_SCOPES:
         raise ProtocolError(f"notify.scope: {message.scope!r}, expected one of {NOTIFY_SCOPES}")
+    if isinstance(message, Fault) and message.reason not in FAULT_REASONS:
+        raise ProtocolError(f"fault.reason: {message.reason!r}, expected one of {FAULT_REASONS}")
     if isinstance(message, Control) and message.cmd not in CONTROL_COMMANDS:
         raise ProtocolError(f"control.cmd: {message.cmd!r}, expected one of {CONTROL_COMMANDS}")
     if isinstance(message, Pose) and len(message.sighted_fids) != len(message.sighted_vectors):

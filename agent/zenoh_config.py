@@ -3,10 +3,11 @@
 Used by `hub` and `agent` alike, after the zenoh-python examples' common helper. Whatever the flags say, the safe
 defaults measured on this kind of machine (docs/ZENOH.md) are applied first: multicast scouting off (nothing probes the
 network), scouting delay 0 (a router opens at once instead of after 500 ms), shared memory off (it capped a router at
-about 351 sessions and leaves files in /dev/shm), a large session limit for routers, and a fast reconnect so that a
-restarted hub is found again within a second. A `--config FILE` (JSON5, Zenoh's own format) is loaded first and the
-flags override it; the other safe defaults are only applied to keys the file does not set, but multicast scouting is
-off whatever the file says.
+about 351 sessions and leaves files in /dev/shm), a large session limit for routers, a fast reconnect so that a
+restarted hub is found again within a second, and a 2 s link lease (`--lease`) so that a dead or silent process loses
+its liveliness tokens within 2 s instead of Zenoh's 10 s (orchestrator.failures). A `--config FILE` (JSON5, Zenoh's
+own format) is loaded first and the flags override it; the other safe defaults are only applied to keys the file does
+not set, but multicast scouting is off whatever the file says.
 """
 
 from __future__ import annotations
@@ -18,7 +19,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from agent.zenoh_flags import DEFAULT_HUB_ENDPOINT, MODES, add_zenoh_arguments  # noqa: F401 (re-exported)
+from agent.zenoh_flags import (  # noqa: F401 (re-exported)
+    DEFAULT_HUB_ENDPOINT,
+    DEFAULT_LEASE_S,
+    MODES,
+    add_zenoh_arguments,
+)
 from swarical.errors import UserError
 
 if TYPE_CHECKING:
@@ -37,11 +43,16 @@ class ZenohFlags:
     connect: tuple[str, ...] = ()
     listen: tuple[str, ...] = ()
     config_file: str | None = None
+    lease_s: float | None = None  # None: DEFAULT_LEASE_S unless the config file sets a lease
+
+    def __post_init__(self) -> None:
+        if self.lease_s is not None and not 0.1 <= self.lease_s <= 3600:
+            raise UserError(f"--lease {self.lease_s:g}: expected seconds in [0.1, 3600]")
 
 
 def flags_from_args(args: argparse.Namespace) -> ZenohFlags:
     return ZenohFlags(mode=args.mode, connect=tuple(args.connect), listen=tuple(args.listen),
-                      config_file=args.zenoh_config)
+                      config_file=args.zenoh_config, lease_s=getattr(args, "lease", None))
 
 
 def build_config(flags: ZenohFlags) -> zenoh.Config:
@@ -68,7 +79,13 @@ def build_config(flags: ZenohFlags) -> zenoh.Config:
         "scouting/delay": 0,
         "transport/shared_memory/enabled": False,
         "connect/retry": CONNECT_RETRY,
+        # Failure detection (orchestrator.failures): a process silent for the lease loses its tokens; 4 keep-alives
+        # a lease, as Zenoh's default
+        "transport/link/tx/lease": round(1000 * DEFAULT_LEASE_S),
+        "transport/link/tx/keep_alive": 4,
     }
+    if flags.lease_s is not None:
+        _insert(conf, "transport/link/tx/lease", round(1000 * flags.lease_s))
     if flags.mode == "router":
         defaults["transport/unicast/max_sessions"] = ROUTER_MAX_SESSIONS
     for key, value in defaults.items():

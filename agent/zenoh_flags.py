@@ -10,6 +10,7 @@ import argparse
 
 MODES = ("router", "peer", "client")
 DEFAULT_HUB_ENDPOINT = "tcp/127.0.0.1:7447"
+DEFAULT_LEASE_S = 2.0  # Zenoh's own default is 10 s: a dead process would light the show for 10 s more
 
 
 def add_zenoh_arguments(parser: argparse.ArgumentParser, default_mode: str) -> None:
@@ -23,3 +24,6 @@ def add_zenoh_arguments(parser: argparse.ArgumentParser, default_mode: str) -> N
                        help=f"endpoint to listen on, repeatable (default: {DEFAULT_HUB_ENDPOINT} in router mode)")
     group.add_argument("-c", "--config", dest="zenoh_config", metavar="FILE",
                        help="Zenoh JSON5 configuration file; the flags above override it")
+    group.add_argument("--lease", type=float, metavar="S",
+                       help=f"Zenoh link lease this process announces: silent this long, it is taken for dead and its "
+                            f"liveliness tokens go (default {DEFAULT_LEASE_S:g} s unless the --config file sets one)")

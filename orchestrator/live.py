@@ -1,13 +1,14 @@
 """The hub's live view: how far the show has got, from what crosses the bus (a tap sink, plus a printer).
 
 From `world/` it keeps every FLS's latest true position (emulation only), from `status/` its state and last
-correction, from its poses whether it is astray, from liveliness whether it left before the show's stop; it counts
-all messages, and those malformed or on a key that disagrees with their content (dropped). What the hub shows of an
-FLS (`display_states`) is one of: failed (left before the stop), astray, settled (localizing and its last correction
-below the threshold, i.e. converged), or the state it reports (idle, deploying, localizing, waiting). A snapshot
-says how many FLSs joined, launched (seen flying at least once), those states, the current Hausdorff and Chamfer
-distance of the illuminating FLSs to their targets (orchestrator.metrics: after centroid alignment, as `hub
-metrics`), and messages per second.
+correction, from its poses whether it is astray, from the hub's `Fault` records (orchestrator.failures) whether it
+failed; it counts all messages, and those malformed or on a key that disagrees with their content (dropped). What the
+hub shows of an FLS (`display_states`) is one of: failed (its token went away during the show), astray, settled
+(localizing and its last correction below the threshold, i.e. converged), or the state it reports (idle, deploying,
+localizing, waiting). A snapshot says how many FLSs joined, launched (seen flying at least once) and failed, those
+states, the current Hausdorff and Chamfer distance of the illuminating FLSs to their targets (orchestrator.metrics:
+after centroid alignment, as `hub metrics`; a failed FLS lights nothing, so its target is a hole),
+and messages per second.
 """
 
 from __future__ import annotations
@@ -22,8 +23,8 @@ from typing import TextIO
 import numpy as np
 
 from agent import keys
-from agent.protocol import Control, Pose, ProtocolError, Status, World, decode
-from orchestrator.tap import ALIVE_DELETE, TapSample
+from agent.protocol import Fault, Pose, ProtocolError, Status, World, decode
+from orchestrator.tap import TapSample
 
 SETTLED_BELOW_M = 5e-4  # the paper's convergence threshold (agent.config.CoreConfig.threshold_m)
 
@@ -38,6 +39,7 @@ class LiveSnapshot:
     cd_m2: float | None  # Chamfer distance (the paper's squared definition), m²
     messages_per_s: float
     malformed: int
+    failed: int = 0
 
     def line(self) -> str:
         states = ", ".join(f"{name} {count}" for name, count in sorted(self.states.items())) or "-"
@@ -45,7 +47,8 @@ class LiveSnapshot:
             states += " (every FLS settled)"
         hd = "-" if self.hd_m is None else f"{self.hd_m * 1000:.1f} mm"
         cd = "-" if self.cd_m2 is None else f"{self.cd_m2 * 1e6:.1f} mm²"
-        return (f"[{self.elapsed_s:6.1f} s] joined {self.joined}, launched {self.launched}, states: {states}; "
+        return (f"[{self.elapsed_s:6.1f} s] joined {self.joined}, launched {self.launched}, failed {self.failed}, """
+                f"states: {states}; "
                 f"HD {hd}, CD {cd}; {self.messages_per_s:,.0f} msg/s; malformed {self.malformed}")
 
 
@@ -56,12 +59,10 @@ class LiveView:
                  settled_below_m: float = SETTLED_BELOW_M) -> None:
         self._show = show
         self._alive_prefix = keys.alive(show, "")
-        self._stop_key = keys.control(show, "stop")
         self._settled_below_m = settled_below_m
         self._corrections: dict[int, float] = {}
         self._astray: set[int] = set()
         self._failed: set[int] = set()
-        self._stopping = False
         self._targets = np.asarray(targets, dtype=float)
         self._lit = ~np.asarray(dark, dtype=bool)
         self._positions = np.full_like(self._targets, np.nan)
@@ -97,21 +98,14 @@ class LiveView:
                 self._corrections[message.src] = message.correction_m
             elif isinstance(message, Pose):
                 (self._astray.add if message.astray else self._astray.discard)(message.src)
-            elif isinstance(message, Control) and sample.key == self._stop_key:
-                self._stopping = True
+            elif isinstance(message, Fault):
+                (self._failed.add if message.failed else self._failed.discard)(message.fid)
 
     def _on_alive(self, sample: TapSample) -> None:
-        try:
-            fid = int(sample.key[len(self._alive_prefix):])
-        except ValueError:
+        """Joins and leaves are the presence's and the failure detector's business; here only a bad key counts."""
+        if not sample.key[len(self._alive_prefix):].isdigit():
             with self._lock:
                 self.malformed += 1
-            return
-        with self._lock:
-            if sample.payload != ALIVE_DELETE:
-                self._failed.discard(fid)
-            elif fid in self._launched and not self._stopping:
-                self._failed.add(fid)
 
     def display_states(self) -> list[str]:
         """What the hub shows of each FLS (index = fid): failed, astray, settled or its own state; "" if unheard."""
@@ -136,11 +130,14 @@ class LiveView:
     def snapshot(self, joined: int) -> LiveSnapshot:
         now = time.monotonic()
         with self._lock:
-            positions = self._positions[self._lit]
+            lit = self._lit.copy()
+            lit[[fid for fid in self._failed if 0 <= fid < len(lit)]] = False  # a failed FLS lights nothing
+            positions = self._positions[lit]
             heard = set(self._states) | self._failed | self._astray
             states = Counter(self._display_state(fid) for fid in heard if 0 <= fid < len(self._targets))
             launched = len(self._launched)
             count = self._messages
+            failed = len(self._failed)
         known = ~np.isnan(positions).any(axis=1)
         hd = cd = None
         if known.sum() > 1:
@@ -150,7 +147,7 @@ class LiveView:
         last_t, last_count = self._last
         self._last = (now, count)
         rate = (count - last_count) / (now - last_t) if now > last_t else 0.0
-        return LiveSnapshot(now - self._t0, joined, launched, dict(states), hd, cd, rate, self.malformed)
+        return LiveSnapshot(now - self._t0, joined, launched, dict(states), hd, cd, rate, self.malformed, failed)
 
 
 class ProgressPrinter:

@@ -7,6 +7,10 @@ so that its centroid matches the ground truth P, then
   CD = mean_p min_e |p − e|² + mean_e min_p |e − p|²   (squared, as the paper; `cd_mm` is the non-squared mean)
 with KD-trees. As the reference, an FLS enters E once it has landed at least once, and P holds the targets of the FLSs
 deployed so far; dark FLSs count unless `include_dark` is False.
+
+The shape as it is lit: a failed FLS (the hub's `Fault` records on `fault/<fid>`, orchestrator.failures; the
+simulator's injected failures) lights nothing, so it leaves E from the instant it failed until it comes back, while its
+target stays in P: the hole it leaves shows in HD and CD. `failed` counts the FLSs failed at the end of the run.
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from agent.protocol import Flight, ProtocolError, World, decode
+from agent.protocol import Fault, Flight, ProtocolError, World, decode
 from planner.plan import Plan
 from planner.plan_file import plan_from_bytes
 from swarical.errors import UserError
@@ -32,7 +36,8 @@ CONVERGENCE_BAND = 0.05
 class Trajectories:
     """Every World record of a log, in time order: t (k,) seconds from the first record, fid (k,), position (k, 3)
     metres, moving (k,) bool. Plus message counts by kind, how many payloads could not be decoded, and `end_s`, the
-    time of the log's last message of any kind on the same clock (a run that went quiet still lasted until then)."""
+    time of the log's last message of any kind on the same clock (a run that went quiet still lasted until then).
+    `faults`: (t, fid, failed) of every `Fault` record, in time order."""
 
     t: np.ndarray
     fid: np.ndarray
@@ -41,6 +46,7 @@ class Trajectories:
     counts: dict[str, int]
     malformed: int
     end_s: float
+    faults: tuple[tuple[float, int, bool], ...] = ()
 
 
 def read_trajectories(path: str, fls_count: int) -> Trajectories:
@@ -49,9 +55,16 @@ def read_trajectories(path: str, fls_count: int) -> Trajectories:
     malformed = 0
     start: int | None = None
     last_ns = 0
+    faults: list[tuple[int, int, bool]] = []
     for logged in read_messages(path):
         last_ns = max(last_ns, logged.publish_ns)
         kind = _kind_of(logged.key)
+        if kind == "fault":
+            fault = _fault(logged.payload, fls_count)
+            if fault is None:
+                malformed += 1
+                continue
+            faults.append((logged.publish_ns, fault.fid, fault.failed))
         if kind != "world":
             counts[kind] += 1
             continue
@@ -74,7 +87,17 @@ def read_trajectories(path: str, fls_count: int) -> Trajectories:
         moving.append(message.moving)
     return Trajectories(np.array(t, dtype=float), np.array(fid, dtype=np.int64),
                         np.array(pos, dtype=float).reshape(-1, 3), np.array(moving, dtype=bool), dict(counts),
-                        malformed, 0.0 if start is None else max(0.0, (last_ns - start) / 1e9))
+                        malformed, 0.0 if start is None else max(0.0, (last_ns - start) / 1e9),
+                        tuple(sorted(((ns - (start or 0)) / 1e9, fid, failed) for ns, fid, failed in faults)))
+
+
+def _fault(payload: bytes, fls_count: int) -> Fault | None:
+    """The `Fault` record in `payload`, or None if it is not a valid one of this show's FLSs."""
+    try:
+        message = decode(payload)
+    except ProtocolError:
+        return None
+    return message if isinstance(message, Fault) and 0 <= message.fid < fls_count else None
 
 
 def _kind_of(key: str) -> str:
@@ -112,6 +135,7 @@ class RunMetrics:
     final_positions: np.ndarray  # (N, 3) NaN rows for FLSs that never landed
     counts: dict[str, int]
     malformed: int
+    failed: tuple[int, ...] = ()  # FLSs failed at the end of the run (they light nothing)
 
     def convergence_s(self) -> float | None:
         """First sample time from which the HD stays within 5 % of its final value."""
@@ -141,6 +165,8 @@ class RunMetrics:
                            "max": float(d.max())},
             "messages": dict(sorted(self.counts.items())),
             "malformed": self.malformed,
+            "failed": len(self.failed),
+            "failed_fids": list(self.failed),
         }
 
 
@@ -184,8 +210,13 @@ def measure_run(plan: Plan, tr: Trajectories, interval_s: float = DEFAULT_INTERV
     cd2 = np.full(samples.size, np.nan)
     cd = np.full(samples.size, np.nan)
     within = np.full(samples.size, np.nan)
-    k = 0
+    failed = np.zeros(n, dtype=bool)
+    k = kf = 0
     for j, ts in enumerate(samples):
+        while kf < len(tr.faults) and tr.faults[kf][0] <= ts + 1e-12:
+            _, f, down = tr.faults[kf]
+            failed[f] = down
+            kf += 1
         while k < tr.t.size and tr.t[k] <= ts + 1e-12:
             f = tr.fid[k]
             p = tr.position[k]
@@ -199,11 +230,12 @@ def measure_run(plan: Plan, tr: Trajectories, interval_s: float = DEFAULT_INTERV
                     landed[f] = True
                     position[f] = p
             k += 1
-        e_mask = landed & keep
+        e_mask = landed & keep & ~failed
         if e_mask.sum() > 1:
             hd[j], cd2[j], cd[j] = hausdorff_chamfer(position[e_mask], truth[deployed & keep])
         both = landed[children] & landed[plan.parent[children]]
         if both.any():
             gap = np.linalg.norm(position[children[both]] - position[plan.parent[children[both]]], axis=1)
             within[j] = float(np.mean(gap <= sight_m))
-    return RunMetrics(samples, hd, cd2, cd, within, distance, position, tr.counts, tr.malformed)
+    return RunMetrics(samples, hd, cd2, cd, within, distance, position, tr.counts, tr.malformed,
+                      tuple(int(f) for f in np.flatnonzero(failed)))

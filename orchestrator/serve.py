@@ -1,12 +1,14 @@
 """`hub serve`: one show over Zenoh, from the plan to the stop command, as small components with start/stop.
 
 The hub's session (a router by default: nothing else to install on one machine) carries: the tap (one data and one
-liveliness subscriber, fanned out to presence, the live view and the recorder), the plan service (queryable), and the
-show control (deploy, stop). The show: wait until the expected FLSs joined (or the join timeout, then say who is
+liveliness subscriber, fanned out to presence, the live view and the recorder), the plan service (queryable), and
+the show control (deploy, stop). The show: wait until the expected FLSs joined (or the join timeout, then say who is
 missing), deploy, run for the duration with live progress, stop, wait (bounded) for the agents to leave so the
-recording holds their last words, close the recording. The show's sensing and behaviour (`ShowConfig`) go to every
-agent in `plan/meta` and into the recording's manifest. A signal ends the hub early without stopping the agents: a
-restarted hub picks the show up again (agents keep their assignments and re-register by themselves).
+recording holds their last words, close the recording. While the show runs, the failure detector
+(orchestrator.failures) names every FLS whose liveliness token went away and the hub puts a `Fault` record for it on
+`fault/<fid>`. The show's sensing and behaviour (`ShowConfig`) go to every agent in `plan/meta` and into the
+recording's manifest. A signal ends the hub early without stopping the agents: a restarted hub picks the show up
+again (agents keep their assignments and re-register by themselves).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from agent.show_config import ShowConfig
 from agent.zenoh_config import ZenohFlags, open_session
 from orchestrator.dispatch import ShowControl
 from orchestrator.dissemination import Dissemination
+from orchestrator.failures import FailureDetector, announce
 from orchestrator.live import LiveView, ProgressPrinter
 from orchestrator.presence import Presence
 from orchestrator.recorder import Recorder
@@ -60,6 +63,7 @@ class ShowResult:
     interrupted: bool
     recorder_counts: dict[str, int] | None
     rejoins: int
+    failed: tuple[int, ...] = ()  # FLSs that failed during the show and had not come back at its end
 
 
 def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
@@ -75,6 +79,7 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
         return assignment_for(plan, fid, settings.dispatchers)
 
     presence = Presence(f"{prefix}/alive")
+    detector = FailureDetector(f"{prefix}/alive")
     live = LiveView(settings.show, plan.positions, plan.dark)
     recorder = None
     if settings.record is not None:
@@ -103,7 +108,7 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
         if viewer is not None:
             viewer.stop()
         raise
-    tap = Tap(session, settings.show, [s for s in (presence, live, recorder) if s is not None])
+    tap = Tap(session, settings.show, [s for s in (presence, detector, live, recorder) if s is not None])
     service = Dissemination(session, settings.show, meta, settings.plan_bytes, plan.fls_count, assignment_of,
                             lambda sid: int(plan.members(sid)[0]))
     control = ShowControl(session, settings.show, settings.config.technique, settings.rate_hz)
@@ -130,13 +135,17 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
             printer.say(f"join timeout after {settings.join_timeout_s:g} s: {len(alive)} of {expect} FLSs joined; "
                         f"missing {format_ids(missing)}")
         if not stop.is_set():
+            detector.arm()
             control.send("deploy")
             phase("running")
             printer.say(f"deployed: {len(presence.alive())} FLS(s), technique {settings.config.technique}, "
                         f"{settings.duration_s:g} s")
             end = time.monotonic() + settings.duration_s
             while not stop.wait(min(0.2, max(0.0, end - time.monotonic()))) and time.monotonic() < end:
+                announce(detector, control.fault, printer.say)
                 printer.maybe_print(live, len(presence.alive()))
+            detector.disarm()
+            announce(detector, control.fault, printer.say)
             printer.maybe_print(live, len(presence.alive()), force=True)
         if not stop.is_set():
             control.send("stop")
@@ -158,4 +167,4 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
             session.close()
             if viewer is not None:
                 viewer.stop()
-    return ShowResult(len(alive), missing, stop.is_set(), counts, presence.rejoins)
+    return ShowResult(len(alive), missing, stop.is_set(), counts, presence.rejoins, tuple(sorted(detector.failed())))

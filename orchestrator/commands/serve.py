@@ -43,6 +43,7 @@ def run(args: argparse.Namespace) -> int:
     import threading
     from pathlib import Path
 
+    from agent.id_ranges import format_ids
     from agent.show_config import from_args
     from agent.zenoh_config import flags_from_args
     from orchestrator.dispatch import parse_dispatchers
@@ -89,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"hub: show {args.show!r}: {result.joined} FLS(s) joined"
           + (f", missing {len(result.missing)}" if result.missing else "")
           + (f", {result.rejoins} re-join(s)" if result.rejoins else "")
+          + (f", {len(result.failed)} failed ({format_ids(result.failed)})" if result.failed else "")
           + ("; ended by signal (agents left running)" if result.interrupted else "; stopped"), file=sys.stderr)
     if result.recorder_counts is not None:
         c = result.recorder_counts

@@ -1,11 +1,13 @@
-"""The hub's live view tells settled (converged), astray and failed FLSs apart from what crosses the bus."""
+"""The hub's live view tells settled (converged), astray and failed FLSs apart from what crosses the bus; the failure
+detector says who failed (a leave during the show, not before the deploy nor after the stop)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from agent import keys
-from agent.protocol import Control, Pose, Status, World, encode
+from agent.protocol import Fault, Pose, Status, World, encode
+from orchestrator.failures import FailureDetector, announce
 from orchestrator.live import LiveView
 from orchestrator.tap import ALIVE_DELETE, ALIVE_PUT, TapSample
 
@@ -26,7 +28,12 @@ def _launch(view: LiveView, fid: int) -> None:
     _feed(view, keys.world(SHOW, fid), encode(World(src=fid, seq=1, position=(0.0, 0.0, fid * 0.1), moving=True)))
 
 
-def test_states_settled_astray_failed_and_left_after_the_stop():
+def _fault(view: LiveView, fid: int, failed: bool) -> None:
+    _feed(view, keys.fault(SHOW, fid), encode(Fault(src=-1, seq=fid, fid=fid, failed=failed,
+                                                    reason="left" if failed else "rejoined")))
+
+
+def test_states_settled_astray_and_failed():
     view = LiveView(SHOW, np.zeros((5, 3)), np.zeros(5, dtype=bool))
     for fid in range(5):
         _launch(view, fid)
@@ -36,14 +43,53 @@ def test_states_settled_astray_failed_and_left_after_the_stop():
     _feed(view, keys.swarm_pose(SHOW, 0, 2), encode(Pose(src=2, seq=2, sid=0, parent=0, rel=None, epoch=0,
                                                          astray=True)))
     _status(view, 3, "deploying", 0.0)
-    _feed(view, keys.alive(SHOW, 3), ALIVE_DELETE)  # left in the middle of the show
+    _fault(view, 3, True)  # the hub's failure detector: left in the middle of the show
     assert view.display_states() == ["settled", "localizing", "astray", "failed", ""]
-    assert view.snapshot(5).states == {"settled": 1, "localizing": 1, "astray": 1, "failed": 1}
-    _feed(view, keys.control(SHOW, "stop"), encode(Control(src=-1, seq=3, cmd="stop", technique="isr", rate_hz=0.0)))
-    _feed(view, keys.alive(SHOW, 1), ALIVE_DELETE)  # leaving after the stop is no failure
-    assert view.display_states()[1] == "localizing"
+    snap = view.snapshot(5)
+    assert snap.states == {"settled": 1, "localizing": 1, "astray": 1, "failed": 1}
+    assert snap.failed == 1 and "failed 1, states:" in snap.line()
+    _fault(view, 3, False)  # came back
+    assert view.display_states()[3] == "deploying"
     _feed(view, keys.alive(SHOW, "x"), ALIVE_DELETE)
     assert view.malformed == 1
+    forged = encode(Fault(src=4, seq=1, fid=1, failed=True, reason="left"))  # only the hub says who failed
+    _feed(view, keys.fault(SHOW, 1), forged)
+    assert view.malformed == 2 and view.display_states()[1] == "localizing"
+
+
+def test_a_failed_fls_lights_nothing_in_the_live_hd():
+    targets = np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.2, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    view = LiveView(SHOW, targets, np.zeros(4, dtype=bool))
+    for fid, p in enumerate(targets):
+        _feed(view, keys.world(SHOW, fid), encode(World(src=fid, seq=1, position=tuple(p), moving=False)))
+    assert view.snapshot(4).hd_m < 1e-9
+    _fault(view, 3, True)
+    assert view.snapshot(4).hd_m > 0.5  # the far target is a hole now
+
+
+def test_detector_counts_leaves_between_deploy_and_stop_only():
+    detector = FailureDetector(keys.alive(SHOW, ""))
+    published: list[tuple[int, bool]] = []
+    said: list[str] = []
+
+    def leave(fid: int, payload: bytes = ALIVE_DELETE) -> None:
+        detector.on_sample(TapSample(keys.alive(SHOW, fid), payload, 0, 0))
+
+    for fid in range(4):
+        leave(fid, ALIVE_PUT)
+    leave(0)  # before the deploy: missing, not failed
+    detector.arm()
+    leave(1)
+    leave(2)
+    leave(2)  # told twice, failed once
+    announce(detector, lambda fid, failed: published.append((fid, failed)), said.append)
+    assert published == [(1, True), (2, True)] and said == ["failed: 2 FLS(s) left during the show: 1-2"]
+    leave(1, ALIVE_PUT)  # its link came back
+    detector.disarm()
+    leave(3)  # after the stop: the normal end
+    announce(detector, lambda fid, failed: published.append((fid, failed)), said.append)
+    assert published[2:] == [(1, False)] and said[1:] == ["back: 1 failed FLS(s) re-joined: 1"]
+    assert detector.failed() == {2} and detector.ever_failed() == {1, 2}
 
 
 def test_progress_line_says_when_every_fls_settled():
