@@ -44,6 +44,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--wait", type=float, default=DEFAULT_WAIT_S,
                         help=f"seconds to wait for the hub and its plan (default {DEFAULT_WAIT_S:g})")
     parser.add_argument("--duration", type=float, help="leave after this many seconds even if the hub never stops")
+    parser.add_argument("--loss", type=float, default=0.0, metavar="P",
+                        help="drop each pose, FOLLOW and notify received from other processes with probability P "
+                             "(seeded by the show's seed; default 0)")
     parser.add_argument("--report", help="write what this process sent, received and dropped as JSON here")
     parser.add_argument("--flight-log", metavar="DIR",
                         help="write every input of every hosted FLS core, with its answer, to DIR/agent-<first id>"
@@ -61,14 +64,15 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--id {args.id}: expected a non-negative FLS id")
     overrides = {"sensor": args.sensor, "reference_mode": args.reference_mode, "lens": args.lens, "seed": args.seed}
     host = AgentHost(flags_from_args(args), args.show, fids, overrides=overrides, wait_s=args.wait,
-                     flight_log=args.flight_log, swarms=swarms)
+                     flight_log=args.flight_log, swarms=swarms, loss=args.loss)
     on_stop_signal(host.stop)
     with host:
         reason = host.run(duration_s=args.duration)
     fids = host.fids
     summary = {"fids": len(fids), "ended": reason, **host.counts.as_dict(),
                "show_config": host.config.as_dict() if host.config is not None else None,
-               "overridden": list(host.overridden)}
+               "overridden": list(host.overridden),
+               "loss": host.loss.as_dict() if host.loss is not None else None}
     why = ", ".join(f"{n} {r}" for r, n in sorted(host.counts.dropped.items()))
     print(f"agent: {len(fids)} FLS(s) {reason}; sent {summary['sent']}, received {summary['received']}, "
           f"dropped {summary['dropped']}{f' ({why})' if why else ''}", file=sys.stderr)

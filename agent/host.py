@@ -23,6 +23,7 @@ from agent.envelope import envelope_for
 from agent.id_ranges import format_ids
 from agent.node import FlsNode, NodeCounts
 from agent.protocol import Assignment, PlanMeta, ProtocolError, decode
+from agent.receive_loss import ReceiveLoss
 from agent.runtime.flight_log import FlightLog
 from agent.show_config import InvalidShowConfig, ShowConfig, from_meta, with_overrides
 from agent.tree_poses import SwarmTrees
@@ -36,11 +37,16 @@ class AgentHost:
     """Context manager owning the session; `run()` returns why it ended ("stopped by the hub", ...)."""
 
     def __init__(self, flags: ZenohFlags, show: str, fids: Sequence[int] | None, *, overrides: dict[str, object],
-                 wait_s: float, flight_log: str | None = None, swarms: Sequence[int] | None = None) -> None:
+                 wait_s: float, flight_log: str | None = None, swarms: Sequence[int] | None = None,
+                 loss: float = 0.0) -> None:
         """`fids`, or (None) every FLS of `swarms`; `overrides`: the agent's own --sensor, --reference-mode, --lens,
         --seed (None: take the hub's); `flight_log`: a folder for this process's flight log
-        (agent.runtime.flight_log)."""
+        (agent.runtime.flight_log); `loss`: injected loss of received samples (agent.receive_loss)."""
         self._swarms = tuple(swarms) if swarms is not None else None
+        if not 0.0 <= loss < 1.0:
+            raise UserError(f"--loss {loss:g}: expected a probability in [0, 1)")
+        self._loss_p = loss
+        self.loss: ReceiveLoss | None = None  # the injected loss, once the show's seed is known
         self._flight_log_dir = flight_log
         try:
             keys.show_prefix(show)
@@ -96,9 +102,11 @@ class AgentHost:
             flight_log = FlightLog(Path(self._flight_log_dir) / f"agent-{min(self._fids)}.mcap")
         # [envelope hook, issue 10] the envelope knows the show's sight and search rule (agent/envelope.py)
         envelope = envelope_for(assignments, world.visibility_m or CAMERA_RANGE_M, config.core_config())
+        if self._loss_p > 0.0:
+            self.loss = ReceiveLoss(self._loss_p, config.seed, min(self._fids))
         self._node = FlsNode(self._session, self._show, assignments, self._make_core, camera,
                              draws=make_draws(world.dr_rng, config.seed, meta.fls), fls_count=meta.fls,
-                             flight_log=flight_log, envelope=envelope)
+                             flight_log=flight_log, envelope=envelope, loss=self.loss)
         self._node.counts.dropped.update(self.counts.dropped)  # what fetching the plan already dropped
         self.counts = self._node.counts
         self._node.start()

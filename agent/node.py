@@ -47,6 +47,8 @@ from agent.protocol import (
     decode,
     encode,
 )
+from agent.receive_loss import DROPPED as LOSS_DROPPED
+from agent.receive_loss import ReceiveLoss
 from agent.runtime.kernel import FlightLogWriter, Kernel
 from agent.tree_poses import SwarmTrees
 from agent.wire import publish_time_attachment
@@ -121,7 +123,7 @@ class FlsNode:
     def __init__(self, session, show: str, assignments: Iterable[Assignment], core_factory: CoreFactory,
                  camera: EmulatedCamera, draws: DrawSource, clock: Callable[[], float] = time.monotonic,
                  fls_count: int | None = None, flight_log: FlightLogWriter | None = None,
-                 envelope: Envelope | None = None) -> None:
+                 envelope: Envelope | None = None, loss: ReceiveLoss | None = None) -> None:
         import zenoh
 
         self._zenoh = zenoh
@@ -146,6 +148,7 @@ class FlsNode:
         # [envelope hook, issue 10] the safety envelope of the FLSs hosted here (agent/envelope.py)
         self._envelope = envelope or envelope_for(self._assignments.values())
         self.kernel.move_guard = self._guard_move
+        self._loss = loss  # [loss hook, issue 11] `agent --loss P` (agent/receive_loss.py)
         self._deployed = False
         self._stop = threading.Event()
         self._subscribers: list = []
@@ -264,6 +267,9 @@ class FlsNode:
                                                 if f != message.src))
         if reason is not None:
             self.counts.dropped[reason] += 1
+            return
+        if self._loss is not None and self._loss.drops(message):  # [loss hook, issue 11]
+            self.counts.dropped[LOSS_DROPPED] += 1
             return
         self.counts.received[message.KIND] += 1
         if act:

@@ -10,7 +10,8 @@ deployed so far; dark FLSs count unless `include_dark` is False.
 
 The shape as it is lit: a failed FLS (the hub's `Fault` records on `fault/<fid>`, orchestrator.failures; the
 simulator's injected failures) lights nothing, so it leaves E from the instant it failed until it comes back, while its
-target stays in P: the hole it leaves shows in HD and CD. `failed` counts the FLSs failed at the end of the run.
+target stays in P: the hole it leaves shows in HD and CD. `failed` counts the FLSs failed at the end of the run, and
+`survivors_hd_mm` is the final HD of the others to their own targets (how well the rest held its shape).
 """
 
 from __future__ import annotations
@@ -136,6 +137,7 @@ class RunMetrics:
     counts: dict[str, int]
     malformed: int
     failed: tuple[int, ...] = ()  # FLSs failed at the end of the run (they light nothing)
+    survivors_hd_m: float | None = None  # final HD of the FLSs not failed to their own targets (how well they held)
 
     def convergence_s(self) -> float | None:
         """First sample time from which the HD stays within 5 % of its final value."""
@@ -167,6 +169,7 @@ class RunMetrics:
             "malformed": self.malformed,
             "failed": len(self.failed),
             "failed_fids": list(self.failed),
+            "survivors_hd_mm": None if self.survivors_hd_m is None else self.survivors_hd_m * 1e3,
         }
 
 
@@ -237,5 +240,7 @@ def measure_run(plan: Plan, tr: Trajectories, interval_s: float = DEFAULT_INTERV
         if both.any():
             gap = np.linalg.norm(position[children[both]] - position[plan.parent[children[both]]], axis=1)
             within[j] = float(np.mean(gap <= sight_m))
+    alive = landed & keep & ~failed
+    survivors = hausdorff_chamfer(position[alive], truth[alive])[0] if failed.any() and alive.sum() > 1 else None
     return RunMetrics(samples, hd, cd2, cd, within, distance, position, tr.counts, tr.malformed,
-                      tuple(int(f) for f in np.flatnonzero(failed)))
+                      tuple(int(f) for f in np.flatnonzero(failed)), survivors)

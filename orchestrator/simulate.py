@@ -6,7 +6,9 @@ in one `FlsCore.deliver_pose` call), timers and flight ends are one entry each. 
 answered at once with one vectorised sensor call, FLS k's noise drawn from `camera_rng(seed, k)` as the networked
 agents draw it. Every message is encoded with the protocol codec and logged on its Zenoh key in the one MCAP layout
 (`swarical.mcap_log`), together with the bodies' `World` truth at the start and end of every move, so metrics read
-simulated and recorded runs alike. Same inputs and seed, same file contents.
+simulated and recorded runs alike. Same inputs and seed, same file contents. Injected failures
+(orchestrator.fault_injection) happen between the entries due at their time and the later ones, each logged as a
+`Fault` record.
 """
 
 from __future__ import annotations
@@ -18,12 +20,13 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from agent import keys
 from agent.body import Body, make_draws
 from agent.camera_emulation import EmulatedCamera, sensor_for
 from agent.config import CoreConfig, WorldConfig
 from agent.core import FlsCore
-from agent.protocol import Vec3
-from agent.runtime.bus import InProcessBus, MessageLog
+from agent.protocol import HUB_ID, Fault, Vec3, encode
+from agent.runtime.bus import NS, InProcessBus, MessageLog
 from agent.runtime.flight_log import FlightLog
 from agent.runtime.kernel import Kernel, VirtualClock
 from agent.tree_poses import SwarmTrees
@@ -46,6 +49,7 @@ class SimConfig:
     loss: float = 0.0
     show: str = "sim"
     dispatchers: tuple[Vec3, ...] = ORIGIN
+    failures: tuple[tuple[float, tuple[int, ...]], ...] = ()  # (virtual time, FLS ids that fail then)
 
     def __post_init__(self) -> None:
         if not (self.duration_s > 0 and math.isfinite(self.duration_s)):
@@ -90,6 +94,8 @@ class Simulation:
         loss_rng = np.random.default_rng(np.random.SeedSequence(sim.seed, spawn_key=LOSS_STREAM))
         self.bus = InProcessBus(self.kernel, sim.show, mates, sim.latency_s, sim.loss, loss_rng, log)
         self.kernel.transport = self.bus
+        self.log = log
+        self.fault_seq = 0
 
     @property
     def positions(self) -> np.ndarray:
@@ -115,10 +121,27 @@ class Simulation:
             kernel.add_core(fid, core, 0.0)
             kernel.announce(fid, 0.0)
         end = self.sim.duration_s
+        for t, fids in sorted(self.sim.failures):
+            if t < end:
+                kernel.run_virtual(t, progress)
+                self._fail(t, fids)
         kernel.run_virtual(end, progress)
         if progress is not None:
             progress(end)
         return SimSummary(kernel.events, self.bus.messages, kernel.moves, end)
+
+
+    def _fail(self, now: float, fids: tuple[int, ...]) -> None:
+        """FLSs `fids` fail at `now`: they stop and go dark (Kernel.fail), and the log says so."""
+        for fid in fids:
+            if fid in self.kernel.failed:
+                continue
+            self.kernel.fail(fid)
+            self.fault_seq += 1
+            if self.log is not None:
+                message = Fault(HUB_ID, self.fault_seq, fid, True, "injected")
+                ns = round(now * NS)
+                self.log.write(keys.key_for(self.sim.show, message), encode(message), ns, ns)
 
 
 def manifest(plan_digest: str, core: CoreConfig, world: WorldConfig, sim: SimConfig) -> dict[str, str]:

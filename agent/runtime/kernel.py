@@ -102,6 +102,8 @@ class Kernel:
         self.moves = 0
         # [envelope hook, issue 10] (fid, vector, now) -> the vector to fly; the networked node's safety envelope
         self.move_guard: Callable[[int, np.ndarray, float], np.ndarray] | None = None
+        # [fault hook, issue 11] FLSs that failed (`fail`): they act no more and no camera sees them
+        self.failed: set[int] = set()
 
     # ---- hosting ------------------------------------------------------------------------------------------------
     def host(self, fid: int, body: Body, camera_type: object) -> None:
@@ -125,6 +127,11 @@ class Kernel:
         p = body.position_at(now)
         flying = body.moving if moving is None else moving
         self.transport.truth(World(fid, self.truth_seq[fid], (float(p[0]), float(p[1]), float(p[2])), flying), now)
+
+    def fail(self, fid: int) -> None:
+        """FLS `fid` fails now: whatever its core asks from now on is not carried out, and it goes dark (no camera
+        sees it). Its body stays where it is."""
+        self.failed.add(fid)
 
     # ---- the heap -----------------------------------------------------------------------------------------------
     def schedule(self, t: float, kind: int, who, what) -> None:
@@ -226,6 +233,8 @@ class Kernel:
             self.feed(fid, event)
 
     def _carry_out(self, fid: int, actions: list[Action]) -> None:
+        if self.failed and fid in self.failed:  # [fault hook, issue 11]
+            return
         now = self.clock()
         for action in actions:
             kind = type(action)
@@ -261,6 +270,8 @@ class Kernel:
                     known = self.camera.known(target)
                     truth[k] = np.nan if known is None else known
         own = self.bodies[fid].position_at(now) if self.interpolating else self.positions[fid]
+        if self.failed:  # [fault hook, issue 11] a failed FLS is dark
+            truth[[k for k, target in enumerate(targets) if target in self.failed]] = np.nan
         return self.camera.measure(fid, np.asarray(own, dtype=float), truth, self.camera_types[fid])
 
     def _start_move(self, fid: int, vector: np.ndarray, now: float) -> None:

@@ -14,6 +14,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--output", metavar="RUN.mcap", required=True, help="MCAP log to write")
     parser.add_argument("--duration", metavar="S", type=float, default=60.0, help="virtual seconds (default 60)")
     parser.add_argument("--loss", metavar="P", type=float, default=0.0, help="per-receiver message loss (default 0)")
+    parser.add_argument("--fail", metavar="FRACTION@T",
+                        help="this fraction of the FLSs (seeded choice) fails at virtual time T, e.g. 0.05@20")
+    parser.add_argument("--fail-ids", metavar="LIST@T", help="these FLSs fail at virtual time T, e.g. 3,10-12@20")
     parser.add_argument("--latency", metavar="S", type=float, default=0.001,
                         help="one-way message latency, seconds (default 0.001)")
     parser.add_argument("--flight-log", metavar="DIR",
@@ -34,6 +37,7 @@ def run(args: argparse.Namespace) -> int:
 
     from agent.runtime.flight_log import FlightLog
     from agent.show_config import from_args
+    from orchestrator.fault_injection import fraction_failure, ids_failure
     from orchestrator.simulate import SimConfig, Simulation, manifest
     from planner.plan_file import load_plan, plan_digest, plan_to_bytes
     from swarical.errors import UserError
@@ -41,9 +45,14 @@ def run(args: argparse.Namespace) -> int:
 
     plan = load_plan(args.plan)
     config = from_args(args, plan.sensor.camera)
+    failures = []
+    if args.fail is not None:
+        failures.append(fraction_failure(args.fail, plan.fls_count, config.seed))
+    if args.fail_ids is not None:
+        failures.append(ids_failure(args.fail_ids, plan.fls_count))
     try:
         sim = SimConfig(duration_s=args.duration, seed=args.seed, latency_s=args.latency, loss=args.loss,
-                        show=args.show)
+                        show=args.show, failures=tuple(failures))
     except ValueError as exc:
         raise UserError(str(exc)) from None
     core, world = config.core_config(), config.world()

@@ -1,0 +1,63 @@
+"""Failure injection in the simulator: failed FLSs stop and go dark, the metrics show their holes, the rest holds.
+
+On a 121-FLS grid (3 swarms), 15 virtual seconds, exact sensor: FLSs 10-14 fail at 5 s. Claims: the log names them
+(`Fault` records, `hub metrics` counts 5 failed); nothing of theirs is logged after 5 s; the lit shape's HD shows the
+hole (much worse than the failure-free run) while the survivors' HD to their own targets stays close to it; a seeded
+`--fail FRACTION@T` picks the same FLSs every time; bad values are one-line errors with exit code 2.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from agent.protocol import decode
+from swarical.mcap_log import read_messages
+
+REPO = Path(__file__).resolve().parents[2]
+HUB = [sys.executable, "-m", "orchestrator.cli"]
+FAILED = set(range(10, 15))
+AT_S = 5.0
+
+
+def _hub(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([*HUB, *args], cwd=REPO, capture_output=True, text=True, timeout=120)
+
+
+@pytest.fixture(scope="module")
+def grid(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("plans") / "grid121.npz"
+    assert _hub("plan", "builtin:grid", "--size", "0.7", "-o", str(path)).returncode == 0
+    return path
+
+
+def _simulate(plan: Path, out: Path, *extra: str) -> dict:
+    assert _hub("simulate", str(plan), "-o", str(out), "--duration", "15", "--quiet", *extra).returncode == 0
+    return json.loads(_hub("metrics", str(out), "--json").stdout)
+
+
+def test_failed_flss_go_dark_and_leave_holes_while_the_rest_holds(grid, tmp_path):
+    clean = _simulate(grid, tmp_path / "clean.mcap")
+    faulty = _simulate(grid, tmp_path / "faulty.mcap", "--fail-ids", f"10-14@{AT_S:g}")
+    assert clean["failed"] == 0 and faulty["failed"] == len(FAILED) and set(faulty["failed_fids"]) == FAILED
+    late = {decode(m.payload).src for m in read_messages(tmp_path / "faulty.mcap")
+            if "/fault/" not in m.key and m.publish_ns > AT_S * 1e9}
+    assert not late & FAILED, "a failed FLS still published"
+    assert faulty["final"]["hd_mm"] > 10 * clean["final"]["hd_mm"] + 10, "the hole does not show"
+    assert faulty["survivors_hd_mm"] <= 2 * clean["final"]["hd_mm"] + 1.0, faulty["survivors_hd_mm"]
+
+
+def test_fraction_failure_is_seeded_and_bad_values_are_user_errors(grid, tmp_path):
+    first = _simulate(grid, tmp_path / "a.mcap", "--fail", "0.05@3", "--duration", "4")
+    again = _simulate(grid, tmp_path / "b.mcap", "--fail", "0.05@3", "--duration", "4")
+    other = _simulate(grid, tmp_path / "c.mcap", "--fail", "0.05@3", "--duration", "4", "--seed", "1")
+    assert first["failed"] == round(0.05 * 121) and first["failed_fids"] == again["failed_fids"]
+    assert other["failed_fids"] != first["failed_fids"]
+    for flag, value, says in (("--fail", "1.5@3", "not a fraction"), ("--fail", "0.1", "WHAT@T"),
+                              ("--fail-ids", "500@3", "FLS 500 is not in the plan")):
+        run = _hub("simulate", str(grid), "-o", str(tmp_path / "x.mcap"), flag, value)
+        assert run.returncode == 2 and says in run.stderr and len(run.stderr.strip().splitlines()) == 1
