@@ -84,6 +84,9 @@ class CoreConfig:
                               announced move was still under way gets that move added again (agent.rules.parent_flight)
     notify_valid_s            paper ISR: a primary localizes against its anchor only this soon after the anchor's
                               notification (the anchor is stationary then); later it waits for the next round
+    retries                   rule "retries" (agent.rules.retries): send the last pose and the last FOLLOW again
+                              this many times, after retry_s, then doubling (0: off, the default)
+    retry_s                   the first back-off of rule "retries"
     """
 
     technique: str = "isr"
@@ -119,6 +122,8 @@ class CoreConfig:
     search_dwell_s: float = 0.6
     search_reach: float = 0.0875
     parent_flight: bool = True
+    retries: int = 0
+    retry_s: float = 0.05
 
     def __post_init__(self) -> None:
         _one_of("technique", self.technique, TECHNIQUES)

@@ -268,9 +268,6 @@ class FlsNode:
         if reason is not None:
             self.counts.dropped[reason] += 1
             return
-        if self._loss is not None and self._loss.drops(message):  # [loss hook, issue 11]
-            self.counts.dropped[LOSS_DROPPED] += 1
-            return
         self.counts.received[message.KIND] += 1
         if act:
             self._route(message)
@@ -287,7 +284,7 @@ class FlsNode:
         elif isinstance(message, Control):
             self._on_control(message)
         else:
-            fids = self._receivers(message)
+            fids = self._lossy(message, self._receivers(message))
             if fids:
                 self.kernel.deliver(fids, message)
 
@@ -297,6 +294,15 @@ class FlsNode:
         if isinstance(message, Notify) and message.dest in self._assignments:
             return [message.dest]
         return []
+
+    def _lossy(self, message: Message, fids: list[int]) -> list[int]:
+        """[loss hook, issue 11] The receivers an injected loss spares (`agent --loss P`, agent/receive_loss.py)."""
+        if self._loss is None or not fids:
+            return fids
+        kept = self._loss.keep(message, fids)
+        if len(kept) < len(fids):
+            self.counts.dropped[LOSS_DROPPED] += len(fids) - len(kept)
+        return kept
 
     def _deliver_local(self) -> None:
         """Hand what this node's FLSs published to its other FLSs (and what that makes them publish, in turn)."""
@@ -334,7 +340,7 @@ class FlsNode:
     def send(self, fid: int, message: Message, now: float) -> None:
         """To the other processes through Zenoh, and to this node's own FLSs directly (a kernel entry due now)."""
         self._put(message)
-        fids = self._receivers(message)
+        fids = self._lossy(message, self._receivers(message))
         if fids:
             self._local.append((fids, message))
 

@@ -1,7 +1,8 @@
-"""Injected radio loss for networked agents (`agent --loss P`): each received FLS-to-FLS sample is dropped with
-probability P, so a networked show can be flown under the loss `hub simulate --loss P` models.
+"""Injected radio loss for networked agents (`agent --loss P`): each FLS-to-FLS message is lost for each hosted
+receiver with probability P, so a networked show can be flown under the loss `hub simulate --loss P` models.
 
-Only what one FLS says to another over the air is lost: poses, FOLLOWs and notifies arriving from other processes.
+Only what one FLS says to another over the air is lost: poses, FOLLOWs and notifies, whether they arrive from other
+processes or from FLSs of the same process (which Zenoh never carries: agent.node hands them over directly).
 The emulated physics (`world/`) and the hub's commands are not radio and always arrive. The draws come from one
 generator seeded by the show's seed and the process's lowest FLS id (`LOSS_STREAM`), recorded in the agent's report.
 """
@@ -27,11 +28,13 @@ class ReceiveLoss:
         self.seed_key = (seed, LOSS_STREAM, first_fid)
         self._rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(LOSS_STREAM, first_fid)))
 
-    def drops(self, message: Message) -> bool:
-        """True if `message` is lost (one draw per FLS-to-FLS message, none for the others)."""
+    def keep(self, message: Message, receivers: list[int]) -> list[int]:
+        """The `receivers` that get `message`: each loses an FLS-to-FLS message with the probability, one draw per
+        receiver (as the simulator's bus); the other messages reach everybody."""
         if self.probability <= 0.0 or type(message) not in (Pose, Follow, Notify):
-            return False
-        return bool(self._rng.random() < self.probability)
+            return receivers
+        kept = self._rng.random(len(receivers)) >= self.probability
+        return [fid for fid, k in zip(receivers, kept, strict=True) if k]
 
     def as_dict(self) -> dict[str, object]:
         seed, stream, first = self.seed_key

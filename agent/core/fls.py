@@ -44,6 +44,7 @@ from agent.rules.fallback_mates import fallback_mates
 from agent.rules.frame_average import FrameAverager
 from agent.rules.parent_flight import edge_with_parent_flight
 from agent.rules.quiet_backoff import next_tick
+from agent.rules.retries import Retry
 from agent.rules.search import HeightSearch
 from agent.rules.seen_by_others import Sighted, Sightings, same_sightings
 from agent.techniques import make_technique
@@ -52,6 +53,7 @@ from agent.vectors import Vec, close
 
 ROOT_SWARM = 0
 TICK, DEBOUNCE = "tick", "debounce"
+RETRY_POSE, RETRY_FOLLOW = "retry_pose", "retry_follow"
 UNKNOWN_CORRECTION = -1.0
 LANDING_MARGIN_S = 0.02
 
@@ -134,6 +136,11 @@ class FlsCore:
         self.notify_pending = False
         self.last_notify_time = -math.inf
         self.last_inter_time = -math.inf
+        # Rule "retries": my last pose and FOLLOW go out again; copies of others' are recognised and ignored.
+        self.pose_retry = Retry(RETRY_POSE, config.retries, config.retry_s)
+        self.follow_retry = Retry(RETRY_FOLLOW, config.retries, config.retry_s)
+        self.mate_seq = [-1] * self.tree.size  # the newest pose seq heard from each swarm-mate
+        self.followed_epoch = 0  # the epoch of the last FOLLOW I flew (a pose may tell me of a newer epoch first)
 
     # ---- dispatch: which event goes where ---------------------------------------------------------------------
     def handle(self, event: Event) -> list[Action]:
@@ -215,6 +222,10 @@ class FlsCore:
         if name == DEBOUNCE:
             self.debounce_armed = False
             return self._localize(now)
+        if name == RETRY_POSE:
+            return self.pose_retry.fire()
+        if name == RETRY_FOLLOW:
+            return self.follow_retry.fire()
         if name != TICK:
             return []
         out: list[Action] = []
@@ -252,8 +263,9 @@ class FlsCore:
 
     def _on_pose(self, now: float, msg: Pose, news: PoseNews | None = None) -> list[Action]:
         k = self.tree.index.get(msg.src)
-        if k is None or msg.sid != self.sid or k == self.me or msg.epoch < self.epoch:
-            return []
+        if k is None or msg.sid != self.sid or k == self.me or msg.epoch < self.epoch or msg.seq <= self.mate_seq[k]:
+            return []  # not of my swarm, stale, or a copy (rule "retries") of what I heard
+        self.mate_seq[k] = msg.seq
         if msg.epoch > self.epoch:  # we missed our primary's FOLLOW; start this epoch's tree afresh
             self._new_epoch(msg.epoch)
         view = self.view
@@ -294,10 +306,15 @@ class FlsCore:
         return []
 
     def _on_follow(self, now: float, msg: Follow) -> list[Action]:
-        if msg.epoch <= self.epoch:
+        # Flown already (or a copy, rule "retries"), or a round that moved nothing. A pose of a newer epoch may have
+        # told me of this FOLLOW before it came: then I still fly it.
+        if msg.epoch < self.epoch or (msg.epoch == self.epoch and (self.followed_epoch >= msg.epoch
+                                                                   or msg.vector == (0.0, 0.0, 0.0))):
             self.notify_pending = True  # a round passed without a move (the paper's ISR cascade goes on)
             return []
-        self._new_epoch(msg.epoch)
+        if msg.epoch > self.epoch:
+            self._new_epoch(msg.epoch)
+        self.followed_epoch = msg.epoch
         out: list[Action] = []
         starts_round = self.technique.follow_starts_round
         if starts_round:
@@ -546,7 +563,9 @@ class FlsCore:
         self.inter_settled = self.inter_settled or search is None
         epoch = self.epoch + 1 if moving else self.epoch
         vec = (float(v[0]), float(v[1]), float(v[2])) if moving else (0.0, 0.0, 0.0)
-        out.append(Publish(Follow(self.fid, self._next_seq(), self.sid, vec, stop, epoch)))
+        follow = Follow(self.fid, self._next_seq(), self.sid, vec, stop, epoch)
+        out.append(Publish(follow))
+        out += self.follow_retry.arm(follow)
         self.notify_pending = True
         ended = self.technique.after_follow_sent(self, now, moving)
         if ended is not None:
@@ -614,8 +633,9 @@ class FlsCore:
             self.last_sighted, self.find_asked = sighted, False
         fids = tuple(f for f, _ in sighted) if sighted else ()
         seen_at = tuple(m for _, m in sighted) if sighted else ()
-        return [Publish(Pose(self.fid, self._next_seq(), self.sid, self.assignment.parent, rel, self.epoch,
-                             self.last_correction, motion, derived, self.astray, self.looking_for, fids, seen_at))]
+        pose = Pose(self.fid, self._next_seq(), self.sid, self.assignment.parent, rel, self.epoch,
+                    self.last_correction, motion, derived, self.astray, self.looking_for, fids, seen_at)
+        return [Publish(pose), *self.pose_retry.arm(pose)]
 
     def move(self, v: np.ndarray) -> list[Action]:
         """Fly `v`: what was seen before no longer describes where I am."""

@@ -1,7 +1,7 @@
 """Failure injection in the simulator: failed FLSs stop and go dark, the metrics show their holes, the rest holds.
 
-On a 121-FLS grid (3 swarms), 15 virtual seconds, exact sensor: FLSs 10-14 fail at 5 s. Claims: the log names them
-(`Fault` records, `hub metrics` counts 5 failed); nothing of theirs is logged after 5 s; the lit shape's HD shows the
+On a 121-FLS grid (3 swarms), 10 virtual seconds, exact sensor: FLSs 10-14 fail at 4 s. Claims: the log names them
+(`Fault` records, `hub metrics` counts 5 failed); nothing of theirs is logged after 4 s; the lit shape's HD shows the
 hole (much worse than the failure-free run) while the survivors' HD to their own targets stays close to it; a seeded
 `--fail FRACTION@T` picks the same FLSs every time; bad values are one-line errors with exit code 2.
 """
@@ -21,7 +21,7 @@ from swarical.mcap_log import read_messages
 REPO = Path(__file__).resolve().parents[2]
 HUB = [sys.executable, "-m", "orchestrator.cli"]
 FAILED = set(range(10, 15))
-AT_S = 5.0
+AT_S = 4.0
 
 
 def _hub(*args: str) -> subprocess.CompletedProcess:
@@ -36,7 +36,7 @@ def grid(tmp_path_factory) -> Path:
 
 
 def _simulate(plan: Path, out: Path, *extra: str) -> dict:
-    assert _hub("simulate", str(plan), "-o", str(out), "--duration", "15", "--quiet", *extra).returncode == 0
+    assert _hub("simulate", str(plan), "-o", str(out), "--duration", "10", "--quiet", *extra).returncode == 0
     return json.loads(_hub("metrics", str(out), "--json").stdout)
 
 
