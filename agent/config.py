@@ -87,6 +87,8 @@ class CoreConfig:
     retries                   rule "retries" (agent.rules.retries): send the last pose and the last FOLLOW again
                               this many times, after retry_s, then doubling (0: off, the default)
     retry_s                   the first back-off of rule "retries"
+    correction_gain           fly this fraction of an intra-swarm correction (1: all of it, the paper); below 1 damps
+                              the swings that swarm-mates' stale edges cause under message loss
     """
 
     technique: str = "isr"
@@ -124,6 +126,7 @@ class CoreConfig:
     parent_flight: bool = True
     retries: int = 0
     retry_s: float = 0.05
+    correction_gain: float = 1.0
 
     def __post_init__(self) -> None:
         _one_of("technique", self.technique, TECHNIQUES)

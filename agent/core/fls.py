@@ -457,6 +457,8 @@ class FlsCore:
         if settled and whole and self._inter_due(now):
             return self._pose(now, None) + self.measure(Look.INTER, (self.assignment.anchor,))
         v, move = self._dead_band(v, length, noise, settled)
+        if move and c.correction_gain != 1.0:  # damped: fly part of it (under loss, stale edges overshoot)
+            v = v * c.correction_gain
         self._quiet_backoff(v, move, settled)
         step = self.search.step(now) if self.astray and not self.moving else None
         if step is not None:

@@ -3,7 +3,7 @@
 On a 121-FLS grid (3 swarms), 10 virtual seconds, exact sensor: FLSs 10-14 fail at 4 s. Claims: the log names them
 (`Fault` records, `hub metrics` counts 5 failed); nothing of theirs is logged after 4 s; the lit shape's HD shows the
 hole (much worse than the failure-free run) while the survivors' HD to their own targets stays close to it; a seeded
-`--fail FRACTION@T` picks the same FLSs every time; bad values are one-line errors with exit code 2.
+`--fail FRACTION@T` picks the same FLSs for the same seed; bad values are one-line errors with exit code 2.
 """
 
 from __future__ import annotations
@@ -16,6 +16,8 @@ from pathlib import Path
 import pytest
 
 from agent.protocol import decode
+from orchestrator.cli import main as hub_main
+from orchestrator.fault_injection import fraction_failure, ids_failure
 from swarical.mcap_log import read_messages
 
 REPO = Path(__file__).resolve().parents[2]
@@ -51,13 +53,13 @@ def test_failed_flss_go_dark_and_leave_holes_while_the_rest_holds(grid, tmp_path
     assert faulty["survivors_hd_mm"] <= 2 * clean["final"]["hd_mm"] + 1.0, faulty["survivors_hd_mm"]
 
 
-def test_fraction_failure_is_seeded_and_bad_values_are_user_errors(grid, tmp_path):
-    first = _simulate(grid, tmp_path / "a.mcap", "--fail", "0.05@3", "--duration", "4")
-    again = _simulate(grid, tmp_path / "b.mcap", "--fail", "0.05@3", "--duration", "4")
-    other = _simulate(grid, tmp_path / "c.mcap", "--fail", "0.05@3", "--duration", "4", "--seed", "1")
-    assert first["failed"] == round(0.05 * 121) and first["failed_fids"] == again["failed_fids"]
-    assert other["failed_fids"] != first["failed_fids"]
+def test_fraction_failure_is_seeded_and_bad_values_are_user_errors(grid, tmp_path, capsys):
+    first = fraction_failure("0.05@3", 121, 0)
+    assert first[0] == 3.0 and len(first[1]) == round(0.05 * 121) and first == fraction_failure("0.05@3", 121, 0)
+    assert fraction_failure("0.05@3", 121, 1) != first
+    assert ids_failure("3,10-12@20", 121) == (20.0, (3, 10, 11, 12))
     for flag, value, says in (("--fail", "1.5@3", "not a fraction"), ("--fail", "0.1", "WHAT@T"),
                               ("--fail-ids", "500@3", "FLS 500 is not in the plan")):
-        run = _hub("simulate", str(grid), "-o", str(tmp_path / "x.mcap"), flag, value)
-        assert run.returncode == 2 and says in run.stderr and len(run.stderr.strip().splitlines()) == 1
+        code = hub_main(["simulate", str(grid), "-o", str(tmp_path / "x.mcap"), flag, value])
+        err = capsys.readouterr().err
+        assert code == 2 and says in err and len(err.strip().splitlines()) == 1, err
