@@ -47,6 +47,8 @@ from agent.protocol import (
     decode,
     encode,
 )
+from agent.receive_loss import DROPPED as LOSS_DROPPED
+from agent.receive_loss import ReceiveLoss
 from agent.runtime.kernel import FlightLogWriter, Kernel
 from agent.tree_poses import SwarmTrees
 from agent.wire import publish_time_attachment
@@ -121,7 +123,7 @@ class FlsNode:
     def __init__(self, session, show: str, assignments: Iterable[Assignment], core_factory: CoreFactory,
                  camera: EmulatedCamera, draws: DrawSource, clock: Callable[[], float] = time.monotonic,
                  fls_count: int | None = None, flight_log: FlightLogWriter | None = None,
-                 envelope: Envelope | None = None) -> None:
+                 envelope: Envelope | None = None, loss: ReceiveLoss | None = None) -> None:
         import zenoh
 
         self._zenoh = zenoh
@@ -147,6 +149,7 @@ class FlsNode:
         # [envelope hook, issue 10] the safety envelope of the FLSs hosted here (agent/envelope.py)
         self._envelope = envelope or envelope_for(self._assignments.values())
         self.kernel.move_guard = self._guard_move
+        self._loss = loss  # [loss hook, issue 11] `agent --loss P` (agent/receive_loss.py)
         self._deployed = False
         self._stop = threading.Event()
         self._subscribers: list = []
@@ -284,7 +287,7 @@ class FlsNode:
         elif isinstance(message, Control):
             self._on_control(message)
         else:
-            fids = self._receivers(message)
+            fids = self._lossy(message, self._receivers(message))
             if fids:
                 self.kernel.deliver(fids, message)
 
@@ -294,6 +297,15 @@ class FlsNode:
         if isinstance(message, Notify) and message.dest in self._assignments:
             return [message.dest]
         return []
+
+    def _lossy(self, message: Message, fids: list[int]) -> list[int]:
+        """[loss hook, issue 11] The receivers an injected loss spares (`agent --loss P`, agent/receive_loss.py)."""
+        if self._loss is None or not fids:
+            return fids
+        kept = self._loss.keep(message, fids)
+        if len(kept) < len(fids):
+            self.counts.dropped[LOSS_DROPPED] += len(fids) - len(kept)
+        return kept
 
     def _deliver_local(self) -> None:
         """Hand what this node's FLSs published to its other FLSs (and what that makes them publish, in turn)."""
@@ -331,7 +343,7 @@ class FlsNode:
     def send(self, fid: int, message: Message, now: float) -> None:
         """To the other processes through Zenoh, and to this node's own FLSs directly (a kernel entry due now)."""
         self._put(message)
-        fids = self._receivers(message)
+        fids = self._lossy(message, self._receivers(message))
         if fids:
             self._local.append((fids, message))
 
