@@ -42,6 +42,8 @@ class CoreConfig:
                               once); tick_s (the paper's 500 ms) switches it off. Only an exact camera repeats
                               itself, so it matters in simulations with the exact sensor (where it halves the time)
     relocalize_on_pose        paper: a received pose triggers a localization (after debounce_s, not on every message)
+    debounce_per_latency      rule "debounce by latency": that debounce lasts at least this many times the longest
+                              recent delay of a swarm-mate's pose (`Pose.at` to arrival; 0: off, debounce_s only)
     min_move_m                corrections shorter than this are not flown (a move costs a dead-reckoning error)
     settled_deadband_m        rule "dead band": a member whose last correction was below the threshold flies a
                               correction shorter than this only when the next frame confirms it (the two differ by
@@ -104,6 +106,7 @@ class CoreConfig:
     periodic_tick: bool = False
     relocalize_on_pose: bool = True
     debounce_s: float = 0.1
+    debounce_per_latency: float = 3.0
     min_move_m: float = 1e-4
     settled_deadband_m: float = 5e-4
     inter_deadband_m: float = 5e-4
@@ -134,6 +137,8 @@ class CoreConfig:
         _one_of("convergence", self.convergence, CONVERGENCE_TESTS)
         if self.quiet_tick_max_s < self.tick_s:
             raise ValueError("quiet_tick_max_s must be ≥ tick_s")
+        if self.debounce_per_latency < 0:
+            raise ValueError("debounce_per_latency must be ≥ 0")
         if self.tick_s <= 0 or self.debounce_s < 0 or self.hc_inter_rounds < 1 or self.converge_moves < 1:
             raise ValueError("tick_s must be > 0, debounce_s ≥ 0, hc_inter_rounds and converge_moves ≥ 1")
         if self.average_frames < 1 or self.settle_sigmas < 0 or not 0.0 < self.inter_min_related <= 1.0:

@@ -42,6 +42,7 @@ from agent.rules.dead_band import DeadBand
 from agent.rules.derived_edge import derived_parent_edge
 from agent.rules.fallback_mates import fallback_mates
 from agent.rules.frame_average import FrameAverager
+from agent.rules.latency_debounce import LatencyWatch
 from agent.rules.parent_flight import edge_with_parent_flight
 from agent.rules.quiet_backoff import next_tick
 from agent.rules.retries import Retry
@@ -125,6 +126,7 @@ class FlsCore:
         self.inter_settled = False  # (primary) my swarm has been placed against its anchor at least once
         self.averager = FrameAverager(config.average_frames, config.settle_sigmas)
         self.tick_delay = config.tick_s  # rule "quiet back-off"
+        self.latency = LatencyWatch()  # rule "debounce by latency"
         self.last_v: np.ndarray | None = None
         # What I last broadcast (a pose that says nothing new is not sent).
         self.last_pose: Vec | None = None
@@ -307,9 +309,12 @@ class FlsCore:
             view.landing[k], view.landed[k] = landing, landed
         else:
             view.landing[k] = view.landed[k] = 0.0
-        if self.config.relocalize_on_pose and not self.debounce_armed and self.phase in IN_SHOW:
+        if msg.at is not None:
+            self.latency.saw(msg.at, now)
+        c = self.config
+        if c.relocalize_on_pose and not self.debounce_armed and self.phase in IN_SHOW:
             self.debounce_armed = True
-            return [StartTimer(DEBOUNCE, self.config.debounce_s)]
+            return [StartTimer(DEBOUNCE, self.latency.debounce_s(c.debounce_s, c.debounce_per_latency))]
         return []
 
     def _on_follow(self, now: float, msg: Follow) -> list[Action]:

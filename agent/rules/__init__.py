@@ -11,12 +11,14 @@ from __future__ import annotations
 RULES: dict[str, tuple[tuple[str, ...], dict[str, object]]] = {
     "average before moving": (("average_frames", "settle_sigmas"), {"average_frames": 1}),
     "blind members do not block": (("blind_members_block",), {"blind_members_block": True}),
+    "debounce by latency": (("debounce_per_latency",), {"debounce_per_latency": 0.0}),
     "dead band": (("settled_deadband_m", "inter_deadband_m", "deadband_moves"),
                   {"settled_deadband_m": 0.0, "inter_deadband_m": 0.0}),
     "derived edge": (("derive_edges",), {"derive_edges": False}),
     "edge before the parent's flight": (("parent_flight",), {"parent_flight": False}),
     "fallback mates": (("fallback_mates", "descendant_fallbacks"), {"fallback_mates": 0}),
     "quiet back-off": (("quiet_tick_max_s",), {"quiet_tick_max_s": 0.5}),
+    "retries": (("retries", "retry_s"), {"retries": 0}),
     "search": (("search_step_m", "search_dwell_s", "search_reach"), {"search_step_m": 0.0}),
     "seen by others": (("sight_astray_mates",), {"sight_astray_mates": False}),
 }

@@ -5,11 +5,13 @@ test_seen_by_others.py and test_noisy_sensor_rules.py; those here add the other 
 Chains along X, 7 cm apart: swarm 0 is FLS 0-1-2-3, swarm 1 is 4-5-6-7 anchored to FLS 3."""
 
 from dataclasses import fields, replace
+from pathlib import Path
 
 import numpy as np
 import pytest
 from tiny_plans import answer, batches, landed, published, two_swarm_plan
 
+import agent.rules
 from agent.config import CoreConfig
 from agent.events import MessageReceived, Move, MoveFinished, StartTimer, TimerFired
 from agent.protocol import Pose
@@ -19,6 +21,7 @@ from agent.rules.dead_band import DeadBand
 from agent.rules.derived_edge import derived_parent_edge
 from agent.rules.fallback_mates import fallback_mates
 from agent.rules.frame_average import FrameAverager
+from agent.rules.latency_debounce import FORGET_S_PER_S, LatencyWatch
 from agent.rules.parent_flight import edge_with_parent_flight
 from agent.rules.quiet_backoff import next_tick
 from agent.rules.search import HeightSearch
@@ -41,7 +44,8 @@ def _x_tree(xs: list[float], parents: list[int]) -> SwarmTree:
 # ---- the registry ---------------------------------------------------------------------------------------------------
 def test_every_option_the_rules_name_is_a_core_option_and_every_off_value_is_accepted():
     names = {f.name for f in fields(CoreConfig)}
-    assert len(RULES) == 9  # one per file of agent/rules
+    rule_files = [p for p in Path(agent.rules.__file__).parent.glob("*.py") if p.name != "__init__.py"]
+    assert len(RULES) == len(rule_files)  # one per file of agent/rules
     for rule, (options, off) in RULES.items():
         assert set(options) <= names, rule
         assert off and set(off) <= set(options), rule  # switched off by its own options
@@ -312,3 +316,31 @@ def test_switched_off_seen_by_others_looks_for_no_astray_mate():
     assert finder_frame(CoreConfig()) == ([(2,)], [(2,)])  # test_seen_by_others.py follows the sighting further
     frames, sighted = finder_frame(replace(CoreConfig(), **RULES["seen by others"][1]))
     assert frames == [] and all(f == () for f in sighted)
+
+
+# ---- debounce by latency ---------------------------------------------------------------------------------------------
+def test_the_debounce_stretches_to_a_multiple_of_the_longest_recent_delay_and_shrinks_back():
+    watch = LatencyWatch()
+    assert watch.debounce_s(0.1, 3.0) == 0.1  # nothing late seen: the configured debounce
+    watch.saw(sent=10.0, now=10.002)  # a local or nearby mate: a few milliseconds
+    assert watch.debounce_s(0.1, 3.0) == 0.1
+    watch.saw(sent=10.0, now=10.15)  # a mate 150 ms away
+    assert watch.debounce_s(0.1, 3.0) == pytest.approx(0.45)
+    watch.saw(sent=11.149, now=11.15)  # a second later, a prompt pose: the long delay is being forgotten
+    assert watch.delay_s == pytest.approx(0.15 - FORGET_S_PER_S)
+    assert watch.debounce_s(0.1, 0.0) == 0.1  # off
+
+
+def test_a_parents_move_heard_after_the_childs_edge_already_saw_it_is_not_added_again():
+    from agent.core.swarm_view import SwarmView
+
+    tree = SwarmTree((0, 1, 2), (-1, 0, 1), np.array([[0.0, 0, 1], [0.07, 0, 1], [0.14, 0, 1]]))
+    view = SwarmView(tree, me=0)
+    view.rel[2] = (-0.07, 0.0, 0.0)  # FLS 2's edge to its parent 1
+    move = np.array([0.01, 0.0, 0.0])
+    view.measured_at[2] = 5.0
+    view.dead_reckon(1, move, landed=4.9)  # 1 landed before 2 measured: 2's edge already includes the move
+    np.testing.assert_allclose(view.rel[2], (-0.07, 0.0, 0.0))
+    view.dead_reckon(1, move, landed=5.2)  # a later move: 2's edge predates it and lengthens
+    np.testing.assert_allclose(view.rel[2], (-0.06, 0.0, 0.0))
+    np.testing.assert_allclose(view.rel[1], -2 * move)  # the mover's own edge shortens by both
