@@ -11,7 +11,7 @@ from dataclasses import dataclass, fields, replace
 
 from agent.body import DEAD_RECKONING_DEG, DR_RNG_POLICIES
 
-TECHNIQUES = ("hc", "isr", "rsf")
+TECHNIQUES = ("hc", "isr", "rsf", "swarmer")  # swarmer: its own core (agent.swarmer, issue 9)
 INTRA_RULES = ("tree_path", "visible_neighbours")
 CONVERGENCE_TESTS = ("length", "count")
 SENSORS = ("none", "reference", "model")

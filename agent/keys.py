@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from agent.protocol import HUB_ID, Control, Flight, Follow, Message, Notify, Pose, Status, World
+from agent.protocol import HUB_ID, Control, Flight, Follow, Message, Notify, Pose, Status, SwarmerMessage, World
 
 ROOT = "swarical"
 
@@ -66,6 +66,22 @@ def alive(show: str, fid: int) -> str:
     return f"{show_prefix(show)}/alive/{fid}"
 
 
+SWARMER_SWARM_KINDS = ("waiting", "merge", "available")  # SwarMer messages to a swarm, not to one FLS
+
+
+def swarmer(show: str, message: SwarmerMessage) -> str:
+    """SwarMer's keys (issue 9): `swarmer/challenge/<src>` (to all within range), `swarmer/thaw` (the hub's),
+    `swarmer/swarm/<sid>/<what>` (to swarm `sid`) and `swarmer/fls/<dest>/<what>` (to one FLS)."""
+    base = f"{show_prefix(show)}/swarmer"
+    if message.what == "init":
+        return f"{base}/challenge/{message.src}"
+    if message.what == "thaw":
+        return f"{base}/thaw"
+    if message.what in SWARMER_SWARM_KINDS:
+        return f"{base}/swarm/{message.dest_sid}/{message.what}"
+    return f"{base}/fls/{message.dest}/{message.what}"
+
+
 def everything(show: str) -> str:
     return f"{show_prefix(show)}/**"
 
@@ -84,6 +100,8 @@ def key_for(show: str, message: Message) -> str:
         return world(show, message.src)
     if isinstance(message, Control):
         return control(show, message.cmd)
+    if isinstance(message, SwarmerMessage):
+        return swarmer(show, message)
     raise ValueError(f"{message.KIND} messages are not published (they are query replies)")
 
 
@@ -91,6 +109,8 @@ def is_published_on(show: str, key: str, message: Message) -> bool:
     """Does `message` belong on `key` (sender, swarm, destination agree; control comes from the hub)? Receivers drop
     messages that fail this, so a forged or misrouted payload cannot pass for another FLS's."""
     if isinstance(message, Control) and message.src != HUB_ID:
+        return False
+    if isinstance(message, SwarmerMessage) and (message.what == "thaw") != (message.src == HUB_ID):
         return False
     try:
         return key == key_for(show, message)

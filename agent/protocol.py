@@ -184,9 +184,30 @@ class PlanMeta(Message):
     dr_rng: str = ""  # `--dr-rng`: dead-reckoning draws ("": the mode's default)
 
 
+@dataclass(frozen=True)
+class SwarmerMessage(Message):
+    """SwarMer's one message (agent.swarmer, issue 9): `what` is one of `SWARMER_KINDS`, from an FLS of swarm `sid`
+    to FLS `dest` (-1: not to one FLS) or swarm `dest_sid` (-1: any). `challenge` names the challenge (the thaw round
+    for `thaw`), `range_m` is the challenger's range, `target` the sender's planned position, `vector` the move of a
+    `merge`. Swarical's techniques never send it."""
+
+    KIND: ClassVar[str] = "swarmer"
+    what: str
+    sid: int
+    dest: int
+    dest_sid: int
+    challenge: int
+    range_m: float
+    target: Vec3
+    vector: Vec3
+
+
+SWARMER_KINDS = ("init", "accept", "ack", "grant", "renew", "cancel", "fin", "waiting", "merge", "available", "thaw")
+
 MESSAGE_TYPES: dict[str, type[Message]] = {
     cls.KIND: cls for cls in (Pose, Notify, Follow, Status, World, Flight, Control, Assignment, PlanMeta)
 }
+MESSAGE_TYPES[SwarmerMessage.KIND] = SwarmerMessage  # issue 9 (agent.swarmer)
 NOTIFY_SCOPES = ("inter", "internal")
 CONTROL_COMMANDS = ("deploy", "start", "stop")
 
@@ -292,6 +313,8 @@ def _check_semantics(message: Message) -> None:
         raise ProtocolError(f"notify.scope: {message.scope!r}, expected one of {NOTIFY_SCOPES}")
     if isinstance(message, Control) and message.cmd not in CONTROL_COMMANDS:
         raise ProtocolError(f"control.cmd: {message.cmd!r}, expected one of {CONTROL_COMMANDS}")
+    if isinstance(message, SwarmerMessage) and message.what not in SWARMER_KINDS:
+        raise ProtocolError(f"swarmer.what: {message.what!r}, expected one of {SWARMER_KINDS}")
     if isinstance(message, Pose) and len(message.sighted_fids) != len(message.sighted_vectors):
         raise ProtocolError("pose: sighted_fids and sighted_vectors differ in length")
     if isinstance(message, Assignment):

@@ -26,6 +26,7 @@ from agent.protocol import Vec3
 from agent.runtime.bus import InProcessBus, MessageLog
 from agent.runtime.flight_log import FlightLog
 from agent.runtime.kernel import Kernel, VirtualClock
+from agent.swarmer.runner import SWARMER, SwarmerShow, config_for, swarmer_cores
 from agent.tree_poses import SwarmTrees
 from orchestrator.assignments import ORIGIN, assignment_for
 from planner.plan import Plan
@@ -82,7 +83,9 @@ class Simulation:
         for fid, a in enumerate(self.assignments):
             self.kernel.host(fid, Body(fid, a.dispatcher, draws, world.dr_angle_deg), cameras[fid])
         trees = SwarmTrees()
-        self.cores = [FlsCore(a, core, trees) for a in self.assignments]
+        swarmer = config_for(world) if core.technique == SWARMER else None  # issue 9: its own core, same kernel
+        self.cores = (swarmer_cores(self.assignments, swarmer, sim.seed) if swarmer is not None
+                      else [FlsCore(a, core, trees) for a in self.assignments])
         if flight_log is not None:
             for a in self.assignments:
                 flight_log.header(a, core)
@@ -90,6 +93,8 @@ class Simulation:
         loss_rng = np.random.default_rng(np.random.SeedSequence(sim.seed, spawn_key=LOSS_STREAM))
         self.bus = InProcessBus(self.kernel, sim.show, mates, sim.latency_s, sim.loss, loss_rng, log)
         self.kernel.transport = self.bus
+        self.swarmer = (SwarmerShow(self.kernel, self.bus, self.cores, plan.positions, swarmer)
+                        if swarmer is not None else None)
 
     @property
     def positions(self) -> np.ndarray:
@@ -115,7 +120,7 @@ class Simulation:
             kernel.add_core(fid, core, 0.0)
             kernel.announce(fid, 0.0)
         end = self.sim.duration_s
-        kernel.run_virtual(end, progress)
+        (kernel.run_virtual if self.swarmer is None else self.swarmer.run_virtual)(end, progress)
         if progress is not None:
             progress(end)
         return SimSummary(kernel.events, self.bus.messages, kernel.moves, end)

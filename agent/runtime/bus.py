@@ -34,6 +34,7 @@ class InProcessBus:
         self.truth_keys = [keys.key_for(show, World(fid, 0, (0.0, 0.0, 0.0), False)) for fid in range(len(mates))]
         self.keys: dict[tuple, str] = {}  # (message type, src, sid or dest) -> key
         self.messages = 0
+        self.router = None  # [swarmer hook, issue 9] carries the message kinds in `router.kinds` (agent.swarmer)
 
     def truth(self, message: World, now: float) -> None:
         self.messages += 1
@@ -47,6 +48,9 @@ class InProcessBus:
         `World` records at their start and end)."""
 
     def send(self, fid: int, message: Message, now: float) -> None:
+        if self.router is not None and type(message) in self.router.kinds:
+            self.router.send(fid, message, now)
+            return
         arrival = now + self.latency_s
         self._log(message, now, arrival)
         kind = type(message)

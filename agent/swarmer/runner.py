@@ -1,0 +1,62 @@
+"""SwarMer in the simulator: its cores, its router on the bus and the hub's thaw, on the one kernel.
+
+`SwarmerShow.run_virtual` advances the kernel's virtual clock in steps of the thaw poll and, between steps, lets the
+thaw rule look at the swarm ids (the reference's server polls every 0.2 s). FLS k's challenge draws come from spawn key
+(2, k) of the show's seed (dead reckoning uses (k,), the camera (0, k), the bus's loss (1, 0)).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from agent.config import WorldConfig
+from agent.protocol import HUB_ID, Assignment
+from agent.runtime.bus import InProcessBus
+from agent.runtime.kernel import Kernel
+from agent.swarmer.config import SwarmerConfig
+from agent.swarmer.core import SwarmerCore
+from agent.swarmer.routing import SwarmerRouter
+from agent.swarmer.thaw import ThawRule
+
+SWARMER = "swarmer"  # the technique name (agent.config.TECHNIQUES)
+SWARMER_STREAM = 2
+
+
+def swarmer_rng(seed: int, fid: int) -> np.random.Generator:
+    """FLS `fid`'s challenge draws for the show's `seed`."""
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(SWARMER_STREAM, fid)))
+
+
+def config_for(world: WorldConfig) -> SwarmerConfig:
+    """SwarMer's constants in this world: a partner must be planned within the camera's range."""
+    reach = world.visibility_m if world.visibility_m is not None else SwarmerConfig().max_range_m
+    return SwarmerConfig(reach_m=reach)
+
+
+def swarmer_cores(assignments: Sequence[Assignment], config: SwarmerConfig, seed: int) -> list[SwarmerCore]:
+    return [SwarmerCore(a, config, swarmer_rng(seed, a.fid)) for a in assignments]
+
+
+class SwarmerShow:
+    """Plugs SwarMer into a simulator's kernel and bus, and drives the hub's thaw."""
+
+    def __init__(self, kernel: Kernel, bus: InProcessBus, cores: list[SwarmerCore], targets: np.ndarray,
+                 config: SwarmerConfig) -> None:
+        self.kernel, self.cores, self.config = kernel, cores, config
+        self.router = SwarmerRouter(bus, targets, config.reach_m)
+        bus.router = self.router
+        self.thaw = ThawRule(len(cores), config.thaw_period(len(cores)))
+
+    def run_virtual(self, end: float, progress: Callable[[float], None] | None = None) -> None:
+        """Run until `end` virtual seconds, the hub polling the swarm ids every `thaw_poll_s`."""
+        poll = self.config.thaw_poll_s
+        step = int(self.kernel.clock() / poll + 1e-9)
+        t = self.kernel.clock()
+        while t < end:
+            step += 1
+            t = min(step * poll, end)
+            self.kernel.run_virtual(t, progress)
+            if t < end and self.thaw.due(t, (core.sid for core in self.cores)):
+                self.router.send(HUB_ID, self.thaw.message(), t)
