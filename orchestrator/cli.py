@@ -25,6 +25,7 @@ COMMANDS = (
     "sense",
     "calibrate",
     "simulate",
+    "compare",
     "metrics",
     "estimate-hd",
     "report",

@@ -116,14 +116,22 @@ class Simulation:
 
     def run(self, progress: Callable[[float], None] | None = None) -> SimSummary:
         kernel = self.kernel
-        for fid, core in enumerate(self.cores):
-            kernel.add_core(fid, core, 0.0)
-            kernel.announce(fid, 0.0)
+        self.start()
         end = self.sim.duration_s
-        (kernel.run_virtual if self.swarmer is None else self.swarmer.run_virtual)(end, progress)
+        self.advance(end, progress)
         if progress is not None:
             progress(end)
         return SimSummary(kernel.events, self.bus.messages, kernel.moves, end)
+
+    def start(self) -> None:
+        """Install every core (each deployed at t = 0) and log where every body rests before the show."""
+        for fid, core in enumerate(self.cores):
+            self.kernel.add_core(fid, core, 0.0)
+            self.kernel.announce(fid, 0.0)
+
+    def advance(self, t: float, progress: Callable[[float], None] | None = None) -> None:
+        """Handle everything due by virtual time `t` (`run` calls it once; `hub compare` in steps, to sample HD)."""
+        (self.kernel.run_virtual if self.swarmer is None else self.swarmer.run_virtual)(t, progress)
 
 
 def manifest(plan_digest: str, core: CoreConfig, world: WorldConfig, sim: SimConfig) -> dict[str, str]:

@@ -48,15 +48,15 @@ class SwarmerShow:
         self.router = SwarmerRouter(bus, targets, config.reach_m)
         bus.router = self.router
         self.thaw = ThawRule(len(cores), config.thaw_period(len(cores)))
+        self.polls = 0
 
     def run_virtual(self, end: float, progress: Callable[[float], None] | None = None) -> None:
-        """Run until `end` virtual seconds, the hub polling the swarm ids every `thaw_poll_s`."""
+        """Run until `end` virtual seconds, the hub polling the swarm ids at every multiple of `thaw_poll_s` (after
+        everything due by then), whichever steps the caller advances the clock in."""
         poll = self.config.thaw_poll_s
-        step = int(self.kernel.clock() / poll + 1e-9)
-        t = self.kernel.clock()
-        while t < end:
-            step += 1
-            t = min(step * poll, end)
+        while (t := round((self.polls + 1) * poll, 9)) <= end:
             self.kernel.run_virtual(t, progress)
-            if t < end and self.thaw.due(t, (core.sid for core in self.cores)):
+            self.polls += 1
+            if self.thaw.due(t, (core.sid for core in self.cores)):
                 self.router.send(HUB_ID, self.thaw.message(), t)
+        self.kernel.run_virtual(end, progress)
