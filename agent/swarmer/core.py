@@ -44,6 +44,7 @@ from agent.events import (
 )
 from agent.protocol import HUB_ID, Assignment, Status, SwarmerMessage
 from agent.swarmer.config import SwarmerConfig
+from agent.swarmer.members import SwarmMembers
 
 TICK, RENEW, LEASE, GRANT = "swarmer_tick", "swarmer_renew", "swarmer_lease", "swarmer_grant"
 ZERO = (0.0, 0.0, 0.0)
@@ -61,7 +62,12 @@ class State(Enum):
 class SwarmerCore:
     """One FLS of SwarMer. `handle(event)` returns the actions the runtime carries out, in order."""
 
-    def __init__(self, assignment: Assignment, config: SwarmerConfig, rng: np.random.Generator) -> None:
+    def __init__(self, assignment: Assignment, config: SwarmerConfig, rng: np.random.Generator,
+                 members: SwarmMembers | None = None) -> None:
+        """`members`: the runtime's registry of who is in which swarm (the subscriptions), kept up to date by `sid`."""
+        self.members = members if members is not None else SwarmMembers()
+        self._sid = assignment.fid
+        self.members.join(assignment.fid, assignment.fid)
         self.assignment = assignment
         self.config = config
         self.rng = rng
@@ -93,6 +99,16 @@ class SwarmerCore:
         self.blind = 0  # merges called off: my anchor was out of my camera's sight
         self.lost = 0  # challenges lost: the partner had committed elsewhere or did not grant in time
 
+    @property
+    def sid(self) -> int:
+        """My swarm id: whose swarm messages I hear."""
+        return self._sid
+
+    @sid.setter
+    def sid(self, sid: int) -> None:
+        self.members.move(self.fid, self._sid, sid)
+        self._sid = sid
+
     # ---- dispatch -------------------------------------------------------------------------------------------------
     def handle(self, event: Event) -> list[Action]:
         kind = type(event)
@@ -110,9 +126,11 @@ class SwarmerCore:
         return []
 
     def _on_message(self, now: float, m: SwarmerMessage) -> list[Action]:
+        what = m.what
+        if what == "init" and (self.state is not State.AVAILABLE or self.moving):  # the hot path: most are busy
+            return []
         if m.src == self.fid or (m.dest >= 0 and m.dest != self.fid):
             return []
-        what = m.what
         if what == "thaw":
             return self._on_thaw(now, m) if m.src == HUB_ID else []
         if self.state in (State.IDLE, State.DEPLOYING):

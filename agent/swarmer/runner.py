@@ -17,6 +17,7 @@ from agent.runtime.bus import InProcessBus
 from agent.runtime.kernel import Kernel
 from agent.swarmer.config import SwarmerConfig
 from agent.swarmer.core import SwarmerCore
+from agent.swarmer.members import SwarmMembers
 from agent.swarmer.routing import SwarmerRouter
 from agent.swarmer.thaw import ThawRule
 
@@ -36,7 +37,9 @@ def config_for(world: WorldConfig) -> SwarmerConfig:
 
 
 def swarmer_cores(assignments: Sequence[Assignment], config: SwarmerConfig, seed: int) -> list[SwarmerCore]:
-    return [SwarmerCore(a, config, swarmer_rng(seed, a.fid)) for a in assignments]
+    """One core per FLS, sharing one registry of swarm ids (`SwarmerShow` routes swarm messages by it)."""
+    members = SwarmMembers()
+    return [SwarmerCore(a, config, swarmer_rng(seed, a.fid), members) for a in assignments]
 
 
 class SwarmerShow:
@@ -45,7 +48,7 @@ class SwarmerShow:
     def __init__(self, kernel: Kernel, bus: InProcessBus, cores: list[SwarmerCore], targets: np.ndarray,
                  config: SwarmerConfig) -> None:
         self.kernel, self.cores, self.config = kernel, cores, config
-        self.router = SwarmerRouter(bus, targets, config.reach_m)
+        self.router = SwarmerRouter(bus, targets, config.reach_m, cores[0].members if cores else SwarmMembers())
         bus.router = self.router
         self.thaw = ThawRule(len(cores), config.thaw_period(len(cores)))
         self.polls = 0
