@@ -47,6 +47,8 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise UserError(str(exc)) from None
     core, world = config.core_config(), config.world()
+    if args.flight_log and core.technique == "swarmer":  # issue 9: `hub replay --redrive` re-drives FlsCore only
+        raise UserError("--flight-log: not for --technique swarmer yet (hub replay --redrive re-drives FlsCore only)")
     flight_log = FlightLog(Path(args.flight_log) / "sim.mcap") if args.flight_log else None
     try:
         with McapLog(args.output) as log:

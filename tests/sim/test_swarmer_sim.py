@@ -94,3 +94,11 @@ def test_compare_refuses_bad_input_in_one_line(grid_file, tmp_path, capsys, flag
     assert main(["compare", str(grid_file), "-o", str(tmp_path / "x"), *flags]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("hub: error:") and "\n" not in err
+
+
+@pytest.mark.parametrize("command", [["simulate", "-o", "run.mcap", "--flight-log", "fl"], ["serve", "--show", "x"]])
+def test_what_swarmer_cannot_do_yet_is_refused_in_one_line(grid_file, tmp_path, capsys, monkeypatch, command):
+    monkeypatch.chdir(tmp_path)
+    assert main([command[0], str(grid_file), *command[1:], "--technique", "swarmer"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "swarmer" in err and "\n" not in err and not (tmp_path / "run.mcap").exists()
