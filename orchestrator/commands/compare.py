@@ -3,6 +3,11 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from orchestrator.compare import RunResult
 
 HELP = "simulate several techniques on one plan with the same seeds and write a table (CSV, JSON) and an HD figure"
 
@@ -43,17 +48,14 @@ def _positive(value: float, flag: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import csv
     import json
     import sys
-    from pathlib import Path
 
     from agent.config import SENSORS, TECHNIQUES
-    from orchestrator.compare import run_one, summary
+    from orchestrator.compare import run_one
     from orchestrator.compare_figure import hd_figure
     from planner.plan_file import load_plan
     from swarical.errors import UserError
-    from swarical.files import atomic_output
 
     techniques = _names(args.techniques, TECHNIQUES, "--techniques")
     sensors = _names(args.sensor, SENSORS, "--sensor")
@@ -70,16 +72,33 @@ def run(args: argparse.Namespace) -> int:
     if not thresholds or not all(t > 0 for t in thresholds):
         raise UserError(f"--thresholds-mm {args.thresholds_mm!r}: expected positive millimetres, comma-separated")
     plan = load_plan(args.plan)
+    out = Path(args.output)
     results = []
     for sensor in sensors:
         for technique in techniques:
             for seed in range(args.first_seed, args.first_seed + args.seeds):
                 r = run_one(plan, technique, sensor, seed, args.duration, args.sample, args.sight)
                 results.append(r)
-                if not args.quiet:
+                report = _write_tables(out, args, thresholds, results)  # after every run: a long sweep cut short
+                if not args.quiet:                                       # still leaves what it measured
                     print(f"{technique} sensor={sensor} seed={seed}: final HD {r.final_hd_m * 1e3:.4g} mm, "
                           f"{r.wall_s:.1f} s wall", file=sys.stderr)
-    out = Path(args.output)
+    hd_figure(results, out / "compare.png", Path(args.plan).stem)
+    for line in report["summary"]:
+        print(" ".join(f"{name.removesuffix('_median')}={_show(line[name])}" for name in SHOWN if name in line))
+    print(json.dumps({"output": str(out), "runs": len(results)}))
+    return 0
+
+
+def _write_tables(out: Path, args: argparse.Namespace, thresholds: tuple[float, ...],
+                  results: list[RunResult]) -> dict:
+    """compare.csv (one row per run) and compare.json (summary, rows, messages by kind, HD series); the report."""
+    import csv
+    import json
+
+    from orchestrator.compare import summary
+    from swarical.files import atomic_output
+
     rows = [r.row(thresholds) for r in results]
     with atomic_output(out / "compare.csv") as tmp, open(tmp, "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
@@ -95,11 +114,7 @@ def run(args: argparse.Namespace) -> int:
                           "hd_mm": [None if x != x else x * 1e3 for x in r.hd_m.tolist()]} for r in results]}
     with atomic_output(out / "compare.json") as tmp:
         tmp.write_text(json.dumps(report, indent=1))
-    hd_figure(results, out / "compare.png", Path(args.plan).stem)
-    for line in report["summary"]:
-        print(" ".join(f"{name.removesuffix('_median')}={_show(line[name])}" for name in SHOWN if name in line))
-    print(json.dumps({"output": str(out), "runs": len(rows)}))
-    return 0
+    return report
 
 
 SHOWN = ("technique", "sensor", "seeds", "final_hd_mm_median", "t_hd_le_0.7mm_s_median", "t_hd_le_2x_final_s_median",
