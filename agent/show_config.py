@@ -32,7 +32,8 @@ class ShowConfig:
     public reference's rules, 8 cm visibility and shared dead-reckoning draws; lens: the camera preset or calibration
     file the sensor models; seed: the show's seed (dead reckoning and camera draws of FLS `fid` come from streams keyed
     by seed and fid); core: `NAME=VALUE` options of the core; sight_m: see nothing farther (None: the mode's default);
-    dr_rng: dead-reckoning draws (None: the mode's default)."""
+    dr_rng: dead-reckoning draws (None: the mode's default). Technique swarmer (agent.swarmer) runs in the simulator
+    only, and ignores the core options."""
 
     technique: str = "isr"
     sensor: str = WorldConfig().sensor
