@@ -32,6 +32,7 @@ from agent.protocol import HUB_ID, Fault, Vec3, encode
 from agent.runtime.bus import NS, InProcessBus, MessageLog
 from agent.runtime.flight_log import FlightLog
 from agent.runtime.kernel import Kernel, VirtualClock
+from agent.swarmer.runner import SWARMER, SwarmerShow, config_for, swarmer_cores
 from agent.tree_poses import SwarmTrees
 from orchestrator.assignments import ORIGIN, assignment_for
 from planner.plan import Plan
@@ -116,7 +117,9 @@ class Simulation:
         for fid, a in enumerate(self.assignments):
             self.kernel.host(fid, Body(fid, a.dispatcher, draws, world.dr_angle_deg), cameras[fid])
         trees = SwarmTrees()
-        self.cores = [FlsCore(a, core, trees) for a in self.assignments]
+        swarmer = config_for(world) if core.technique == SWARMER else None  # issue 9: its own core, same kernel
+        self.cores = (swarmer_cores(self.assignments, swarmer, sim.seed) if swarmer is not None
+                      else [FlsCore(a, core, trees) for a in self.assignments])
         if flight_log is not None:
             for a in self.assignments:
                 flight_log.header(a, core)
@@ -127,6 +130,8 @@ class Simulation:
         self.kernel.transport = self.bus
         self.log = log
         self.fault_seq = 0
+        self.swarmer = (SwarmerShow(self.kernel, self.bus, self.cores, plan.positions, swarmer)
+                        if swarmer is not None else None)
 
     @property
     def positions(self) -> np.ndarray:
@@ -148,18 +153,26 @@ class Simulation:
 
     def run(self, progress: Callable[[float], None] | None = None) -> SimSummary:
         kernel = self.kernel
-        for fid, core in enumerate(self.cores):
-            kernel.add_core(fid, core, 0.0)
-            kernel.announce(fid, 0.0)
+        self.start()
         end = self.sim.duration_s
         for t, fids in sorted(self.sim.failures):
             if t < end:
-                kernel.run_virtual(t, progress)
+                self.advance(t, progress)
                 self._fail(t, fids)
-        kernel.run_virtual(end, progress)
+        self.advance(end, progress)
         if progress is not None:
             progress(end)
         return SimSummary(kernel.events, self.bus.messages, kernel.moves, end)
+
+    def start(self) -> None:
+        """Install every core (each deployed at t = 0) and log where every body rests before the show."""
+        for fid, core in enumerate(self.cores):
+            self.kernel.add_core(fid, core, 0.0)
+            self.kernel.announce(fid, 0.0)
+
+    def advance(self, t: float, progress: Callable[[float], None] | None = None) -> None:
+        """Handle everything due by virtual time `t` (`run` calls it once; `hub compare` in steps, to sample HD)."""
+        (self.kernel.run_virtual if self.swarmer is None else self.swarmer.run_virtual)(t, progress)
 
 
     def _fail(self, now: float, fids: tuple[int, ...]) -> None:
