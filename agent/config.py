@@ -42,8 +42,9 @@ class CoreConfig:
                               once); tick_s (the paper's 500 ms) switches it off. Only an exact camera repeats
                               itself, so it matters in simulations with the exact sensor (where it halves the time)
     relocalize_on_pose        paper: a received pose triggers a localization (after debounce_s, not on every message)
-    debounce_per_latency      rule "debounce by latency": that debounce lasts at least this many times the longest
-                              recent delay of a swarm-mate's pose (`Pose.at` to arrival; 0: off, debounce_s only)
+    debounce_per_latency      rule "debounce by latency": that debounce lasts at least this many times the latest
+                              swarm-mate's pose delay (`Pose.at` to arrival; 0, the default: off, debounce_s only;
+                              3 keeps swarms split over processes 100 ms apart together, REPRODUCTION.md section 7)
     min_move_m                corrections shorter than this are not flown (a move costs a dead-reckoning error)
     settled_deadband_m        rule "dead band": a member whose last correction was below the threshold flies a
                               correction shorter than this only when the next frame confirms it (the two differ by
@@ -106,7 +107,7 @@ class CoreConfig:
     periodic_tick: bool = False
     relocalize_on_pose: bool = True
     debounce_s: float = 0.1
-    debounce_per_latency: float = 3.0
+    debounce_per_latency: float = 0.0
     min_move_m: float = 1e-4
     settled_deadband_m: float = 5e-4
     inter_deadband_m: float = 5e-4

@@ -126,7 +126,7 @@ class FlsCore:
         self.inter_settled = False  # (primary) my swarm has been placed against its anchor at least once
         self.averager = FrameAverager(config.average_frames, config.settle_sigmas)
         self.tick_delay = config.tick_s  # rule "quiet back-off"
-        self.latency = LatencyWatch()  # rule "debounce by latency"
+        self.latency = LatencyWatch(self.tree.size)  # rule "debounce by latency"
         self.last_v: np.ndarray | None = None
         # What I last broadcast (a pose that says nothing new is not sent).
         self.last_pose: Vec | None = None
@@ -310,7 +310,7 @@ class FlsCore:
         else:
             view.landing[k] = view.landed[k] = 0.0
         if msg.at is not None:
-            self.latency.saw(msg.at, now)
+            self.latency.saw(k, msg.at, now)
         c = self.config
         if c.relocalize_on_pose and not self.debounce_armed and self.phase in IN_SHOW:
             self.debounce_armed = True

@@ -2,26 +2,34 @@
 
 from __future__ import annotations
 
-FORGET_S_PER_S = 0.1  # how fast a long delay is forgotten: 0.1 s of it per second without a longer one
+import math
+
+RISE_S_PER_S = 0.1  # how fast a mate's delay floor may rise without a shorter delay to hold it: 0.1 s per second
 
 
 class LatencyWatch:
-    """The longest recent delay between a swarm-mate's pose (its `at`) and its arrival here.
+    """How late each swarm-mate's poses arrive (their `at` to now): per mate the floor of its recent delays.
 
     A received pose makes an FLS localize after a debounce; when the mates' poses take longer to arrive than that
     (processes far apart, or a loaded one), the frame is taken against news that is still on its way and the tree
     swings (docs/REPRODUCTION.md section 7: two processes 100 ms apart, 20.7 mm with the fixed 0.1 s debounce). So the
-    debounce stretches to a multiple of the delay seen, and shrinks back as the delays do."""
+    debounce stretches to a multiple of the latest mate's delay. The floor, not the last delay, because a copy that
+    rule "retries" sent again carries its first `at` and would count its back-off as latency; the floor rises by
+    `RISE_S_PER_S` at most, so a latency that grows is still followed."""
 
-    def __init__(self) -> None:
-        self.delay_s = 0.0
-        self._when = 0.0
+    def __init__(self, mates: int) -> None:
+        self.floor_s = [math.inf] * mates
+        self._when = [0.0] * mates
 
-    def saw(self, sent: float, now: float) -> None:
-        forgotten = self.delay_s - (now - self._when) * FORGET_S_PER_S
-        self.delay_s = max(now - sent, forgotten, 0.0)
-        self._when = now
+    def saw(self, k: int, sent: float, now: float) -> None:
+        """Mate k's pose sent at `sent` (its `at`) arrived at `now`."""
+        risen = self.floor_s[k] + (now - self._when[k]) * RISE_S_PER_S
+        self.floor_s[k] = max(0.0, min(now - sent, risen))
+        self._when[k] = now
 
     def debounce_s(self, base_s: float, per_latency: float) -> float:
-        """The debounce: `base_s`, or `per_latency` times the delay seen if that is longer (0: off)."""
-        return max(base_s, per_latency * self.delay_s)
+        """The debounce: `base_s`, or `per_latency` times the latest mate's delay floor if that is longer (0: off)."""
+        if per_latency <= 0.0:
+            return base_s
+        heard = [f for f in self.floor_s if f < math.inf]
+        return max(base_s, per_latency * max(heard, default=0.0))

@@ -21,7 +21,7 @@ from agent.rules.dead_band import DeadBand
 from agent.rules.derived_edge import derived_parent_edge
 from agent.rules.fallback_mates import fallback_mates
 from agent.rules.frame_average import FrameAverager
-from agent.rules.latency_debounce import FORGET_S_PER_S, LatencyWatch
+from agent.rules.latency_debounce import RISE_S_PER_S, LatencyWatch
 from agent.rules.parent_flight import edge_with_parent_flight
 from agent.rules.quiet_backoff import next_tick
 from agent.rules.search import HeightSearch
@@ -319,15 +319,17 @@ def test_switched_off_seen_by_others_looks_for_no_astray_mate():
 
 
 # ---- debounce by latency ---------------------------------------------------------------------------------------------
-def test_the_debounce_stretches_to_a_multiple_of_the_longest_recent_delay_and_shrinks_back():
-    watch = LatencyWatch()
-    assert watch.debounce_s(0.1, 3.0) == 0.1  # nothing late seen: the configured debounce
-    watch.saw(sent=10.0, now=10.002)  # a local or nearby mate: a few milliseconds
+def test_the_debounce_stretches_to_a_multiple_of_the_latest_mates_delay_and_a_resent_copy_does_not_count():
+    watch = LatencyWatch(3)
+    assert watch.debounce_s(0.1, 3.0) == 0.1  # nothing heard yet: the configured debounce
+    watch.saw(0, sent=10.0, now=10.002)  # a mate in my process or nearby: a few milliseconds
     assert watch.debounce_s(0.1, 3.0) == 0.1
-    watch.saw(sent=10.0, now=10.15)  # a mate 150 ms away
+    watch.saw(1, sent=10.0, now=10.15)  # a mate 150 ms away
     assert watch.debounce_s(0.1, 3.0) == pytest.approx(0.45)
-    watch.saw(sent=11.149, now=11.15)  # a second later, a prompt pose: the long delay is being forgotten
-    assert watch.delay_s == pytest.approx(0.15 - FORGET_S_PER_S)
+    watch.saw(1, sent=10.0, now=10.6)  # a copy of its pose sent again after a back-off: its floor stays
+    assert watch.floor_s[1] == pytest.approx(0.15 + 0.45 * RISE_S_PER_S)
+    watch.saw(1, sent=11.0, now=11.01)  # it came closer: the floor follows at once
+    assert watch.debounce_s(0.1, 3.0) == 0.1
     assert watch.debounce_s(0.1, 0.0) == 0.1  # off
 
 
