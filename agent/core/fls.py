@@ -309,9 +309,9 @@ class FlsCore:
             view.landing[k], view.landed[k] = landing, landed
         else:
             view.landing[k] = view.landed[k] = 0.0
-        if msg.at is not None:
-            self.latency.saw(k, msg.at, now)
         c = self.config
+        if c.debounce_per_latency > 0.0 and msg.at is not None:  # only the rule reads the watch: skip it when off
+            self.latency.saw(k, msg.at, now)
         if c.relocalize_on_pose and not self.debounce_armed and self.phase in IN_SHOW:
             self.debounce_armed = True
             return [StartTimer(DEBOUNCE, self.latency.debounce_s(c.debounce_s, c.debounce_per_latency))]
