@@ -14,6 +14,7 @@ import numpy as np
 from agent.body import distance_flown
 from agent.config import WorldConfig
 from sensing.error_models import SensorModel, make_sensor
+from swarical.portable import length as vector_length
 
 
 def sensor_for(world: WorldConfig, lens: str) -> SensorModel:
@@ -54,7 +55,7 @@ class EmulatedCamera:
 
     def observe_flight(self, fid: int, start: np.ndarray, destination: np.ndarray, started_unix_s: float) -> None:
         """FLS `fid` flies from `start` to `destination` from the wall-clock instant `started_unix_s` (its `Flight`)."""
-        length = float(np.linalg.norm(destination - start))
+        length = vector_length(destination - start)
         if length > 0.0:
             self._flights[fid] = (start, destination, started_unix_s, length)
 

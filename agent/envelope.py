@@ -34,6 +34,7 @@ import numpy as np
 
 from agent.config import CAMERA_RANGE_M, CoreConfig
 from agent.protocol import Assignment, Follow, Message, Pose, Vec3
+from swarical.portable import length
 
 TOO_LONG = "envelope: vector too long"
 TREE_TOO_LONG = "envelope: tree vector too long"
@@ -53,7 +54,7 @@ class Envelope:
     @property
     def max_tree_m(self) -> float:
         """The longest move a swarm-mate may announce, or edge it may derive: the diagonal of the (grown) box."""
-        return float(np.linalg.norm(np.subtract(self.high, self.low)))
+        return length(np.subtract(self.high, self.low))
 
     def judge_vector(self, vector: Vec3 | None, bound: float | None = None, reason: str = TOO_LONG) -> str | None:
         """`reason` if `vector` (None: no vector) is longer than `bound` (default `max_vector_m`), else None."""
@@ -104,13 +105,13 @@ def envelope_for(assignments: Iterable[Assignment], range_m: float = CAMERA_RANG
     longest_link = 0.0  # the longest planned vector a measurement is compared with (to a parent, to an anchor)
     for a in assignments:
         points += [*a.member_targets, a.dispatcher, *(() if a.anchor_target is None else (a.anchor_target,))]
-        longest_deploy = max(longest_deploy, float(np.linalg.norm(np.subtract(a.target, a.dispatcher))))
+        longest_deploy = max(longest_deploy, length(np.subtract(a.target, a.dispatcher)))
         targets = dict(zip(a.members, a.member_targets, strict=True))
         pairs = [(targets[m], targets[p]) for m, p in zip(a.members, a.member_parents, strict=True) if p >= 0]
         if a.anchor_target is not None:
             pairs.append((a.target, a.anchor_target))
         for start, end in pairs:
-            longest_link = max(longest_link, float(np.linalg.norm(np.subtract(start, end))))
+            longest_link = max(longest_link, length(np.subtract(start, end)))
     search_m = 2.0 * c.search_reach * longest_deploy + c.search_step_m if c.search_step_m > 0 else 0.0
     bound = max(2.0 * range_m, range_m + longest_link, search_m)
     if not points:  # hosts no FLS: nothing here can be moved, only vectors are judged

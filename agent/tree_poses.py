@@ -68,7 +68,8 @@ class TreeLayouts:
         to that root (metres).
         """
         part, inside = self._layout(known)
-        p = -(inside @ np.where(known[:, None], rel, 0.0))
+        # einsum, not @: BLAS's kernels (chosen by CPU) round differently, and a run must be one run per seed
+        p = -np.einsum("ij,jk->ik", inside, np.where(known[:, None], rel, 0.0))
         return part, p
 
     def _layout(self, known: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -10,3 +10,4 @@ def close(a: Vec | None, b: Vec | None, tol: float) -> bool:
     if a is None or b is None:
         return a is b
     return abs(a[0] - b[0]) <= tol and abs(a[1] - b[1]) <= tol and abs(a[2] - b[2]) <= tol
+

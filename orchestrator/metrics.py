@@ -28,6 +28,7 @@ from planner.plan import Plan
 from planner.plan_file import plan_from_bytes
 from swarical.errors import UserError
 from swarical.mcap_log import read_messages, read_plan_bytes
+from swarical.portable import length
 
 DEFAULT_INTERVAL_S = 0.25
 CONVERGENCE_BAND = 0.05
@@ -224,7 +225,7 @@ def measure_run(plan: Plan, tr: Trajectories, interval_s: float = DEFAULT_INTERV
             f = tr.fid[k]
             p = tr.position[k]
             if not np.isnan(last[f, 0]):
-                distance[f] += float(np.linalg.norm(p - last[f]))
+                distance[f] += length(p - last[f])
             last[f] = p
             if tr.moving[k]:
                 deployed[f] = True

@@ -16,6 +16,7 @@ import numpy as np
 from planner.layout import Layout
 from planner.plan import CAMERA_TYPES, NO_FLS
 from sensing.visibility import Lens, camera_sees, cosine_from_up, get_lens
+from swarical.portable import arctan2
 
 CAMERA_RULES = ("fov", "reference")
 SIDE = CAMERA_TYPES.index("side")
@@ -72,7 +73,7 @@ def seen_by_some_camera(vectors: np.ndarray, lens: str | Lens) -> np.ndarray:
 
 def _closest_view(vectors: np.ndarray, lens: Lens) -> np.ndarray:
     """For targets no camera sees: the type whose field of view misses them by the smallest angle."""
-    elevation = np.arctan2(vectors[:, 2], np.hypot(vectors[:, 0], vectors[:, 1]))
+    elevation = arctan2(vectors[:, 2], np.hypot(vectors[:, 0], vectors[:, 1]))
     half_h, half_v = np.radians(lens.hfov_deg / 2), np.radians(lens.vfov_deg / 2)
     miss = np.column_stack([np.abs(elevation) - half_v, np.pi / 2 - elevation - half_h,
                             np.pi / 2 + elevation - half_h])

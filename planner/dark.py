@@ -28,6 +28,7 @@ from scipy.spatial import cKDTree
 
 from planner.cameras import seen_by_some_camera
 from planner.layout import Layout
+from swarical.portable import length
 
 DARK_RULES = ("sighted", "chain", "reference", "none")
 REFERENCE_LEG_SLACK_PU = 0.1  # the reference adds 0.1 planner units to Tmin + Tmax before halving
@@ -138,22 +139,22 @@ def _insert(layout: Layout, needs_dark: LinkTest, make_chain: ChainMaker) -> Lay
 def _reference_apex(start: np.ndarray, end: np.ndarray, tmin_m: float, tmax_m: float,
                     slack_m: float) -> np.ndarray:
     d = end - start
-    half = np.linalg.norm(d) / 2
+    half = length(d) / 2
     leg = max((tmin_m + tmax_m + slack_m) / 2, half)
     if abs(d[0]) < abs(d[1]) and abs(d[0]) < abs(d[2]):
         normal = np.array([0.0, -d[2], d[1]])
     else:
         normal = np.array([0.0, d[2], -d[1]])
-    if not np.linalg.norm(normal) > 0:  # the reference divides by zero here (an x-parallel link); we bow along -y
+    if not length(normal) > 0:  # the reference divides by zero here (an x-parallel link); we bow along -y
         normal = np.array([0.0, -1.0, 0.0])
-    normal /= np.linalg.norm(normal)
+    normal /= length(normal)
     return ((start + end) / 2 + normal * np.sqrt(leg * leg - half * half))[None, :]
 
 
 def arc_points(start: np.ndarray, end: np.ndarray, legs: int, leg_m: float, bow: np.ndarray) -> np.ndarray:
     """The `legs - 1` interior points of a circular arc from start to end, bowed toward unit vector `bow` (⟂ the
     chord), cut into `legs` equal chords of length `leg_m` (≥ chord / legs)."""
-    chord = np.linalg.norm(end - start)
+    chord = length(end - start)
     u = (end - start) / chord
     ratio = chord / leg_m  # = sin(legs·θ/2) / sin(θ/2), decreasing in θ on (0, 2π/legs)
     if ratio >= legs * (1 - 1e-12):
@@ -203,14 +204,14 @@ class _Placed:
 def _perpendicular_frame(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit vectors perpendicular to unit vector `u` and to each other."""
     e1 = np.cross(u, np.eye(3)[int(np.argmin(np.abs(u)))])
-    e1 /= np.linalg.norm(e1)
+    e1 /= length(e1)
     return e1, np.cross(u, e1)
 
 
 def _clear_arc(start: np.ndarray, end: np.ndarray, illuminated: cKDTree, placed: _Placed, tmin_m: float,
                tmax_m: float, lens: str | None = None) -> tuple[np.ndarray, bool]:
     """The arc of most clearance; with `lens`: of clearance ≥ Tmin first, then of the most legs some camera sees."""
-    chord = float(np.linalg.norm(end - start))
+    chord = length(end - start)
     legs = int(np.ceil(chord / tmax_m))
     leg = max((tmin_m + tmax_m) / 2, chord / legs)
     e1, e2 = _perpendicular_frame((end - start) / chord)
@@ -243,7 +244,7 @@ def _seen_detour(start: np.ndarray, end: np.ndarray, around: cKDTree, placed: _P
     `_DETOUR_LEGS` × `_DETOUR_DIRECTIONS` points on the circle where spheres of those radii about the ends meet.
     Preference: Tmin clear, then the shortest pair of legs (the sensor's error grows with distance), then the most
     clearance."""
-    chord = float(np.linalg.norm(end - start))
+    chord = length(end - start)
     u = (end - start) / chord
     leg = tmin_m + (tmax_m - tmin_m) * _DETOUR_LEGS
     near, far = (g.ravel() for g in np.meshgrid(leg, leg, indexing="ij"))

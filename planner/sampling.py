@@ -23,6 +23,7 @@ from scipy.spatial import cKDTree
 
 from planner.plan import TrackingSensor
 from planner.spanning import euclidean_mst
+from planner.triangles import closest_points
 
 if TYPE_CHECKING:  # imported where a mesh is sampled: `nearest_spacing` (statistics of any plan) needs no trimesh
     import trimesh
@@ -111,12 +112,10 @@ class _Surface:
         return tri[:, 0] + u[:, None] * (tri[:, 1] - tri[:, 0]) + v[:, None] * (tri[:, 2] - tri[:, 0])
 
     def project(self, points: np.ndarray) -> np.ndarray:
-        import trimesh
-
         k = min(CANDIDATE_FACES, len(self.centroids))
         _dist, faces = self.kd.query(points, k=k)
         faces = faces.reshape(len(points), k)
-        candidates = trimesh.triangles.closest_point(self.triangles[faces.ravel()], np.repeat(points, k, axis=0))
+        candidates = closest_points(self.triangles[faces.ravel()], np.repeat(points, k, axis=0))
         candidates = candidates.reshape(len(points), k, 3)
         gap = np.linalg.norm(candidates - points[:, None, :], axis=2)
         return candidates[np.arange(len(points)), np.argmin(gap, axis=1)]

@@ -24,6 +24,7 @@ from planner.spanning import (  # noqa: F401 (re-exported: trees.X is the planne
     sighted_mst,
 )
 from planner.swarms import Partition, members_of
+from swarical.portable import length
 
 TREE_RULES = ("sighted", "mst")
 
@@ -58,7 +59,7 @@ def swarm_tree_edges(points: np.ndarray, labels: np.ndarray, centres: np.ndarray
     cross = labels[pairs[:, 0]] != labels[pairs[:, 1]]
     a, b = labels[pairs[cross, 0]], labels[pairs[cross, 1]]
     a, b = np.minimum(a, b), np.maximum(a, b)
-    span = float(np.linalg.norm(centres.max(axis=0) - centres.min(axis=0))) + 1.0
+    span = length(centres.max(axis=0) - centres.min(axis=0)) + 1.0
     all_a, all_b = np.concatenate([a, rows]), np.concatenate([b, cols])
     weights = np.linalg.norm(centres[all_a] - centres[all_b], axis=1)
     if sight_lens is not None:  # adjacent only through links no camera type sees: after every visibly adjacent pair

@@ -22,6 +22,7 @@ import numpy as np
 
 from sensing.cameras import Camera, get_camera
 from sensing.visibility import camera_sees, depth_along_axis
+from swarical import portable
 from swarical.errors import UserError
 
 # The reference implementation's wide-lens calibration points (distance cm, error %), fitted by a quadratic and
@@ -165,7 +166,7 @@ def default_params(camera: Camera, **overrides) -> MarkerModelParams:
 
 
 def _sigmoid(x: np.ndarray) -> np.ndarray:
-    return 0.5 * (1.0 + np.tanh(0.5 * x))
+    return 0.5 * (1.0 + portable.tanh(0.5 * x))
 
 
 @dataclass(frozen=True)
@@ -198,8 +199,8 @@ class CameraVisibility:
         z = np.asarray(depth_m, dtype=float)
         side, inv, detection, bias, sd, lateral = self.range_errors(z)
         with np.errstate(invalid="ignore"):
-            tilt = p.tilt_coef_deg * (cam.fx * inv * inv) ** p.tilt_exp
-            yaw = p.yaw_coef_deg * inv**p.yaw_exp
+            tilt = p.tilt_coef_deg * portable.power(cam.fx * inv * inv, p.tilt_exp)
+            yaw = p.yaw_coef_deg * portable.power(inv, p.yaw_exp)
         return MarkerErrors(z, side, detection, bias, sd, lateral, tilt, yaw)
 
     def range_errors(self, z: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -210,9 +211,9 @@ class CameraVisibility:
         inv = np.divide(1.0, side, out=np.full_like(side, np.nan), where=side > 0)
         detection = np.where(side > 0, _sigmoid((side - p.min_side_px) / p.min_side_width_px) * self._in_focus(z), 0.0)
         with np.errstate(invalid="ignore"):
-            bias = p.range_bias_pct + p.range_bias_coef * inv**p.range_bias_exp
-            sd = np.hypot(p.range_sd_floor_pct, p.range_sd_coef * inv**p.range_sd_exp)
-            lateral = (z / cam.fx) * p.lateral_coef_px * inv**p.lateral_exp
+            bias = p.range_bias_pct + p.range_bias_coef * portable.power(inv, p.range_bias_exp)
+            sd = np.hypot(p.range_sd_floor_pct, p.range_sd_coef * portable.power(inv, p.range_sd_exp))
+            lateral = (z / cam.fx) * p.lateral_coef_px * portable.power(inv, p.lateral_exp)
         return side, inv, detection, bias, sd, lateral
 
     def _in_focus(self, z: np.ndarray) -> np.ndarray:

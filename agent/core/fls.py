@@ -51,6 +51,7 @@ from agent.rules.seen_by_others import Sighted, Sightings, same_sightings
 from agent.techniques import make_technique
 from agent.tree_poses import CorrectionMemo, SwarmTrees, neighbour_correction, tree_path_correction
 from agent.vectors import Vec, close
+from swarical.portable import length as vector_length
 
 ROOT_SWARM = 0
 TICK, DEBOUNCE = "tick", "debounce"
@@ -81,7 +82,7 @@ class FlsCore:
         self.me = self.tree.index[a.fid]
         self.memo = CorrectionMemo()
         self.target = np.array(a.target, dtype=float)
-        self.deploy_length_m = float(np.linalg.norm(self.target - np.array(a.dispatcher, dtype=float)))
+        self.deploy_length_m = vector_length(self.target - np.array(a.dispatcher, dtype=float))
         self.is_primary = a.parent < 0
         self.in_root_swarm = a.sid == ROOT_SWARM
         self.has_anchor = a.anchor >= 0
@@ -464,7 +465,7 @@ class FlsCore:
                 self.debounce_armed = True
                 return [StartTimer(DEBOUNCE, c.debounce_s)]
             v, noise = averaged
-        length = float(np.linalg.norm(v)) if v is not None else UNKNOWN_CORRECTION
+        length = vector_length(v) if v is not None else UNKNOWN_CORRECTION
         self.last_correction = max(length - noise, 0.0) if v is not None else length
         settled = 0.0 <= self.last_correction < c.threshold_m or v is None
         # A primary that relates itself to only part of its swarm must not move the swarm: that part may be astray.
@@ -567,7 +568,7 @@ class FlsCore:
         self.last_inter_time = now
         out: list[Action] = []
         stop = self.technique.after_anchor_measured(self)
-        length = float(np.linalg.norm(v))
+        length = vector_length(v)
         moving = length > c.min_move_m
         if search is None and self.inter_settled and length <= c.inter_deadband_m:
             if moving:
@@ -599,7 +600,7 @@ class FlsCore:
         v = neighbour_correction(self.tree, self.me, mates, vectors)
         out: list[Action] = []
         if v is not None:
-            length = float(np.linalg.norm(v))
+            length = vector_length(v)
             self.last_correction = length
             converged = (self.intra_moves >= c.converge_moves if c.convergence == "count"
                          else length <= c.threshold_m)
@@ -660,7 +661,7 @@ class FlsCore:
         self.averager.clear()
         self.sightings.of_me.clear()
         self.moves += 1
-        self.distance_m += float(np.linalg.norm(v))
+        self.distance_m += vector_length(v)
         return [Move(np.asarray(v, dtype=float))]
 
     def _new_epoch(self, epoch: int) -> None:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from swarical.portable import length
+
 
 class DeadBand:
     """A correction inside the band is flown only when the next one confirms it (they differ by less than half their
@@ -22,7 +24,7 @@ class DeadBand:
         if last is None or self.moves >= self.limit:
             return v, False
         mean = (v + last) / 2.0
-        if float(np.linalg.norm(v - last)) < 0.5 * float(np.linalg.norm(mean)):
+        if length(v - last) < 0.5 * length(mean):
             self.frame = None
             self.moves += 1
             return mean, True

@@ -15,6 +15,7 @@ import numpy as np
 from agent.protocol import Pose
 from agent.tree_poses import TreeLayouts
 from agent.vectors import Vec, close
+from swarical.portable import length
 
 Sighted = list[tuple[int, Vec]]
 
@@ -55,7 +56,7 @@ class Sightings:
         mine = [(k, vec) for k, vec in fresh if part[k] == part[me]]
         if not mine:
             return None
-        k, vec = min(mine, key=lambda kv: float(kv[1] @ kv[1]))
+        k, vec = min(mine, key=lambda kv: length(kv[1]))
         return p[k] - p[me] + vec
 
 

@@ -45,6 +45,7 @@ from agent.events import (
 from agent.protocol import HUB_ID, Assignment, Status, SwarmerMessage
 from agent.swarmer.config import SwarmerConfig
 from agent.swarmer.members import SwarmMembers
+from swarical.portable import length
 
 TICK, RENEW, LEASE, GRANT = "swarmer_tick", "swarmer_renew", "swarmer_lease", "swarmer_grant"
 ZERO = (0.0, 0.0, 0.0)
@@ -280,7 +281,7 @@ class SwarmerCore:
         self.prob /= self.config.prob_decay
         self.merges += 1
         out = [self._send("merge", dest_sid=old, challenge=p.sid, vector=_vec(v))]
-        if float(np.linalg.norm(v)) > self.config.min_move_m:
+        if length(v) > self.config.min_move_m:
             self.on_landing.append("fin")
             return out + self._move(v)
         out.append(self._send("fin", dest=p.src))
@@ -350,7 +351,7 @@ class SwarmerCore:
         self.state = State.WAITING
         self.challenge = None
         v = np.array(m.vector, dtype=float)
-        if float(np.linalg.norm(v)) <= self.config.min_move_m:
+        if length(v) <= self.config.min_move_m:
             return [] if self.moving else self._enter_available(now)
         self.on_landing.append("available")
         if self.moving:
@@ -382,7 +383,7 @@ class SwarmerCore:
     def _move(self, v: np.ndarray) -> list[Action]:
         self.moving = True
         self.moves += 1
-        self.distance_m += float(np.linalg.norm(v))
+        self.distance_m += length(v)
         return [Move(np.asarray(v, dtype=float))]
 
     def _send(self, what: str, dest: int = -1, dest_sid: int = -1, challenge: int = 0, range_m: float = 0.0,

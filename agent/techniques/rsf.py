@@ -12,6 +12,7 @@ import numpy as np
 from agent.core.states import IN_SHOW, Look
 from agent.events import Action
 from agent.techniques.base import Technique
+from swarical.portable import length
 
 if TYPE_CHECKING:
     from agent.core.fls import FlsCore
@@ -56,6 +57,6 @@ class RandomSwarmFollower(Technique):
         if math.isnan(m[0]):
             return []
         v = m - core.parent_offset
-        core.last_correction = float(np.linalg.norm(v))
+        core.last_correction = length(v)
         core.after_move_notify = True
         return core.move(v)
