@@ -63,7 +63,12 @@ def run(args: argparse.Namespace) -> int:
         print(f"hub: recording {keys.everything(args.show)} to {args.output}", file=sys.stderr, flush=True)
         end = None if args.duration is None else time.monotonic() + args.duration
         try:
-            _fetch_plan(session, args.show, recorder, stop, max(PLAN_WAIT_S, args.wait))
+            # The plan is asked for while recording runs, for as long as the show may take to come, but never past
+            # the recording's own end (--duration, a stop signal, the show's stop).
+            plan_wait_s = max(PLAN_WAIT_S, args.wait)
+            if args.duration is not None:
+                plan_wait_s = min(plan_wait_s, args.duration)
+            _fetch_plan(session, args.show, recorder, lambda: stop.is_set() or stop_seen.is_set(), plan_wait_s)
             while not stop.wait(0.1):
                 if end is not None and time.monotonic() >= end:
                     break
@@ -86,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _fetch_plan(session, show: str, recorder, stop, wait_s: float) -> None:
+def _fetch_plan(session, show: str, recorder, ended, wait_s: float) -> None:
     """Ask the hub for the plan file and summary (while recording already runs) and hand them to the recorder."""
     import sys
     import time
@@ -96,7 +101,7 @@ def _fetch_plan(session, show: str, recorder, stop, wait_s: float) -> None:
     from agent.show_config import InvalidShowConfig, from_meta
 
     deadline = time.monotonic() + wait_s
-    while time.monotonic() < deadline and not stop.is_set():
+    while time.monotonic() < deadline and not ended():
         for reply in session.get(keys.plan_file(show), timeout=2.0):
             if reply.ok is not None:
                 recorder.set_plan(reply.ok.payload.to_bytes())

@@ -1,5 +1,5 @@
 """Flight logs and `hub replay --redrive`: a networked chess show (hub recording, 2 agent processes with
---flight-log, 20 s) re-driven offline through fresh cores answers exactly as the flying cores did, FLS by FLS and
+--flight-log, placed by whole swarms, 20 s) re-driven offline through fresh cores answers exactly as the flying cores did, FLS by FLS and
 input by input; a changed core option makes the answers differ, and the report says where first."""
 
 from __future__ import annotations
@@ -7,13 +7,13 @@ from __future__ import annotations
 import json
 import subprocess
 
-from net_helpers import HUB, REPO, endpoint, finish, reaped, spawn, spawn_agents, wait_for_text
+from net_helpers import AGENT, HUB, REPO, endpoint, finish, reaped, spawn, wait_for_text
 
 from agent.runtime.flight_log import read_flight_logs
 from swarical.mcap_log import read_messages
 
 SHOW = "redrive"
-RANGES = ("0-147", "148-294")
+SWARMS = ("0-1", "2-4")  # by whole swarms, as a show is best spread (docs/DEPLOY.md): traffic stays in a process
 
 
 def _redrive(folder, *extra):
@@ -31,10 +31,12 @@ def test_a_networked_shows_flight_logs_redrive_to_the_same_answers_and_a_changed
                      "--record", str(recording)], tmp_path / "hub.log")
         procs.append(hub)
         wait_for_text(tmp_path / "hub.log", "joined 0", 20)
-        agents = spawn_agents(tmp_path, port, SHOW, RANGES, "--flight-log", str(logs))
+        agents = [spawn([*AGENT, "--swarms", swarms, "--show", SHOW, "--connect", endpoint(port), "--flight-log",
+                         str(logs)], tmp_path / f"agent-{swarms}.log") for swarms in SWARMS]
         procs += agents
         assert [finish(p, 150) for p in (hub, *agents)] == [0] * 3
-    assert sorted(p.name for p in logs.iterdir()) == ["agent-0.mcap", "agent-148.mcap"]
+    files = sorted(p.name for p in logs.iterdir())  # one per process, named by its first FLS
+    assert len(files) == 2 and all(name.startswith("agent-") and name.endswith(".mcap") for name in files), files
     flights = dict(read_flight_logs(logs))
     assert sorted(flights) == list(range(295))
     # What the flight logs say the cores published is what the recording holds from them.

@@ -44,7 +44,10 @@ def test_record_waits_for_a_router_that_starts_later_and_fails_at_once_without_w
         time.sleep(2)
         assert patient.poll() is None, "hub record --wait 30 gave up before a router came"
         procs.append(spawn([*HUB, "router", "--listen", endpoint(port)], tmp_path / "router.log"))
+        router_up = time.monotonic()
         assert finish(patient, 60) == 0
+        # --duration 1 holds even though no hub ever answers for the plan (it was asked for up to --wait 30 s)
+        assert time.monotonic() - router_up < 10
     assert (tmp_path / "impatient.log").read_text().startswith(
         f"hub: error: cannot open a Zenoh client session with {endpoint(port)} (waited 0 s)")
     assert not (tmp_path / "no.mcap").exists()

@@ -183,8 +183,11 @@ def test_secure_chess_show_converges_and_keeps_out_whoever_has_no_business(tmp_p
         payloads = {r.payload for r in records}
         assert forged_stop not in payloads and world(b_fid) not in payloads and viewed not in payloads, log
         assert world(a_fid) in payloads and notify in payloads, log  # (and the envelope let the notify pass)
-        after = [decode(r.payload) for r in records if r.publish_ns > attack_ns + 5e9]
-        assert len(after) > 1000, log  # the show went on after the forged stop
+        # The show went on after the forged stop: the only stop recorded is the hub's own at the show's end, and the
+        # swarms were still talking in between (a count, not a rate: a quiet machine's show may have settled by then).
+        stops = [r.publish_ns for r in records if isinstance(m := decode(r.payload), Control) and m.cmd == "stop"]
+        assert stops and min(stops) > attack_ns + 5e9, (log, stops, attack_ns)
+        assert len([r for r in records if attack_ns + 5e9 < r.publish_ns < min(stops)]) > 100, log
         bodies = [m for m in (decode(r.payload) for r in records if r.publish_ns > attack_ns)
                   if isinstance(m, World) and m.seq < 10**9]  # honest bodies only
         outside = [m for m in bodies if envelope.judge_destination(np.array(m.position), (0.0, 0.0, 0.0))]
