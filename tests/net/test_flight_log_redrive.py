@@ -1,6 +1,6 @@
 """Flight logs and `hub replay --redrive`: a networked chess show (hub recording, 2 agent processes with
---flight-log, placed by whole swarms, 20 s) re-driven offline through fresh cores answers exactly as the flying cores did, FLS by FLS and
-input by input; a changed core option makes the answers differ, and the report says where first."""
+--flight-log, placed by whole swarms, 20 s) re-driven offline through fresh cores answers exactly as the flying cores
+did, FLS by FLS and input by input; a changed core option makes the answers differ, and the report says where first."""
 
 from __future__ import annotations
 
