@@ -43,8 +43,11 @@ class CoreConfig:
                               itself, so it matters in simulations with the exact sensor (where it halves the time)
     relocalize_on_pose        paper: a received pose triggers a localization (after debounce_s, not on every message)
     debounce_per_latency      rule "debounce by latency": that debounce lasts at least this many times the latest
-                              swarm-mate's pose delay (`Pose.at` to arrival; 0, the default: off, debounce_s only;
-                              3 keeps swarms split over processes 100 ms apart together, REPRODUCTION.md section 7)
+                              swarm-mate's pose delay (`Pose.at` to arrival of a first copy; 0: off, debounce_s
+                              only). Within one process the delay is 0 and nothing changes (REPRODUCTION.md section 7)
+    latency_damping_s         rule "damp by latency": above this delay of the latest swarm-mate an FLS flies only
+    latency_gain              latency_gain of its intra-swarm correction (0: off); with debounce_per_latency = 3 a
+                              swarm split over two processes 0.4 s apart converges (REPRODUCTION.md section 7)
     min_move_m                corrections shorter than this are not flown (a move costs a dead-reckoning error)
     settled_deadband_m        rule "dead band": a member whose last correction was below the threshold flies a
                               correction shorter than this only when the next frame confirms it (the two differ by
@@ -107,7 +110,7 @@ class CoreConfig:
     periodic_tick: bool = False
     relocalize_on_pose: bool = True
     debounce_s: float = 0.1
-    debounce_per_latency: float = 0.0
+    debounce_per_latency: float = 3.0
     min_move_m: float = 1e-4
     settled_deadband_m: float = 5e-4
     inter_deadband_m: float = 5e-4
@@ -131,6 +134,8 @@ class CoreConfig:
     retries: int = 0
     retry_s: float = 0.05
     correction_gain: float = 1.0
+    latency_damping_s: float = 0.05
+    latency_gain: float = 0.5
 
     def __post_init__(self) -> None:
         _one_of("technique", self.technique, TECHNIQUES)
@@ -138,8 +143,8 @@ class CoreConfig:
         _one_of("convergence", self.convergence, CONVERGENCE_TESTS)
         if self.quiet_tick_max_s < self.tick_s:
             raise ValueError("quiet_tick_max_s must be ≥ tick_s")
-        if self.debounce_per_latency < 0:
-            raise ValueError("debounce_per_latency must be ≥ 0")
+        if self.debounce_per_latency < 0 or self.latency_damping_s < 0 or not 0.0 < self.latency_gain <= 1.0:
+            raise ValueError("debounce_per_latency and latency_damping_s must be ≥ 0, latency_gain in (0, 1]")
         if self.tick_s <= 0 or self.debounce_s < 0 or self.hc_inter_rounds < 1 or self.converge_moves < 1:
             raise ValueError("tick_s must be > 0, debounce_s ≥ 0, hc_inter_rounds and converge_moves ≥ 1")
         if self.average_frames < 1 or self.settle_sigmas < 0 or not 0.0 < self.inter_min_related <= 1.0:
@@ -157,7 +162,7 @@ class CoreConfig:
                    hc_inter_rounds=3, tick_s=0.5, periodic_tick=True, relocalize_on_pose=False, min_move_m=0.0,
                    settled_deadband_m=0.0, inter_deadband_m=0.0, quiet_tick_max_s=0.5,
                    pose_change_m=0.0, fallback_mates=0, ping_invisible_anchor=True, sight_astray_mates=False,
-                   derive_edges=False, search_step_m=0.0)
+                   derive_edges=False, search_step_m=0.0, debounce_per_latency=0.0, latency_damping_s=0.0)
 
 
 def with_options(config: CoreConfig, options: list[str]) -> CoreConfig:

@@ -17,7 +17,8 @@ from typing import Any, ClassVar
 
 import msgspec
 
-SCHEMA_VERSION = 3  # 2: Pose says whether its sender is astray and carries sightings of astray mates; 3: Pose `at`
+SCHEMA_VERSION = 4  # 2: Pose says whether its sender is astray and carries sightings of astray mates; 3: Pose `at`;
+# 4: Pose `resent`
 HUB_ID = -1
 
 Vec3 = tuple[float, float, float]
@@ -54,7 +55,9 @@ class Pose(Message):
     to each (rule "seen by others"). `looking_for`: a primary that cannot see its anchor names it here (-1: none), so
     its swarm-mates look for it. `at`: when the sender measured `rel` and began `motion`, seconds on the show's clock
     (unix time on the wire, synchronised hosts assumed; a runtime converts it to its cores' clock): with it a receiver
-    tells whether an edge already includes a move it hears of only later (None: take the time of receipt).
+    tells whether an edge already includes a move it hears of only later (None: take the time of receipt). `resent`:
+    how many times this same pose went out before (rule "retries": a copy is the pose unchanged but for this count),
+    so that a receiver measuring how late poses arrive does not take a copy's back-off for latency.
     """
 
     KIND: ClassVar[str] = "pose"
@@ -70,6 +73,7 @@ class Pose(Message):
     sighted_fids: tuple[int, ...] = ()
     sighted_vectors: tuple[Vec3, ...] = ()
     at: float | None = None
+    resent: int = 0
 
 
 @dataclass(frozen=True)

@@ -42,6 +42,7 @@ from agent.rules.dead_band import DeadBand
 from agent.rules.derived_edge import derived_parent_edge
 from agent.rules.fallback_mates import fallback_mates
 from agent.rules.frame_average import FrameAverager
+from agent.rules.latency_damping import latency_gain
 from agent.rules.latency_debounce import LatencyWatch
 from agent.rules.parent_flight import edge_with_parent_flight
 from agent.rules.quiet_backoff import next_tick
@@ -127,7 +128,7 @@ class FlsCore:
         self.inter_settled = False  # (primary) my swarm has been placed against its anchor at least once
         self.averager = FrameAverager(config.average_frames, config.settle_sigmas)
         self.tick_delay = config.tick_s  # rule "quiet back-off"
-        self.latency = LatencyWatch(self.tree.size)  # rule "debounce by latency"
+        self.latency = LatencyWatch(self.tree.size)  # rules "debounce by latency" and "damp by latency"
         self.last_v: np.ndarray | None = None
         # What I last broadcast (a pose that says nothing new is not sent).
         self.last_pose: Vec | None = None
@@ -311,8 +312,8 @@ class FlsCore:
         else:
             view.landing[k] = view.landed[k] = 0.0
         c = self.config
-        if c.debounce_per_latency > 0.0 and msg.at is not None:  # only the rule reads the watch: skip it when off
-            self.latency.saw(k, msg.at, now)
+        if msg.at is not None and msg.resent == 0 and (c.debounce_per_latency > 0.0 or c.latency_damping_s > 0.0):
+            self.latency.saw(k, msg.at, now)  # only the two latency rules read the watch: skipped when both are off
         if c.relocalize_on_pose and not self.debounce_armed and self.phase in IN_SHOW:
             self.debounce_armed = True
             return [StartTimer(DEBOUNCE, self.latency.debounce_s(c.debounce_s, c.debounce_per_latency))]
@@ -474,6 +475,8 @@ class FlsCore:
         v, move = self._dead_band(v, length, noise, settled)
         if move and c.correction_gain != 1.0:  # damped: fly part of it (under loss, stale edges overshoot)
             v = v * c.correction_gain
+        if move and (gain := latency_gain(self.latency.latest_s(), c.latency_damping_s, c.latency_gain)) != 1.0:
+            v = v * gain  # rule "damp by latency"
         self._quiet_backoff(v, move, settled)
         step = self.search.step(now) if self.astray and not self.moving else None
         if step is not None:

@@ -13,9 +13,10 @@ class LatencyWatch:
     A received pose makes an FLS localize after a debounce; when the mates' poses take longer to arrive than that
     (processes far apart, or a loaded one), the frame is taken against news that is still on its way and the tree
     swings (docs/REPRODUCTION.md section 7: two processes 100 ms apart, 20.7 mm with the fixed 0.1 s debounce). So the
-    debounce stretches to a multiple of the latest mate's delay. The floor, not the last delay, because a copy that
-    rule "retries" sent again carries its first `at` and would count its back-off as latency; the floor rises by
-    `RISE_S_PER_S` at most, so a latency that grows is still followed."""
+    debounce stretches to a multiple of the latest mate's delay. Only first copies are fed to it (a copy that rule
+    "retries" sent again carries its first `at`, so its delay includes its back-offs); the floor, not the last delay,
+    so that one pose held up in a queue does not stretch every debounce; it rises by `RISE_S_PER_S` at most, so a
+    latency that grows is still followed."""
 
     def __init__(self, mates: int) -> None:
         self.floor_s = [math.inf] * mates
@@ -27,9 +28,12 @@ class LatencyWatch:
         self.floor_s[k] = max(0.0, min(now - sent, risen))
         self._when[k] = now
 
+    def latest_s(self) -> float:
+        """The delay floor of the latest swarm-mate (0 before any was heard)."""
+        return max((f for f in self.floor_s if f < math.inf), default=0.0)
+
     def debounce_s(self, base_s: float, per_latency: float) -> float:
         """The debounce: `base_s`, or `per_latency` times the latest mate's delay floor if that is longer (0: off)."""
         if per_latency <= 0.0:
             return base_s
-        heard = [f for f in self.floor_s if f < math.inf]
-        return max(base_s, per_latency * max(heard, default=0.0))
+        return max(base_s, per_latency * self.latest_s())

@@ -1,5 +1,7 @@
 """Rule "retries": the last pose and FOLLOW go out again with back-off, and copies never act twice."""
 
+from dataclasses import replace
+
 import numpy as np
 from tiny_plans import two_swarm_plan
 
@@ -22,10 +24,14 @@ def test_retry_sends_the_same_message_again_with_doubling_back_off_then_stops():
     retry = Retry("r", 2, 0.05)
     pose = Pose(1, 7, 0, 0, None, 0)
     assert retry.arm(pose) == [StartTimer("r", 0.05)]
-    assert retry.fire() == [Publish(pose), StartTimer("r", 0.1)]
-    assert retry.fire() == [Publish(pose)]
+    # the pose unchanged but for its count of copies (so a receiver does not take the back-off for latency)
+    assert retry.fire() == [Publish(replace(pose, resent=1)), StartTimer("r", 0.1)]
+    assert retry.fire() == [Publish(replace(pose, resent=2))]
     assert retry.fire() == []
     assert Retry("r", 0, 0.05).arm(pose) == []  # off
+    follow = Follow(0, 9, 0, (0.01, 0.0, 0.0), False, 1)
+    retry.arm(follow)
+    assert retry.fire() == [Publish(follow), StartTimer("r", 0.1)]  # a FOLLOW goes out as it was
 
 
 def test_a_copy_of_a_pose_is_ignored_so_its_move_is_dead_reckoned_once():
@@ -59,5 +65,5 @@ def test_the_core_arms_a_retry_for_the_pose_it_sends_and_fires_it():
     out = core.handle(MeasuredBatch(1.2, frame.targets, vectors))
     pose = next(a.message for a in out if isinstance(a, Publish) and isinstance(a.message, Pose))
     assert StartTimer("retry_pose", 0.05) in out
-    assert core.handle(TimerFired(1.25, "retry_pose")) == [Publish(pose)]
+    assert core.handle(TimerFired(1.25, "retry_pose")) == [Publish(replace(pose, resent=1))]
     assert core.handle(TimerFired(1.3, "retry_pose")) == []

@@ -21,6 +21,7 @@ from agent.rules.dead_band import DeadBand
 from agent.rules.derived_edge import derived_parent_edge
 from agent.rules.fallback_mates import fallback_mates
 from agent.rules.frame_average import FrameAverager
+from agent.rules.latency_damping import latency_gain
 from agent.rules.latency_debounce import RISE_S_PER_S, LatencyWatch
 from agent.rules.parent_flight import edge_with_parent_flight
 from agent.rules.quiet_backoff import next_tick
@@ -331,6 +332,30 @@ def test_the_debounce_stretches_to_a_multiple_of_the_latest_mates_delay_and_a_re
     watch.saw(1, sent=11.0, now=11.01)  # it came closer: the floor follows at once
     assert watch.debounce_s(0.1, 3.0) == 0.1
     assert watch.debounce_s(0.1, 0.0) == 0.1  # off
+
+
+def _move_of_2_after_a_mates_pose(config: CoreConfig, delay_s: float, resent: int = 0) -> np.ndarray:
+    """FLS 2 (parent 1) hears its grandparent's and parent's poses sent `delay_s` before they arrive, then frames its
+    parent 1 cm farther than planned: the move it flies."""
+    core, _ = landed(PLAN, 2, config)
+    sent = 1.2 - delay_s
+    core.handle(MessageReceived(1.2, Pose(0, 1, 0, -1, None, 0, 0.0, at=sent, resent=resent)))
+    core.handle(MessageReceived(1.2, Pose(1, 1, 0, 0, EDGE, 0, 0.0, at=sent, resent=resent)))
+    out = answer(core, 1.3, core.handle(TimerFired(1.3, "debounce")), {1: (-0.08, 0.0, 0.0)})
+    (move,) = [a for a in out if isinstance(a, Move)]
+    return move.vector
+
+
+def test_a_swarm_mate_far_away_halves_the_correction_and_a_copys_back_off_is_not_latency():
+    assert latency_gain(0.2, 0.05, 0.5) == 0.5 and latency_gain(0.04, 0.05, 0.5) == 1.0
+    assert latency_gain(0.2, 0.0, 0.5) == 1.0  # off
+    near = _move_of_2_after_a_mates_pose(CoreConfig(), 0.0)
+    assert near[0] < -0.005 and np.allclose(near[1:], 0.0)  # in one process: the tree-path correction, undamped
+    np.testing.assert_allclose(_move_of_2_after_a_mates_pose(CoreConfig(), 0.2), near / 2, atol=1e-12)
+    # the same delay on a copy that rule "retries" sent again is its back-off, not latency
+    np.testing.assert_allclose(_move_of_2_after_a_mates_pose(CoreConfig(), 0.2, resent=1), near, atol=1e-12)
+    off = replace(CoreConfig(), **RULES["damp by latency"][1])
+    np.testing.assert_allclose(_move_of_2_after_a_mates_pose(off, 0.2), near, atol=1e-12)
 
 
 def test_a_parents_move_heard_after_the_childs_edge_already_saw_it_is_not_added_again():

@@ -44,7 +44,7 @@ def test_an_astray_fls_is_sighted_by_a_mate_and_moves_toward_where_that_puts_it(
     finder.handle(MessageReceived(1.1, pose))
     (sighting,) = _published(_frame(finder, 1.2, {2: (0.15, 0.0, 0.0)}))  # FLS 2 is 1 cm too far out
     assert sighting.sighted_fids == (2,) and sighting.sighted_vectors == ((0.15, 0.0, 0.0),)
-    lost.handle(MessageReceived(1.3, sighting))
+    lost.handle(MessageReceived(1.2, sighting))  # at once, as in one process (later, rule 'damp by latency' acts)
     moves = [a for a in _frame(lost, 1.4, {}) if isinstance(a, Move)]
     # Related to FLS 0 alone: the mean over {2, 0} of the 1 cm discrepancy is half of it, toward FLS 0.
     assert len(moves) == 1 and np.allclose(moves[0].vector, (-0.005, 0.0, 0.0)) and not lost.astray
