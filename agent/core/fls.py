@@ -556,14 +556,14 @@ class FlsCore:
                 self.looking_for = self.assignment.anchor
                 search = self.swarm_search.step(now)
                 if search is None:
-                    return self._pose(now, None, force=True)
+                    return self._pose(now, None, force=True) + self.technique.anchor_unseen(self, now)
         elif c.sight_astray_mates:
             self.looking_for = -1
             self.swarm_search.reset()
         if search is None and math.isnan(m[0]):
             if c.ping_invisible_anchor and self.technique.pings_invisible_anchor:
                 return [Publish(Notify(self.fid, self._next_seq(), self.assignment.anchor, "inter"))]
-            return []
+            return self.technique.anchor_unseen(self, now)
         v = search if search is not None else m - self.anchor_offset
         self.last_inter_time = now
         out: list[Action] = []

@@ -55,6 +55,11 @@ class Technique:
         """A member's correction fell below the threshold (it is settled for this frame)."""
         return []
 
+    def anchor_unseen(self, core: FlsCore, now: float) -> list[Action]:
+        """The primary could not see its anchor, nor reach it through its swarm, and its swarm does not move to search
+        for it: actions that go on without it (RSF: its swarm's round)."""
+        return []
+
     def on_internal_notify(self, core: FlsCore, now: float, src: int) -> list[Action]:
         """A `Notify` with scope internal from FLS `src` reached me (only RSF sends them)."""
         return []

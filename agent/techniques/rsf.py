@@ -1,6 +1,6 @@
 """RSF, rounds down the FLS-tree (paper section 4): a swarm's primary starts a round by notifying its children; each
 FLS localizes relative to its parent once the parent's round ended, then notifies its own children; a notified primary
-localizes against its anchor first."""
+localizes against its anchor first (and starts its swarm's round even when it cannot see its anchor)."""
 
 from __future__ import annotations
 
@@ -42,6 +42,12 @@ class RandomSwarmFollower(Technique):
             return core.notify_down(now, internal=True, force=True)
         core.after_move_notify = True
         return None
+
+    def anchor_unseen(self, core: FlsCore, now: float) -> list[Action]:
+        """My anchor is out of sight: my swarm's round starts anyway, relative to me where I am (the reference's root
+        notifies its children on every localization). Else a primary notified by an anchor it cannot see never starts
+        a round again (it stays notified, so each tick it only looks for its anchor) and its whole swarm stalls."""
+        return core.notify_down(now, internal=True, force=True)
 
     def on_internal_notify(self, core: FlsCore, now: float, src: int) -> list[Action]:
         """My FLS-tree parent finished its localization; localize relative to it."""

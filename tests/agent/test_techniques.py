@@ -174,3 +174,19 @@ def test_rsf_notified_primary_measures_its_anchor_then_starts_its_swarms_round_a
     primary.handle(MessageReceived(2.0, Notify(3, 2, 4, "inter")))
     out = primary.handle(MeasuredBatch(2.0, (3,), np.array([EDGE])))
     assert not _moves(out) and _notes(out, "internal") == [(4, 5)]
+
+
+def test_rsf_primary_that_cannot_see_its_anchor_still_starts_its_swarms_round():
+    # It stays notified (it has not found its anchor), so without this each of its localizations would only look for
+    # the anchor again and its swarm would never localize (REPRODUCTION.md 4: swarms whose members never moved).
+    nan = np.full((1, 3), np.nan)
+    for config in (CoreConfig(technique="rsf"), CoreConfig.reference("rsf", sensor_error=True)):
+        primary, _ = landed(PLAN, 4, config)
+        out = primary.handle(MessageReceived(1.6, Notify(3, 1, 4, "inter")))
+        assert batches(out) == [(3,)]
+        out = primary.handle(MeasuredBatch(1.6, (3,), nan))
+        assert _notes(out, "internal") == [(4, 5)] and not _moves(out) and not published(out, Follow)
+        assert primary.notified  # the next notify-valid localization looks for the anchor again
+        out = primary.handle(TimerFired(2.1, "tick"))
+        assert batches(out) == [(3,)]
+        assert _notes(primary.handle(MeasuredBatch(2.1, (3,), nan)), "internal") == [(4, 5)]
