@@ -83,6 +83,14 @@ class CoreConfig:
     search_dwell_s            it believes it is (+step, -step, +2 step, ...), dwelling search_dwell_s at each, until
     search_reach              it relates itself to a swarm-mate again (step 0: off); the zigzag reaches search_reach
                               times the length of its deployment flight (tan 5°: as far as dead reckoning can err)
+    rsf_blind_by_tree         RSF: a member that cannot see its parent localizes as ISR's members do (tree-path sums
+                              through whichever swarm-mates it sees, with this section's field-of-view rules) and
+                              passes its round on; RSF members then broadcast the edge they measure to their parent,
+                              and they and the primary tell astray swarm-mates where they see them. False (the
+                              default): the paper's and the reference's RSF (a member blind to its parent does
+                              nothing). Off by default: on the skateboard G = 50 (model sensor, 60 s) it lowers CD
+                              from 6195 to 2496 mm² but a few swarms run away (HD 988 mm against 244); on the 36-FLS
+                              grid it reaches ISR's HD (tests/sim/test_rsf_model_sensor.py)
     parent_flight             rule "edge before the parent's flight": an edge a member measured while its parent's
                               announced move was still under way gets that move added again (agent.rules.parent_flight)
     notify_valid_s            paper ISR: a primary localizes against its anchor only this soon after the anchor's
@@ -127,6 +135,7 @@ class CoreConfig:
     search_step_m: float = 0.03
     search_dwell_s: float = 0.6
     search_reach: float = 0.0875
+    rsf_blind_by_tree: bool = False
     parent_flight: bool = True
     retries: int = 0
     retry_s: float = 0.05

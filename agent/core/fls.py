@@ -91,6 +91,7 @@ class FlsCore:
         self.parent_offset = (self.tree.targets[self.tree.index[a.parent]] - self.target if a.parent >= 0 else None)
         self.fallbacks = fallback_mates(self.tree, self.me, config.fallback_mates, config.descendant_fallbacks)
         self.tree_rule = config.intra_rule == "tree_path"
+        self.relocalizes = config.relocalize_on_pose and self.technique.relocalizes_on_pose(config)
         # The phase and the two facets of the hardware (states.py).
         self.phase = Phase.IDLE
         self.moving = False
@@ -313,7 +314,7 @@ class FlsCore:
         c = self.config
         if c.debounce_per_latency > 0.0 and msg.at is not None:  # only the rule reads the watch: skip it when off
             self.latency.saw(k, msg.at, now)
-        if c.relocalize_on_pose and not self.debounce_armed and self.phase in IN_SHOW:
+        if self.relocalizes and not self.debounce_armed and self.phase in IN_SHOW:
             self.debounce_armed = True
             return [StartTimer(DEBOUNCE, self.latency.debounce_s(c.debounce_s, c.debounce_per_latency))]
         return []
@@ -414,7 +415,7 @@ class FlsCore:
             return self._intra_reference(now, vectors)
         if look is Look.INTER:
             return self._inter(now, vectors[0])
-        return self.technique.on_parent_frame(self, now, vectors[0])
+        return self.technique.on_own_frame(self, now, look, vectors)
 
     def _sort_frame(self, now: float, vectors: np.ndarray) -> tuple[list[tuple[int, np.ndarray]], Sighted]:
         """A frame taken at `now`, its rows: my edge to my parent (into my view), the swarm-mates I relate myself
@@ -486,6 +487,7 @@ class FlsCore:
         if settled:
             out += self.technique.on_settled(self, now)
         view.motion[me] = motion
+        out += self.technique.after_intra(self, now, move)
         if move:
             view.dead_reckon(me, v)
             out += self.move(v)

@@ -10,9 +10,11 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from agent.core.states import Look
 from agent.events import Action
 
 if TYPE_CHECKING:
+    from agent.config import CoreConfig
     from agent.core.fls import FlsCore
 
 
@@ -22,6 +24,10 @@ class Technique:
     name = ""
     follow_starts_round = True  # a FOLLOW moves me and then I localize in my swarm's new round (RSF: it only moves me)
     pings_invisible_anchor = False  # with `ping_invisible_anchor`: a primary that cannot see its anchor NOTIFYs it
+
+    def relocalizes_on_pose(self, config: CoreConfig) -> bool:
+        """With `relocalize_on_pose`: does a received pose make me localize? (RSF: its rounds do.)"""
+        return True
 
     def round(self, core: FlsCore, now: float) -> list[Action] | None:
         """A localization is due: the actions that replace the core's intra-swarm localization, or None for it."""
@@ -55,6 +61,10 @@ class Technique:
         """A member's correction fell below the threshold (it is settled for this frame)."""
         return []
 
+    def after_intra(self, core: FlsCore, now: float, moving: bool) -> list[Action]:
+        """The core's intra-swarm localization is done (`moving`: it is about to fly its correction)."""
+        return []
+
     def anchor_unseen(self, core: FlsCore, now: float) -> list[Action]:
         """The primary could not see its anchor, nor reach it through its swarm, and its swarm does not move to search
         for it: actions that go on without it (RSF: its swarm's round)."""
@@ -64,6 +74,7 @@ class Technique:
         """A `Notify` with scope internal from FLS `src` reached me (only RSF sends them)."""
         return []
 
-    def on_parent_frame(self, core: FlsCore, now: float, m) -> list[Action]:
-        """RSF: the frame of my parent (`Look.RSF_PARENT`) came back as `m` (NaN if not seen)."""
+    def on_own_frame(self, core: FlsCore, now: float, look: Look, vectors) -> list[Action]:
+        """RSF: a frame for a look of its own (`Look.RSF_PARENT`: my parent first; `Look.RSF_SIGHT`: a primary's of its
+        astray swarm-mates) came back as `vectors` (NaN rows: not seen)."""
         return []

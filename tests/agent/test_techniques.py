@@ -190,3 +190,23 @@ def test_rsf_primary_that_cannot_see_its_anchor_still_starts_its_swarms_round():
         out = primary.handle(TimerFired(2.1, "tick"))
         assert batches(out) == [(3,)]
         assert _notes(primary.handle(MeasuredBatch(2.1, (3,), nan)), "internal") == [(4, 5)]
+
+
+def test_rsf_member_blind_to_its_parent_localizes_through_its_swarm_and_passes_the_round_on():
+    # FLS 3 (parent 2) cannot see its parent, but sees FLS 1, whose place relative to 2 it learnt from 2's pose.
+    nan = (np.nan,) * 3
+    for blind_by_tree in (True, False):
+        member, _ = landed(PLAN, 3, CoreConfig(technique="rsf", rsf_blind_by_tree=blind_by_tree))
+        for fid in (1, 2):  # their edges to their parents, as planned (RSF members send them with the rule)
+            member.handle(MessageReceived(1.1, Pose(fid, 1, 0, fid - 1, EDGE, 0, 0.0)))
+        out = member.handle(MessageReceived(1.2, Notify(2, 2, 3, "internal")))
+        assert batches(out) == [(2,)]
+        out = answer(member, 1.2, out, {2: nan, 1: (-0.15, 0.0, 0.0)})  # 1 seen 1 cm farther than planned
+        if not blind_by_tree:  # the paper's RSF: it does nothing (and its child would get no round)
+            assert batches(out) == [(2,)] and not _moves(out)
+            continue
+        assert batches(out)[-1][:2] == (2, 1)  # its parent (not seen), then swarm-mate 1
+        out = answer(member, 1.2, out, {2: nan, 1: (-0.15, 0.0, 0.0)})
+        (move,) = _moves(out)
+        assert move[0] < -0.005 and abs(move[1]) < 1e-12 and abs(move[2]) < 1e-12  # towards 1, ISR's tree-path mean
+        assert _notes(member.handle(MoveFinished(1.4)), "inter") == [(3, 4)]  # passed on: to the primary it anchors

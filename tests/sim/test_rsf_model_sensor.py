@@ -1,0 +1,27 @@
+"""RSF with the model sensor's fields of view on a small plan (36 FLSs, 4 swarms, 7 cm grid): members that
+deployment left unable to see their parent stalled their whole subtrees (86 mm at 40 s, against 0.95 mm for ISR);
+with `rsf_blind_by_tree` they localize through their swarm as ISR's members do and pass their rounds on (off by
+default: on the skateboard a few swarms still run away; docs/REPRODUCTION.md section 4)."""
+
+from dataclasses import replace
+from pathlib import Path
+
+from agent.config import CoreConfig, WorldConfig
+from orchestrator.metrics import hausdorff_chamfer
+from orchestrator.simulate import SimConfig, Simulation
+from planner.pipeline import PlanRequest, plan_from_input
+
+GRID = Path(__file__).resolve().parents[2] / "bench" / "shapes" / "grid_36_7cm.xyz"
+
+
+def _hd_mm(core: CoreConfig) -> float:
+    plan = plan_from_input(PlanRequest(input=str(GRID), scale=1.0, group=9)).plan  # hub plan GRID --scale 1 --group 9
+    sim = Simulation(plan, core, WorldConfig(sensor="model"), SimConfig(duration_s=40.0, seed=0), None)
+    sim.run()
+    return hausdorff_chamfer(sim.positions, plan.positions)[0] * 1e3
+
+
+def test_rsf_members_blind_to_their_parents_no_longer_stall_their_subtrees():
+    rsf = CoreConfig(technique="rsf", rsf_blind_by_tree=True)
+    assert _hd_mm(rsf) < 3 * max(_hd_mm(CoreConfig(technique="isr")), 1.0)
+    assert _hd_mm(replace(rsf, rsf_blind_by_tree=False)) > 50.0  # the paper's RSF: subtrees stay where they landed
