@@ -92,6 +92,7 @@ class FlsCore:
         self.parent_offset = (self.tree.targets[self.tree.index[a.parent]] - self.target if a.parent >= 0 else None)
         self.fallbacks = fallback_mates(self.tree, self.me, config.fallback_mates, config.descendant_fallbacks)
         self.tree_rule = config.intra_rule == "tree_path"
+        self.relocalizes = config.relocalize_on_pose and self.technique.relocalizes_on_pose(config)
         # The phase and the two facets of the hardware (states.py).
         self.phase = Phase.IDLE
         self.moving = False
@@ -314,7 +315,7 @@ class FlsCore:
         c = self.config
         if msg.at is not None and msg.resent == 0 and (c.debounce_per_latency > 0.0 or c.latency_damping_s > 0.0):
             self.latency.saw(k, msg.at, now)  # only the two latency rules read the watch: skipped when both are off
-        if c.relocalize_on_pose and not self.debounce_armed and self.phase in IN_SHOW:
+        if self.relocalizes and not self.debounce_armed and self.phase in IN_SHOW:
             self.debounce_armed = True
             return [StartTimer(DEBOUNCE, self.latency.debounce_s(c.debounce_s, c.debounce_per_latency))]
         return []
@@ -415,7 +416,7 @@ class FlsCore:
             return self._intra_reference(now, vectors)
         if look is Look.INTER:
             return self._inter(now, vectors[0])
-        return self.technique.on_parent_frame(self, now, vectors[0])
+        return self.technique.on_own_frame(self, now, look, vectors)
 
     def _sort_frame(self, now: float, vectors: np.ndarray) -> tuple[list[tuple[int, np.ndarray]], Sighted]:
         """A frame taken at `now`, its rows: my edge to my parent (into my view), the swarm-mates I relate myself
@@ -489,6 +490,7 @@ class FlsCore:
         if settled:
             out += self.technique.on_settled(self, now)
         view.motion[me] = motion
+        out += self.technique.after_intra(self, now, move)
         if move:
             view.dead_reckon(me, v)
             out += self.move(v)
@@ -559,14 +561,14 @@ class FlsCore:
                 self.looking_for = self.assignment.anchor
                 search = self.swarm_search.step(now)
                 if search is None:
-                    return self._pose(now, None, force=True)
+                    return self._pose(now, None, force=True) + self.technique.anchor_unseen(self, now)
         elif c.sight_astray_mates:
             self.looking_for = -1
             self.swarm_search.reset()
         if search is None and math.isnan(m[0]):
             if c.ping_invisible_anchor and self.technique.pings_invisible_anchor:
                 return [Publish(Notify(self.fid, self._next_seq(), self.assignment.anchor, "inter"))]
-            return []
+            return self.technique.anchor_unseen(self, now)
         v = search if search is not None else m - self.anchor_offset
         self.last_inter_time = now
         out: list[Action] = []
