@@ -8,6 +8,7 @@ true vectors into what the camera would report (error, and "not visible" beyond 
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -26,6 +27,16 @@ def sensor_for(world: WorldConfig, lens: str) -> SensorModel:
                        max_range_m=world.visibility_m)
 
 
+def camera_for(world: WorldConfig, lens: str, seed: int) -> EmulatedCamera:
+    """The emulated camera of `world` (the simulator's and the networked agents' alike): its sensor, and a second
+    one for a primary's look at its anchor where `world.anchor_visibility_m` reaches farther than `visibility_m`."""
+    anchor_m = world.anchor_visibility_m
+    reaches_farther = anchor_m is not None and world.visibility_m is not None and anchor_m > world.visibility_m
+    anchor_world = replace(world, visibility_m=anchor_m) if reaches_farther else None
+    return EmulatedCamera(sensor_for(world, lens), seed, world.visibility_m,
+                          anchor=None if anchor_world is None else (sensor_for(anchor_world, lens), anchor_m))
+
+
 CAMERA_STREAM = 0  # FLS fid's camera draws from spawn key (0, fid); its dead reckoning uses (fid,) (agent.body)
 
 
@@ -38,13 +49,16 @@ class EmulatedCamera:
     """Holds the latest true position heard for every remote FLS and measures through one sensor model, each
     observer FLS drawing from its own stream (`camera_rng`), so a run does not depend on how FLSs share processes."""
 
-    def __init__(self, sensor: SensorModel, seed: int, visibility_m: float | None = None) -> None:
-        self._sensor = sensor
+    def __init__(self, sensor: SensorModel, seed: int, visibility_m: float | None = None,
+                 anchor: tuple[SensorModel, float] | None = None) -> None:
+        """`anchor`: the sensor and cap a primary's look at its anchor uses instead (None: the same as any look)."""
         self._seed = seed
         self._rngs: dict[int, np.random.Generator] = {}
         # The world's cap on what a camera sees; the exact and reference sensors already apply it (`sensor_for` gives
         # them it as their range), so only the others need it applied again.
-        self._visibility_m = None if getattr(sensor, "max_range_m", None) == visibility_m else visibility_m
+        self._looks = {False: self._look(sensor, visibility_m)}
+        self._looks[True] = self._looks[False] if anchor is None else self._look(*anchor)
+        self.anchor_reaches_farther = anchor is not None
         self._truth: dict[int, np.ndarray] = {}
         self._flights: dict[int, tuple[np.ndarray, np.ndarray, float, float]] = {}  # fid -> start, end, t0, length
 
@@ -67,12 +81,18 @@ class EmulatedCamera:
         start, end, t0, length = flight
         return start + (distance_flown(time.time() - t0, length) / length) * (end - start)
 
-    def measure(self, fid: int, own_position: np.ndarray, targets: np.ndarray, camera: str) -> np.ndarray:
+    @staticmethod
+    def _look(sensor: SensorModel, visibility_m: float | None) -> tuple[SensorModel, float | None]:
+        return sensor, None if getattr(sensor, "max_range_m", None) == visibility_m else visibility_m
+
+    def measure(self, fid: int, own_position: np.ndarray, targets: np.ndarray, camera: str,
+                anchor: bool = False) -> np.ndarray:
         """Measured vectors (n, 3) seen by FLS `fid` from `own_position` to the true `targets` positions (n, 3; NaN
-        rows: unknown).
+        rows: unknown); `anchor`: the frame is a primary's look at its anchor.
 
         Rows the camera cannot see (or whose truth is unknown) are NaN.
         """
+        sensor, visibility_m = self._looks[anchor]
         true_vectors = np.asarray(targets, dtype=float).reshape(-1, 3) - own_position
         known = ~np.isnan(true_vectors).any(axis=1)
         everyone = known.all()
@@ -82,15 +102,15 @@ class EmulatedCamera:
         if rng is None:
             rng = self._rngs[fid] = camera_rng(self._seed, fid)
         if everyone:  # the simulator's case: every truth known; sensors leave NaN where they do not see
-            vectors, _visible = self._sensor.measure(true_vectors, camera, rng)
-            if self._visibility_m is not None:
-                far = np.einsum("ij,ij->i", true_vectors, true_vectors) > self._visibility_m ** 2
+            vectors, _visible = sensor.measure(true_vectors, camera, rng)
+            if visibility_m is not None:
+                far = np.einsum("ij,ij->i", true_vectors, true_vectors) > visibility_m ** 2
                 vectors[far] = np.nan
             return vectors
         out = np.full(true_vectors.shape, np.nan)
-        vectors, visible = self._sensor.measure(true_vectors[known], camera, rng)
-        if self._visibility_m is not None:
-            near = np.einsum("ij,ij->i", true_vectors[known], true_vectors[known]) <= self._visibility_m ** 2
+        vectors, visible = sensor.measure(true_vectors[known], camera, rng)
+        if visibility_m is not None:
+            near = np.einsum("ij,ij->i", true_vectors[known], true_vectors[known]) <= visibility_m ** 2
             visible = visible & near
         rows = np.flatnonzero(known)[visible]
         out[rows] = vectors[visible]

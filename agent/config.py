@@ -204,6 +204,10 @@ class WorldConfig:
                     dependent error and the camera's own visibility, SENSING.md)
     visibility_m    nothing farther than this is seen, on top of the sensor's own visibility (None: no cap);
                     the reference sees within 8 cm, our default is the wide camera's detection range, 29 cm
+    anchor_visibility_m  a primary sees its anchor within this, if farther than visibility_m (None: no exception).
+                    Reference mode: 29 cm, a named departure from the reference's 8 cm: after the first inter-swarm
+                    steps a primary-anchor link can stretch past 8 cm, and the whole subtree below it then never
+                    localizes again (docs/REPRODUCTION.md section 2; `--anchor-sight 0.08` gives the literal rule)
     camera_fov      seen only what the observer's camera can see (its field of view for its mount, marker size
                     and focus: `sensing.visibility`); the reference ignores orientation (sees all around)
     dr_rng          independent (each FLS its own stream) or shared_per_move_index (the reference on Linux)
@@ -212,6 +216,7 @@ class WorldConfig:
 
     sensor: str = "none"
     visibility_m: float | None = CAMERA_RANGE_M
+    anchor_visibility_m: float | None = None
     camera_fov: bool = False
     dr_rng: str = "independent"
     dr_angle_deg: float = DEAD_RECKONING_DEG
@@ -222,8 +227,8 @@ class WorldConfig:
 
     @classmethod
     def reference(cls, sensor: str) -> WorldConfig:
-        return cls(sensor=sensor, visibility_m=REFERENCE_VISIBILITY_M, camera_fov=False,
-                   dr_rng="shared_per_move_index")
+        return cls(sensor=sensor, visibility_m=REFERENCE_VISIBILITY_M, anchor_visibility_m=CAMERA_RANGE_M,
+                   camera_fov=False, dr_rng="shared_per_move_index")
 
 
 def _one_of(name: str, value: str, allowed: tuple[str, ...]) -> None:

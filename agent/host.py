@@ -16,7 +16,7 @@ from pathlib import Path
 
 from agent import keys
 from agent.body import make_draws
-from agent.camera_emulation import EmulatedCamera, sensor_for
+from agent.camera_emulation import camera_for
 from agent.config import CAMERA_RANGE_M
 from agent.core import FlsCore
 from agent.envelope import envelope_for
@@ -96,7 +96,7 @@ class AgentHost:
         # Dead reckoning draws from the same per-FLS streams as the simulator for the show's seed; each FLS's camera
         # from its own stream of that seed (agent.camera_emulation.camera_rng), whichever process hosts it.
         world = config.world()
-        camera = EmulatedCamera(sensor_for(world, config.lens), config.seed, world.visibility_m)
+        camera = camera_for(world, config.lens, config.seed)
         flight_log = None
         if self._flight_log_dir is not None:
             flight_log = FlightLog(Path(self._flight_log_dir) / f"agent-{min(self._fids)}.mcap")

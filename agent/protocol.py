@@ -201,6 +201,7 @@ class PlanMeta(Message):
     seed: int = 0  # the show's seed; each FLS derives its own streams from it and its fid
     core_options: str = ""  # `--core NAME=VALUE` options of the FLS core, comma-separated (agent.config.with_options)
     sight_m: float = 0.0  # `--sight`: see nothing farther (0: the mode's default)
+    anchor_sight_m: float = 0.0  # `--anchor-sight`: a primary sees its anchor within this (0: the mode's default)
     dr_rng: str = ""  # `--dr-rng`: dead-reckoning draws ("": the mode's default)
 
 

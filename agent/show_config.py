@@ -29,11 +29,12 @@ class InvalidShowConfig(ValueError):
 @dataclass(frozen=True)
 class ShowConfig:
     """technique: hc, isr or rsf; sensor: emulated camera's sensor model (agent.config.SENSORS); reference_mode: the
-    public reference's rules, 8 cm visibility and shared dead-reckoning draws; lens: the camera preset or calibration
-    file the sensor models; seed: the show's seed (dead reckoning and camera draws of FLS `fid` come from streams keyed
-    by seed and fid); core: `NAME=VALUE` options of the core; sight_m: see nothing farther (None: the mode's default);
-    dr_rng: dead-reckoning draws (None: the mode's default). Technique swarmer (agent.swarmer) runs in the simulator
-    only, and ignores the core options."""
+    public reference's rules, 8 cm visibility and shared dead-reckoning draws; lens: the camera preset or
+    calibration file the sensor models; seed: the show's seed (dead reckoning and camera draws of FLS `fid` come
+    from streams keyed by seed and fid); core: `NAME=VALUE` options of the core; sight_m: see nothing farther (None:
+    the mode's default); anchor_sight_m: a primary sees its anchor within this (None: 29 cm in reference mode,
+    otherwise no exception); dr_rng: dead-reckoning draws (None: the mode's default). Technique swarmer
+    (agent.swarmer) runs in the simulator only, and ignores the core options."""
 
     technique: str = "isr"
     sensor: str = WorldConfig().sensor
@@ -42,6 +43,7 @@ class ShowConfig:
     seed: int = 0
     core: tuple[str, ...] = ()
     sight_m: float | None = None
+    anchor_sight_m: float | None = None
     dr_rng: str | None = None
 
     def __post_init__(self) -> None:
@@ -53,6 +55,8 @@ class ShowConfig:
             raise InvalidShowConfig(f"seed {self.seed}: expected a non-negative integer")
         if self.sight_m is not None and not self.sight_m > 0:
             raise InvalidShowConfig(f"sight {self.sight_m:g}: expected a positive number of metres")
+        if self.anchor_sight_m is not None and not self.anchor_sight_m > 0:
+            raise InvalidShowConfig(f"anchor-sight {self.anchor_sight_m:g}: expected a positive number of metres")
         if self.dr_rng is not None and self.dr_rng not in DR_RNG_POLICIES:
             raise InvalidShowConfig(f"dr-rng {self.dr_rng!r}: expected one of {', '.join(DR_RNG_POLICIES)}")
         try:
@@ -77,13 +81,16 @@ class ShowConfig:
             world = replace(world, dr_rng=self.dr_rng)
         if self.sight_m is not None:
             world = replace(world, visibility_m=self.sight_m)
+        if self.anchor_sight_m is not None:
+            world = replace(world, anchor_visibility_m=self.anchor_sight_m)
         return world
 
     def meta_fields(self) -> dict[str, object]:
         """The `PlanMeta` fields that carry this configuration."""
         return {"technique": self.technique, "sensor": self.sensor, "reference_mode": self.reference_mode,
                 "lens": self.lens, "seed": self.seed, "core_options": ",".join(self.core),
-                "sight_m": self.sight_m or 0.0, "dr_rng": self.dr_rng or ""}
+                "sight_m": self.sight_m or 0.0, "anchor_sight_m": self.anchor_sight_m or 0.0,
+                "dr_rng": self.dr_rng or ""}
 
     def as_dict(self) -> dict[str, object]:
         return {f.name: getattr(self, f.name) for f in fields(self)}
@@ -118,6 +125,10 @@ def add_show_arguments(parser: argparse.ArgumentParser) -> None:
     show.add_argument("--sight", metavar="M", type=float,
                       help="see swarm-mates and anchors only within M metres (default: 0.08 in --reference-mode, "
                            "the reference's SWEET_RANGE[1]; 0.29, the wide camera's range, otherwise)")
+    show.add_argument("--anchor-sight", metavar="M", type=float,
+                      help="a primary sees its anchor within M metres even where --sight is shorter (default 0.29: "
+                           "in --reference-mode a named departure from the reference's 8 cm, which strands subtrees; "
+                           "0.08 gives the literal rule)")
     show.add_argument("--dr-rng", choices=DR_RNG_POLICIES,
                       help="dead-reckoning draws (default: independent; shared in --reference-mode)")
 
@@ -127,7 +138,7 @@ def from_args(args: argparse.Namespace, plan_lens: str) -> ShowConfig:
     try:
         return ShowConfig(technique=args.technique, sensor=args.sensor, reference_mode=args.reference_mode,
                           lens=plan_lens if args.lens is None else args.lens, seed=args.seed, core=tuple(args.core),
-                          sight_m=args.sight, dr_rng=args.dr_rng)
+                          sight_m=args.sight, anchor_sight_m=args.anchor_sight, dr_rng=args.dr_rng)
     except InvalidShowConfig as exc:
         raise UserError(f"--{exc}") from None
 
@@ -137,7 +148,8 @@ def from_meta(meta: PlanMeta) -> ShowConfig:
     return ShowConfig(technique=meta.technique, sensor=meta.sensor, reference_mode=meta.reference_mode,
                       lens=meta.lens, seed=meta.seed,
                       core=tuple(o for o in meta.core_options.split(",") if o),
-                      sight_m=meta.sight_m or None, dr_rng=meta.dr_rng or None)
+                      sight_m=meta.sight_m or None, anchor_sight_m=meta.anchor_sight_m or None,
+                      dr_rng=meta.dr_rng or None)
 
 
 def with_overrides(hub: ShowConfig, overrides: dict[str, object]) -> tuple[ShowConfig, list[str]]:

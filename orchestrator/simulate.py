@@ -25,7 +25,7 @@ import numpy as np
 
 from agent import keys
 from agent.body import Body, make_draws
-from agent.camera_emulation import EmulatedCamera, sensor_for
+from agent.camera_emulation import camera_for
 from agent.config import CoreConfig, WorldConfig
 from agent.core import FlsCore
 from agent.protocol import HUB_ID, Fault, Vec3, encode
@@ -110,7 +110,7 @@ class Simulation:
         n = plan.fls_count
         self.assignments = [assignment_for(plan, fid, sim.dispatchers) for fid in range(n)]
         self.clock = VirtualClock()
-        camera = EmulatedCamera(sensor_for(world, lens or plan.sensor.camera), sim.seed, world.visibility_m)
+        camera = camera_for(world, lens or plan.sensor.camera, sim.seed)
         self.kernel = Kernel(n, self.clock, camera, flight_log=flight_log)
         draws = make_draws(world.dr_rng, sim.seed, n)
         cameras = plan.camera.astype(np.int8)

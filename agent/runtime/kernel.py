@@ -272,7 +272,8 @@ class Kernel:
         own = self.bodies[fid].position_at(now) if self.interpolating else self.positions[fid]
         if self.failed:  # [fault hook, issue 11] a failed FLS is dark
             truth[[k for k, target in enumerate(targets) if target in self.failed]] = np.nan
-        return self.camera.measure(fid, np.asarray(own, dtype=float), truth, self.camera_types[fid])
+        anchor = self.camera.anchor_reaches_farther and targets == (self.cores[fid].assignment.anchor,)
+        return self.camera.measure(fid, np.asarray(own, dtype=float), truth, self.camera_types[fid], anchor)
 
     def _start_move(self, fid: int, vector: np.ndarray, now: float) -> None:
         body = self.bodies[fid]

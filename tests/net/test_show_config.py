@@ -34,7 +34,8 @@ def test_agents_fly_with_the_hubs_configuration_and_a_differing_flag_warns(tmp_p
         procs += spawn_agents(tmp_path, port, SHOW, (overriding,), "--sensor", "model", "--seed", "7")
         assert [finish(p, 60) for p in procs] == [0, 0, 0]
     hub_config = {"technique": "isr", "sensor": "reference", "reference_mode": False, "lens": "wide", "seed": 7,
-                  "core": ["quiet_tick_max_s=0.5"], "sight_m": None, "dr_rng": None}  # the core option reached them
+                  "core": ["quiet_tick_max_s=0.5"], "sight_m": None, "anchor_sight_m": None,
+                  "dr_rng": None}  # the core option reached them
     report = read_report(tmp_path / f"{plain}.json")
     assert report["show_config"] == hub_config and report["overridden"] == []
     assert report["ended"] == "stopped by the hub" and report["dropped"] == 0
@@ -51,6 +52,7 @@ def test_agents_fly_with_the_hubs_configuration_and_a_differing_flag_warns(tmp_p
 @pytest.mark.parametrize(("flag", "value", "message"), [
     ("--core", "no_such=1", "hub: error: --core 'no_such=1': expected NAME=VALUE with NAME one of technique,"),
     ("--sight", "0", "hub: error: --sight 0: expected a positive number of metres"),
+    ("--anchor-sight", "-1", "hub: error: --anchor-sight -1: expected a positive number of metres"),
     ("--lens", "no-such-lens", "hub: error: --lens: camera 'no-such-lens': not a preset"),
     ("--seed", "-1", "hub: error: --seed -1: expected a non-negative integer"),
 ])

@@ -58,3 +58,20 @@ def test_reference_mode_with_the_cameras_sight_levels_off_at_the_fixed_point():
     # Measured: every sample within 0.06 µm of the fixed point's 18.86245 mm (the swarm sits on it); 10 µm leaves room
     # for summation-order noise only.
     np.testing.assert_allclose(tail, _fixed_point_hd_mm(), rtol=0, atol=0.01)
+
+
+@pytest.mark.slow  # measured 2 x 20 s here
+def test_a_primary_seeing_its_anchor_at_the_cameras_range_keeps_seed_1_from_stranding_a_subtree():
+    """Seed 1 strands a subtree with the reference's literal 8 cm for the anchor link too (136.8 mm at 60 s); with the
+    named departure (the anchor seen within the camera's 29 cm, `--anchor-sight`, the default) it ends at 21.5 mm, on
+    the idealised bound of the reference's averaging for this seed (21.74 mm, docs/REPRODUCTION.md section 2)."""
+    plan = reference_plan(*SKATEBOARD)
+    core = CoreConfig.reference("isr", sensor_error=True)
+
+    def final_hd_mm(world: WorldConfig) -> float:
+        sim = Simulation(plan, core, world, SimConfig(duration_s=60.0, seed=1), None)
+        sim.run()
+        return hausdorff_chamfer(sim.positions, plan.positions)[0] * 1e3
+
+    assert final_hd_mm(WorldConfig.reference("reference")) < 23.0
+    assert final_hd_mm(replace(WorldConfig.reference("reference"), anchor_visibility_m=None)) > 100.0
