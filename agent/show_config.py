@@ -114,7 +114,8 @@ def add_show_arguments(parser: argparse.ArgumentParser) -> None:
                            "(default none)")
     show.add_argument("--reference-mode", action="store_true",
                       help="behave as the public reference implementation: visible-neighbour averaging within 8 cm, "
-                           "5-move convergence, HC's 3 rounds, 0.5 s tick, shared dead-reckoning draws per move index")
+                           "5-move convergence, HC's 3 rounds, 0.5 s tick, shared dead-reckoning draws per move index "
+                           "(one named departure: a primary sees its anchor within 29 cm, see --anchor-sight)")
     show.add_argument("--lens", help="the camera the sensor models: preset or calibration file (default: the plan's)")
     show.add_argument("--seed", metavar="N", type=int, default=0,
                       help="seed of every random draw: each FLS draws dead reckoning and camera error from its own "
