@@ -260,18 +260,24 @@ class MarkerSensor:
             depth = depth_along_axis(cameras, true)
         else:
             depth = np.sqrt(np.einsum("ij,ij->i", true, true))
-        _side, _inv, detection, range_mean_pct, range_sd_pct, lateral_sd_m = self.visibility.range_errors(depth)
+        # The error terms only for what is in view (the rest is never seen); the draws for every row, so that a
+        # camera's stream does not depend on what it happened to see. Row by row the same numbers either way.
+        rows = np.flatnonzero(fov)
+        seen = true[rows]
+        _side, _inv, detection, range_mean_pct, range_sd_pct, lateral_sd_m = self.visibility.range_errors(depth[rows])
         if self.mean:
-            visible = fov & (detection >= 0.5)
-            scale = 1.0 + range_mean_pct / 100.0
-            measured = true * scale[:, None]
+            detected = detection >= 0.5
+            measured_rows = seen * (1.0 + range_mean_pct / 100.0)[:, None]
         else:
             draws = rng.random(n)
-            noise = rng.standard_normal((n, 4))
-            visible = fov & (draws < detection)
+            noise = rng.standard_normal((n, 4))[rows]
+            detected = draws[rows] < detection
             pct = range_mean_pct + range_sd_pct * noise[:, 0]
-            measured = true * (1.0 + pct / 100.0)[:, None] + _across(true, noise[:, 1:], lateral_sd_m)
-        measured[~visible] = np.nan
+            measured_rows = seen * (1.0 + pct / 100.0)[:, None] + _across(seen, noise[:, 1:], lateral_sd_m)
+        visible = np.zeros(n, dtype=bool)
+        visible[rows[detected]] = True
+        measured = np.full((n, 3), np.nan)
+        measured[rows[detected]] = measured_rows[detected]
         return measured, visible
 
 

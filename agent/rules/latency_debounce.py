@@ -21,16 +21,24 @@ class LatencyWatch:
     def __init__(self, mates: int) -> None:
         self.floor_s = [math.inf] * mates
         self._when = [0.0] * mates
+        self._latest = 0.0  # the largest finite floor (every pose of every mate passes here: kept, not searched)
 
     def saw(self, k: int, sent: float, now: float) -> None:
         """Mate k's pose sent at `sent` (its `at`) arrived at `now`."""
-        risen = self.floor_s[k] + (now - self._when[k]) * RISE_S_PER_S
-        self.floor_s[k] = max(0.0, min(now - sent, risen))
+        floor = self.floor_s[k]
+        new = min(now - sent, floor + (now - self._when[k]) * RISE_S_PER_S)
+        if new < 0.0:
+            new = 0.0
+        self.floor_s[k] = new
         self._when[k] = now
+        if new >= self._latest:
+            self._latest = new
+        elif floor != math.inf and floor >= self._latest:  # the latest mate came closer: which one is latest now
+            self._latest = max(f for f in self.floor_s if f < math.inf)
 
     def latest_s(self) -> float:
         """The delay floor of the latest swarm-mate (0 before any was heard)."""
-        return max((f for f in self.floor_s if f < math.inf), default=0.0)
+        return self._latest
 
     def debounce_s(self, base_s: float, per_latency: float) -> float:
         """The debounce: `base_s`, or `per_latency` times the latest mate's delay floor if that is longer (0: off)."""
