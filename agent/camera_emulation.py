@@ -30,11 +30,9 @@ def sensor_for(world: WorldConfig, lens: str) -> SensorModel:
 def camera_for(world: WorldConfig, lens: str, seed: int) -> EmulatedCamera:
     """The emulated camera of `world` (the simulator's and the networked agents' alike): its sensor, and a second
     one for a primary's look at its anchor where `world.anchor_visibility_m` reaches farther than `visibility_m`."""
-    anchor_m = world.anchor_visibility_m
-    reaches_farther = anchor_m is not None and world.visibility_m is not None and anchor_m > world.visibility_m
-    anchor_world = replace(world, visibility_m=anchor_m) if reaches_farther else None
-    return EmulatedCamera(sensor_for(world, lens), seed, world.visibility_m,
-                          anchor=None if anchor_world is None else (sensor_for(anchor_world, lens), anchor_m))
+    anchor_m = world.anchor_reach_m()
+    anchor = None if anchor_m is None else (sensor_for(replace(world, visibility_m=anchor_m), lens), anchor_m)
+    return EmulatedCamera(sensor_for(world, lens), seed, world.visibility_m, anchor=anchor)
 
 
 CAMERA_STREAM = 0  # FLS fid's camera draws from spawn key (0, fid); its dead reckoning uses (fid,) (agent.body)

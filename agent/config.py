@@ -225,6 +225,11 @@ class WorldConfig:
         _one_of("sensor", self.sensor, SENSORS)
         _one_of("dr_rng", self.dr_rng, DR_RNG_POLICIES)
 
+    def anchor_reach_m(self) -> float | None:
+        """How far a primary's look at its anchor reaches where that is farther than every other look (else None)."""
+        anchor_m, sight_m = self.anchor_visibility_m, self.visibility_m
+        return anchor_m if anchor_m is not None and sight_m is not None and anchor_m > sight_m else None
+
     @classmethod
     def reference(cls, sensor: str) -> WorldConfig:
         return cls(sensor=sensor, visibility_m=REFERENCE_VISIBILITY_M, anchor_visibility_m=CAMERA_RANGE_M,

@@ -102,7 +102,7 @@ class AgentHost:
             flight_log = FlightLog(Path(self._flight_log_dir) / f"agent-{min(self._fids)}.mcap")
         # [envelope hook, issue 10] the envelope knows the show's sight and search rule (agent/envelope.py); the sight
         # is the farthest any look reaches (a primary's look at its anchor may reach past the rest, `--anchor-sight`)
-        sight_m = max(world.visibility_m or CAMERA_RANGE_M, world.anchor_visibility_m or 0.0)
+        sight_m = world.anchor_reach_m() or world.visibility_m or CAMERA_RANGE_M
         envelope = envelope_for(assignments, sight_m, config.core_config())
         if self._loss_p > 0.0:
             self.loss = ReceiveLoss(self._loss_p, config.seed, min(self._fids))

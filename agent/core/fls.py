@@ -93,6 +93,7 @@ class FlsCore:
         self.fallbacks = fallback_mates(self.tree, self.me, config.fallback_mates, config.descendant_fallbacks)
         self.tree_rule = config.intra_rule == "tree_path"
         self.relocalizes = config.relocalize_on_pose and self.technique.relocalizes_on_pose(config)
+        self.watches_latency = config.debounce_per_latency > 0.0 or config.latency_damping_s > 0.0
         # The phase and the two facets of the hardware (states.py).
         self.phase = Phase.IDLE
         self.moving = False
@@ -313,7 +314,7 @@ class FlsCore:
         else:
             view.landing[k] = view.landed[k] = 0.0
         c = self.config
-        if msg.at is not None and msg.resent == 0 and (c.debounce_per_latency > 0.0 or c.latency_damping_s > 0.0):
+        if self.watches_latency and msg.at is not None and msg.resent == 0:
             self.latency.saw(k, msg.at, now)  # only the two latency rules read the watch: skipped when both are off
         if self.relocalizes and not self.debounce_armed and self.phase in IN_SHOW:
             self.debounce_armed = True
