@@ -53,11 +53,13 @@ class SwarmTree:
 class TreeLayouts:
     """A swarm tree with a memo of its layouts: which part each member is in for a pattern of known edges. The memo is
     a pure function of the pattern, so the cores of one swarm may share one `TreeLayouts` (the runtime owns it and
-    passes it in, `SwarmTrees`); nothing else in it changes."""
+    passes it in, `SwarmTrees`); nothing else in it changes. It also carries the block of rows in which the hosted
+    members' views keep their arrays (`view_rows`, agent.core.swarm_view.SwarmRows: one row per core, never shared)."""
 
     def __init__(self, tree: SwarmTree) -> None:
         self.tree = tree
         self._layouts: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+        self.view_rows = None  # agent.core.swarm_view.SwarmRows, made by the swarm's first view
 
     def parts(self, rel: np.ndarray, known: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Connected parts of the tree given the known edges, and positions within each part.

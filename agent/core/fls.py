@@ -20,8 +20,9 @@ import numpy as np
 
 from agent.body import flight_time
 from agent.config import CoreConfig
+from agent.core.pose_delivery import DEBOUNCE, LANDING_MARGIN_S, PoseDelivery
 from agent.core.states import IN_SHOW, Look, Phase, transition
-from agent.core.swarm_view import SwarmView
+from agent.core.swarm_view import SwarmRows, SwarmView
 from agent.events import (
     Action,
     Event,
@@ -44,7 +45,6 @@ from agent.rules.fallback_mates import fallback_mates
 from agent.rules.frame_average import FrameAverager
 from agent.rules.latency_damping import latency_gain
 from agent.rules.latency_debounce import LatencyWatch
-from agent.rules.parent_flight import edge_with_parent_flight
 from agent.rules.quiet_backoff import next_tick
 from agent.rules.retries import Retry
 from agent.rules.search import HeightSearch
@@ -55,13 +55,9 @@ from agent.vectors import Vec, close
 from swarical.portable import length as vector_length
 
 ROOT_SWARM = 0
-TICK, DEBOUNCE = "tick", "debounce"
+TICK = "tick"
 RETRY_POSE, RETRY_FOLLOW = "retry_pose", "retry_follow"
 UNKNOWN_CORRECTION = -1.0
-LANDING_MARGIN_S = 0.02
-
-# (when I expect the sender to land, its announced move as an array, when it lands on the sender's clock)
-PoseNews = tuple[float, np.ndarray | None, float]
 
 
 class FlsCore:
@@ -101,7 +97,7 @@ class FlsCore:
         self.measured_targets: tuple[int, ...] = ()
         # What I know of my swarm in this epoch, and what others' frames said of me (rule "seen by others").
         self.epoch = 0
-        self.view = SwarmView(self.tree, self.me)
+        self.view = SwarmView(self.tree, self.me, SwarmRows.join(self.layouts))
         self.sightings = Sightings()
         self.astray = False  # nothing I see relates me to my primary
         self.looking_for = -1  # primary: the anchor it cannot see and asks its swarm to look for
@@ -130,7 +126,8 @@ class FlsCore:
         self.inter_settled = False  # (primary) my swarm has been placed against its anchor at least once
         self.averager = FrameAverager(config.average_frames, config.settle_sigmas)
         self.tick_delay = config.tick_s  # rule "quiet back-off"
-        self.latency = LatencyWatch(self.tree.size)  # rules "debounce by latency" and "damp by latency"
+        # rules "debounce by latency" and "damp by latency"
+        self.latency = LatencyWatch(self.tree.size, self.view.rows.latency, self.view.row)
         self.last_v: np.ndarray | None = None
         # What I last broadcast (a pose that says nothing new is not sent).
         self.last_pose: Vec | None = None
@@ -155,8 +152,6 @@ class FlsCore:
         if kind is MessageReceived:
             msg = event.message
             if type(msg) is Pose:
-                if not self.tree_rule:  # the reference only needs to know who was heard (the hot path)
-                    return self._mark_heard(msg)
                 return self._on_pose(event.now, msg)
             return self._on_message(event.now, msg)
         if kind is MeasuredBatch:
@@ -174,8 +169,6 @@ class FlsCore:
 
     def _on_message(self, now: float, msg: Message) -> list[Action]:
         kind = type(msg)
-        if kind is Pose:
-            return self._on_pose(now, msg)
         if kind is Follow:
             if msg.sid == self.sid and msg.src != self.fid:
                 return self._on_follow(now, msg)
@@ -244,19 +237,26 @@ class FlsCore:
     @staticmethod
     def deliver_pose(receivers: list[FlsCore], now: float, msg: Pose) -> list[tuple[int, list[Action]]]:
         """`handle(MessageReceived(now, msg))` on every receiver in turn, for a runtime that hands one broadcast to
-        several swarm-mates at once: what depends on the message only (when the sender lands, its move as an array)
-        is worked out once, not once per receiver. Returns (index in `receivers`, actions) for each receiver with
-        actions, in order."""
-        news = FlsCore._pose_news(now, msg)
-        out: list[tuple[int, list[Action]]] = []
+        several swarm-mates at once: what depends on the message only is worked out once, and the receivers' rows of
+        their swarm's `SwarmRows` are updated in one array operation each. Returns (index in `receivers`, actions)
+        for each receiver with actions, in order."""
+        if len(receivers) == 1:
+            actions = receivers[0]._on_pose(now, msg)
+            return [(0, actions)] if actions else []
+        delivery = PoseDelivery(now, msg, FlsCore._pose_news(now, msg))
+        rows = receivers[0].view.rows
+        if all(core.view.rows is rows for core in receivers):  # the runtime hosts them as one swarm's block
+            return delivery.to(receivers, list(range(len(receivers))))
+        blocks: dict[int, list[int]] = {}
         for i, core in enumerate(receivers):
-            actions = core._on_pose(now, msg, news) if core.tree_rule else core._mark_heard(msg)
-            if actions:
-                out.append((i, actions))
-        return out
+            blocks.setdefault(id(core.view.rows), []).append(i)
+        out: list[tuple[int, list[Action]]] = []
+        for which in blocks.values():
+            out += delivery.to([receivers[i] for i in which], which)
+        return sorted(out, key=lambda item: item[0])
 
     @staticmethod
-    def _pose_news(now: float, msg: Pose) -> PoseNews:
+    def _pose_news(now: float, msg: Pose) -> tuple[float, np.ndarray | None, float]:
         if msg.motion is None:
             return 0.0, None, 0.0
         mx, my, mz = msg.motion
@@ -270,56 +270,11 @@ class FlsCore:
             self.view.heard[k] = True
         return []
 
-    def _on_pose(self, now: float, msg: Pose, news: PoseNews | None = None) -> list[Action]:
-        k = self.tree.index.get(msg.src)
-        if k is None or msg.sid != self.sid or k == self.me or msg.epoch < self.epoch or msg.seq <= self.mate_seq[k]:
-            return []  # not of my swarm, stale, or a copy (rule "retries") of what I heard
-        self.mate_seq[k] = msg.seq
-        if msg.epoch > self.epoch:  # we missed our primary's FOLLOW; start this epoch's tree afresh
-            self._new_epoch(msg.epoch)
-        view = self.view
-        view.heard[k] = True
-        view.corrections[k] = msg.correction_m
-        view.astray_mates[k] = msg.astray
-        view.derived[k] = msg.derived
-        if k == self.tree.root:
-            self.find_fid = msg.looking_for
-            self.find_asked = self.find_asked or msg.looking_for >= 0
-        if msg.sighted_fids:
-            mine_valid = not self.moving and now >= self.landed_at + LANDING_MARGIN_S
-            anchor = self.assignment.anchor if self.is_primary else -1
-            self.sightings.take(now, k, msg, self.fid, mine_valid, anchor)
-        if msg.rel is None:
-            view.known[k] = False
-        else:
-            view.known[k] = True
-            # Rule "edge before the parent's flight" (agent.rules.parent_flight), inline: every pose passes here. The
-            # edge's own time, not its arrival, says whether it was measured before the parent landed.
-            up = self.tree.parent[k]
-            at = now if msg.at is None else msg.at
-            if self.config.parent_flight and up >= 0 and ((up == self.me and self.moving)
-                                                          or at < view.landed[up] + LANDING_MARGIN_S):
-                view.rel[k] = edge_with_parent_flight(msg.rel, view.motion[up])
-            else:
-                view.rel[k] = msg.rel
-            view.measured_at[k] = at
-        view.motion[k] = msg.motion
-        if msg.motion is not None:
-            landing, shift, landed = news if news is not None else self._pose_news(now, msg)
-            sightings = self.sightings
-            if sightings.of_me or sightings.of_anchor:
-                sightings.follow_move(k, shift)
-            view.dead_reckon(k, shift, landed)
-            view.landing[k], view.landed[k] = landing, landed
-        else:
-            view.landing[k] = view.landed[k] = 0.0
-        c = self.config
-        if self.watches_latency and msg.at is not None and msg.resent == 0:
-            self.latency.saw(k, msg.at, now)  # only the two latency rules read the watch: skipped when both are off
-        if self.relocalizes and not self.debounce_armed and self.phase in IN_SHOW:
-            self.debounce_armed = True
-            return [StartTimer(DEBOUNCE, self.latency.debounce_s(c.debounce_s, c.debounce_per_latency))]
-        return []
+    def _on_pose(self, now: float, msg: Pose) -> list[Action]:
+        if not self.tree_rule:  # the reference only needs to know who was heard
+            return self._mark_heard(msg)
+        out = PoseDelivery(now, msg, self._pose_news(now, msg)).to([self], [0])
+        return out[0][1] if out else []
 
     def _on_follow(self, now: float, msg: Follow) -> list[Action]:
         # Flown already (or a copy, rule "retries"), or a round that moved nothing. A pose of a newer epoch may have

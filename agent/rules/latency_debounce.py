@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 RISE_S_PER_S = 0.1  # how fast a mate's delay floor may rise without a shorter delay to hold it: 0.1 s per second
 
 
@@ -18,30 +20,56 @@ class LatencyWatch:
     so that one pose held up in a queue does not stretch every debounce; it rises by `RISE_S_PER_S` at most, so a
     latency that grows is still followed."""
 
-    def __init__(self, mates: int) -> None:
-        self.floor_s = [math.inf] * mates
-        self._when = [0.0] * mates
-        self._latest = 0.0  # the largest finite floor (every pose of every mate passes here: kept, not searched)
+    def __init__(self, mates: int, rows: LatencyRows | None = None, row: int = 0) -> None:
+        """`rows`, `row`: where the watch keeps its numbers (the core's row of its swarm's block, agent.core.swarm_view,
+        so that a batched delivery updates every receiver's watch at once: `saw_rows`); without them, a row of its
+        own."""
+        self.rows, self.row = (rows, row) if rows is not None else (LatencyRows(1, mates), 0)
 
     def saw(self, k: int, sent: float, now: float) -> None:
         """Mate k's pose sent at `sent` (its `at`) arrived at `now`."""
-        floor = self.floor_s[k]
-        new = min(now - sent, floor + (now - self._when[k]) * RISE_S_PER_S)
-        if new < 0.0:
-            new = 0.0
-        self.floor_s[k] = new
-        self._when[k] = now
-        if new >= self._latest:
-            self._latest = new
-        elif floor != math.inf and floor >= self._latest:  # the latest mate came closer: which one is latest now
-            self._latest = max(f for f in self.floor_s if f < math.inf)
+        saw_rows(self.rows, np.array([self.row]), k, sent, now)
+
+    @property
+    def floor_s(self) -> np.ndarray:
+        """Per mate, the floor of its recent delays (inf: not heard yet)."""
+        return self.rows.floor[self.row]
 
     def latest_s(self) -> float:
         """The delay floor of the latest swarm-mate (0 before any was heard)."""
-        return self._latest
+        return float(self.rows.latest[self.row])
 
     def debounce_s(self, base_s: float, per_latency: float) -> float:
         """The debounce: `base_s`, or `per_latency` times the latest mate's delay floor if that is longer (0: off)."""
         if per_latency <= 0.0:
             return base_s
         return max(base_s, per_latency * self.latest_s())
+
+
+class LatencyRows:
+    """The watches of several cores, one row each: per mate k `floor[r, k]` and when it was last set `when[r, k]`, and
+    the largest finite floor `latest[r]` (every pose of every mate passes here: kept, not searched)."""
+
+    def __init__(self, capacity: int, mates: int) -> None:
+        self.floor = np.full((capacity, mates), math.inf)
+        self.when = np.zeros((capacity, mates))
+        self.latest = np.zeros(capacity)
+
+
+def saw_rows(rows: LatencyRows, which: np.ndarray, k: int, sent: float, now: float) -> None:
+    """The watches of rows `which` saw mate k's pose sent at `sent` arrive at `now` (one array operation for every
+    receiver of a broadcast; `which` an index array)."""
+    floor = rows.floor[which, k]
+    rise = floor + (now - rows.when[which, k]) * RISE_S_PER_S
+    delay = now - sent
+    new = np.where(rise < delay, rise, delay)  # min(delay, rise), ties to the delay
+    new = np.where(new < 0.0, 0.0, new)
+    rows.floor[which, k] = new
+    rows.when[which, k] = now
+    latest = rows.latest[which]
+    higher = new >= latest
+    rows.latest[which] = np.where(higher, new, latest)
+    closer = ~higher & (floor != math.inf) & (floor >= latest)  # the latest mate came closer: which is latest now
+    for r in which[closer].tolist():
+        floors = rows.floor[r]
+        rows.latest[r] = floors[floors < math.inf].max()
