@@ -16,7 +16,8 @@ elsewhere. Near the end of each show an idle router (no FLSs, no subscriptions) 
 namespace for a few seconds: its TCP bytes are what any router is sent whatever it hosts. `--host-mode peer` or
 `client` runs each host's agent in that Zenoh mode instead (a client has no router on the host). Run as root from the
 repository root: `.venv/bin/python bench/bench_netns_traffic.py [--duration 15] [--hosts 2 4 8]
-[--host-mode peer|client]`; prints one JSON object per show and a summary table.
+[--host-mode peer|client]`; prints one JSON object per show and a summary table. `--declarations` measures instead
+what one liveliness token or subscriber declared at one router costs every router linked to it (no show).
 """
 
 from __future__ import annotations
@@ -162,6 +163,40 @@ def probe_bytes(work: Path, link: dict) -> int:
     return seen
 
 
+DECLARER = """import sys, time
+from agent.zenoh_config import ZenohFlags, open_session
+session = open_session(ZenohFlags(mode="router", listen=(sys.argv[1],)))
+what, count = sys.argv[2], int(sys.argv[3])
+keys = [f"swarical/netns/{'alive' if what == 'tokens' else 'world'}/{i}" for i in range(count)]
+held = [session.liveliness().declare_token(k) if what == "tokens" else session.declare_subscriber(k, lambda s: None)
+        for k in keys]
+print("declared", flush=True)
+time.sleep(float(sys.argv[4]))
+"""
+DECLARED = (0, 100, 400)
+
+
+def declarations(work: Path) -> None:
+    """What one declaration costs every router linked to the one holding it: a router in the hub's namespace declares
+    N liveliness tokens (as `alive/<fid>`) or N subscribers (as `world/<fid>`), and the idle router links to it."""
+    print("| declared | idle router's TCP bytes in 3 s | bytes per declaration beyond none |\n|---|---|---|")
+    for what in ("tokens", "subscribers"):
+        got = {}
+        for count in DECLARED:
+            with namespaces(1) as net:
+                link, log = net["hosts"][0], work / f"declarer-{what}-{count}.log"
+                proc = spawn(["ip", "netns", "exec", net["hub"], sys.executable, "-c", DECLARER, link["hub"], what,
+                              str(count), str(PROBE_S + 30)], log)
+                try:
+                    wait_for(log, "declared", 30)
+                    got[count] = probe_bytes(work, link)
+                finally:
+                    proc.kill()
+                    proc.wait()
+            per = f"{(got[count] - got[0]) / count:.1f}" if count else "–"
+            print(f"| {count} {what} | {got[count]:,} | {per} |", flush=True)
+
+
 def show(work: Path, hosts: int, duration_s: float, host_mode: str) -> dict:
     """One show over `hosts` namespaces (and one more for the probe); the bytes into each host."""
     from planner.plan_file import load_plan
@@ -227,12 +262,17 @@ def main() -> int:
     parser.add_argument("--host-mode", choices=("router", "peer", "client"), default="router",
                         help="Zenoh mode of each host's agent: its host's router (deploy/, default), a peer or a "
                              "client of the hub's router")
+    parser.add_argument("--declarations", action="store_true",
+                        help="instead of shows: what N liveliness tokens or subscribers cost every linked router")
     args = parser.parse_args()
     if os.geteuid() != 0:
         print("bench_netns_traffic: needs root (network namespaces)", file=sys.stderr)
         return 2
     work = Path(tempfile.mkdtemp(prefix="bench-netns-"))  # kept: the processes' logs and recordings are there
     print(f"logs in {work}; load average {' '.join(f'{x:.1f}' for x in os.getloadavg())}", file=sys.stderr)
+    if args.declarations:
+        declarations(work)
+        return 0
     runs = []
     for hosts in args.hosts:
         run = show(work, hosts, args.duration, args.host_mode)
