@@ -357,9 +357,7 @@ class FlsNode:
         self._put(Flight(fid, seq, start, destination, time.time_ns()))
 
     def _put(self, message: Message) -> None:
-        if isinstance(message, Pose) and message.at is not None:
-            message = replace(message, at=message.at + self._unix_minus_now)
-        self._session.put(keys.key_for(self._show, message), encode(message),
+        self._session.put(keys.key_for(self._show, message), encode(message, at_shift_s=self._unix_minus_now),
                           congestion_control=self._zenoh.CongestionControl.BLOCK,
                           attachment=publish_time_attachment(), allowed_destination=self._zenoh.Locality.REMOTE)
         self.counts.sent[message.KIND] += 1

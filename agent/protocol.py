@@ -12,6 +12,7 @@ reason; receivers count such payloads and drop them, they never crash on them. V
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar
 
@@ -248,11 +249,14 @@ _FIELD_NAMES: dict[type[Message], tuple[str, ...]] = {cls: tuple(f.name for f in
                                                      for cls in MESSAGE_TYPES.values()}
 
 
-def encode(message: Message) -> bytes:
-    """Serialise a message to msgpack bytes."""
+def encode(message: Message, at_shift_s: float = 0.0) -> bytes:
+    """Serialise a message to msgpack bytes; a Pose's `at` goes out `at_shift_s` later (a node's clock to the wall
+    clock, without copying the message)."""
     body: dict[str, Any] = {"v": SCHEMA_VERSION, "k": message.KIND}
     for name in _FIELD_NAMES[type(message)]:
         body[name] = getattr(message, name)
+    if at_shift_s and body.get("at") is not None:
+        body["at"] += at_shift_s
     return _ENCODER.encode(body)
 
 
@@ -272,50 +276,54 @@ def decode(payload: bytes | bytearray | memoryview) -> Message:
     if cls is None:
         raise ProtocolError(f"unknown kind {body.get('k')!r}")
     values = {}
-    for f in fields(cls):
-        if f.name not in body:
-            raise ProtocolError(f"{cls.KIND}: missing field {f.name!r}")
-        values[f.name] = _check(cls.KIND, f.name, f.type, body[f.name])
+    for name, check in _FIELD_CHECKS[cls]:
+        if name not in body:
+            raise ProtocolError(f"{cls.KIND}: missing field {name!r}")
+        values[name] = check(body[name])
     message = cls(**values)
     _check_semantics(message)
     return message
 
 
-def _check(kind: str, name: str, annotation: Any, value: Any) -> Any:
-    """Validate one field against its annotation (as a string, from `from __future__ import annotations`)."""
+def _checker(kind: str, name: str, annotation: Any) -> Callable[[Any], Any]:
+    """The validator of one field, from its annotation (a string, from `from __future__ import annotations`): made
+    once per message kind, not worked out again for every message received."""
     spec = str(annotation)
-    optional = spec.endswith(" | None")
-    if optional:
-        if value is None:
-            return None
-        spec = spec.removesuffix(" | None")
+    if spec.endswith(" | None"):
+        check = _checker(kind, name, spec.removesuffix(" | None"))
+        return lambda value: None if value is None else check(value)
     where = f"{kind}.{name}"
     if spec == "int":
-        if not isinstance(value, int) or isinstance(value, bool):
-            raise ProtocolError(f"{where}: expected an integer")
-        return value
+        def check_int(value: Any) -> int:
+            if not isinstance(value, int) or isinstance(value, bool):
+                raise ProtocolError(f"{where}: expected an integer")
+            return value
+        return check_int
     if spec == "float":
-        if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
-            raise ProtocolError(f"{where}: expected a finite number")
-        return float(value)
-    if spec == "bool":
-        if not isinstance(value, bool):
-            raise ProtocolError(f"{where}: expected a boolean")
-        return value
-    if spec == "str":
-        if not isinstance(value, str):
-            raise ProtocolError(f"{where}: expected a string")
-        return value
+        def check_float(value: Any) -> float:
+            if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+                raise ProtocolError(f"{where}: expected a finite number")
+            return float(value)
+        return check_float
+    if spec in ("bool", "str"):
+        expected, article = (bool, "a boolean") if spec == "bool" else (str, "a string")
+
+        def check_type(value: Any) -> Any:
+            if not isinstance(value, expected):
+                raise ProtocolError(f"{where}: expected {article}")
+            return value
+        return check_type
     if spec == "Vec3":
-        return _vec3(where, value)
-    if spec == "tuple[int, ...]":
-        if not isinstance(value, (list, tuple)):
-            raise ProtocolError(f"{where}: expected a list of integers")
-        return tuple(_check(kind, name, "int", v) for v in value)
-    if spec == "tuple[Vec3, ...]":
-        if not isinstance(value, (list, tuple)):
-            raise ProtocolError(f"{where}: expected a list of 3-vectors")
-        return tuple(_vec3(where, v) for v in value)
+        return lambda value: _vec3(where, value)
+    if spec in ("tuple[int, ...]", "tuple[Vec3, ...]"):
+        item = _checker(kind, name, "int") if spec == "tuple[int, ...]" else (lambda value: _vec3(where, value))
+        what = "a list of integers" if spec == "tuple[int, ...]" else "a list of 3-vectors"
+
+        def check_tuple(value: Any) -> tuple:
+            if not isinstance(value, (list, tuple)):
+                raise ProtocolError(f"{where}: expected {what}")
+            return tuple(item(v) for v in value)
+        return check_tuple
     raise TypeError(f"no validator for {where}: {annotation}")  # a programming error in this module
 
 
@@ -348,3 +356,7 @@ def _check_semantics(message: Message) -> None:
             raise ProtocolError("assignment: members, member_targets and member_parents differ in length")
         if message.fid not in message.members:
             raise ProtocolError("assignment: fid is not among its swarm's members")
+
+
+_FIELD_CHECKS: dict[type[Message], tuple[tuple[str, Callable[[Any], Any]], ...]] = {
+    cls: tuple((f.name, _checker(cls.KIND, f.name, f.type)) for f in fields(cls)) for cls in MESSAGE_TYPES.values()}
