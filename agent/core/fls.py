@@ -97,7 +97,9 @@ class FlsCore:
         self.measured_targets: tuple[int, ...] = ()
         # What I know of my swarm in this epoch, and what others' frames said of me (rule "seen by others").
         self.epoch = 0
-        self.view = SwarmView(self.tree, self.me, SwarmRows.join(self.layouts))
+        self.view = SwarmView(self.tree, self.me, SwarmRows.join(self.layouts), a.fid)
+        if self.is_primary and self.has_anchor:
+            self.view.rows.anchor_rows.setdefault(a.anchor, []).append(self.view.row)
         self.sightings = Sightings()
         self.astray = False  # nothing I see relates me to my primary
         self.looking_for = -1  # primary: the anchor it cannot see and asks its swarm to look for
@@ -143,7 +145,6 @@ class FlsCore:
         # Rule "retries": my last pose and FOLLOW go out again; copies of others' are recognised and ignored.
         self.pose_retry = Retry(RETRY_POSE, config.retries, config.retry_s)
         self.follow_retry = Retry(RETRY_FOLLOW, config.retries, config.retry_s)
-        self.mate_seq = [-1] * self.tree.size  # the newest pose seq heard from each swarm-mate
         self.followed_epoch = 0  # the epoch of the last FOLLOW I flew (a pose may tell me of a newer epoch first)
 
     # ---- dispatch: which event goes where ---------------------------------------------------------------------
@@ -193,7 +194,7 @@ class FlsCore:
     def _on_move_finished(self, now: float) -> list[Action]:
         self.moving = False
         self.landed_at = now
-        self.view.motion[self.me] = None
+        self.view.set_motion(self.me, None)
         out: list[Action] = []
         if self.phase is Phase.DEPLOYING:
             self.phase = transition(self.phase, "landed")
@@ -244,12 +245,12 @@ class FlsCore:
             actions = receivers[0]._on_pose(now, msg)
             return [(0, actions)] if actions else []
         delivery = PoseDelivery(now, msg, FlsCore._pose_news(now, msg))
-        rows = receivers[0].view.rows
-        if all(core.view.rows is rows for core in receivers):  # the runtime hosts them as one swarm's block
+        rows, rule = receivers[0].view.rows, receivers[0].tree_rule
+        if all(core.view.rows is rows and core.tree_rule is rule for core in receivers):  # one swarm's block
             return delivery.to(receivers, list(range(len(receivers))))
-        blocks: dict[int, list[int]] = {}
+        blocks: dict[tuple[int, bool], list[int]] = {}
         for i, core in enumerate(receivers):
-            blocks.setdefault(id(core.view.rows), []).append(i)
+            blocks.setdefault((id(core.view.rows), core.tree_rule), []).append(i)
         out: list[tuple[int, list[Action]]] = []
         for which in blocks.values():
             out += delivery.to([receivers[i] for i in which], which)
@@ -317,7 +318,7 @@ class FlsCore:
             return out + self.technique.waiting_round(self, now)
         if not self.tree_rule:
             members = self.tree.members
-            targets = tuple(members[k] for k, h in enumerate(self.view.heard) if h and k != self.me)
+            targets = tuple(members[k] for k in np.flatnonzero(self.view.heard).tolist() if k != self.me)
             if not targets:
                 return out + self._pose(now, None, force=True)
             return out + self.measure(Look.INTRA_REF, targets)
@@ -331,7 +332,7 @@ class FlsCore:
         targets: tuple[int, ...] = ()
         if not self.is_primary:
             up = self.tree.parent[self.me]
-            wait = view.landing[up] - now
+            wait = float(view.landing[up]) - now
             if wait > 0:
                 self.debounce_armed = True
                 return [StartTimer(DEBOUNCE, wait)]
@@ -344,8 +345,8 @@ class FlsCore:
             targets += tuple(f for f in self.fallbacks if view.heard[index[f]] and view.landing[index[f]] <= now)
         if self.config.sight_astray_mates:
             members = self.tree.members
-            targets += tuple(members[k] for k, b in enumerate(view.astray_mates)
-                             if b and k != self.me and view.landing[k] <= now and members[k] not in targets)
+            targets += tuple(members[k] for k in np.flatnonzero(view.astray_mates).tolist()
+                             if k != self.me and view.landing[k] <= now and members[k] not in targets)
             if self.find_fid >= 0 and self.find_fid not in targets:
                 targets += (self.find_fid,)
         if not targets:
@@ -445,7 +446,7 @@ class FlsCore:
         out = self._pose(now, rel_out, motion=motion, sighted=sighted, derived=derived)
         if settled:
             out += self.technique.on_settled(self, now)
-        view.motion[me] = motion
+        view.set_motion(me, motion)
         out += self.technique.after_intra(self, now, move)
         if move:
             view.dead_reckon(me, v)
@@ -628,7 +629,7 @@ class FlsCore:
     def _new_epoch(self, epoch: int) -> None:
         """My swarm moved (a FOLLOW of epoch `epoch`): forget what described it where it was."""
         self.epoch = epoch
-        self.view.new_epoch()
+        self.view.new_epoch(epoch)
         self.sightings.of_anchor.clear()
         self.settled = False
         self.need_fallback = True

@@ -14,9 +14,11 @@ from agent.events import Action, StartTimer
 from agent.protocol import Pose
 from agent.rules.latency_debounce import saw_rows
 from agent.rules.parent_flight import edge_with_parent_flight
+from agent.vectors import Vec
 
 if TYPE_CHECKING:
     from agent.core.fls import FlsCore
+    from agent.core.swarm_view import SwarmRows
 
 DEBOUNCE = "debounce"
 LANDING_MARGIN_S = 0.02
@@ -35,83 +37,115 @@ class PoseDelivery:
         """Deliver to `cores` (all with rows in one `SwarmRows`, so of one swarm); returns (index, actions) for those
         with actions, `indices` giving each core's index."""
         now, msg = self.now, self.msg
-        landing, shift, landed = self.news
-        tree = cores[0].tree
-        k = tree.index.get(msg.src)
-        if k is None:
+        first = cores[0]
+        k = first.tree.index.get(msg.src)
+        if k is None or msg.sid != first.sid:
             return []  # not of this swarm
-        epoch, seq, rel, motion = msg.epoch, msg.seq, msg.rel, msg.motion
-        at = now if msg.at is None else msg.at
-        latency_sample = msg.at is not None and msg.resent == 0
-        from_root = k == tree.root
-        sighted = set(msg.sighted_fids) if msg.sighted_fids else None
-        up = int(tree.parent[k])
-        taken: list[int] = []  # rows of the receivers that take the pose
-        plain: list[int] = []  # ... whose copy of k's edge is the reported one
-        watching: list[int] = []  # ... whose latency watch it feeds
-        debounced: list[tuple[int, FlsCore]] = []
-        for i, core in zip(indices, cores, strict=True):
-            if not core.tree_rule:  # the reference only needs to know who was heard
+        if not first.tree_rule:  # the reference only needs to know who was heard
+            for core in cores:
                 core._mark_heard(msg)
-                continue
-            if msg.sid != core.sid or k == core.me or epoch < core.epoch or seq <= core.mate_seq[k]:
-                continue  # not of my swarm, stale, or a copy (rule "retries") of what I heard
-            core.mate_seq[k] = seq
-            if epoch > core.epoch:  # we missed our primary's FOLLOW; start this epoch's tree afresh
-                core._new_epoch(epoch)
-            view = core.view
-            view.heard[k] = True
-            view.corrections[k] = msg.correction_m
-            view.astray_mates[k] = msg.astray
-            view.derived[k] = msg.derived
-            if from_root:
+            return []
+        rows = first.view.rows
+        epoch, seq, rel, motion = msg.epoch, msg.seq, msg.rel, msg.motion
+        every = np.array([core.view.row for core in cores])
+        epochs = rows.epoch[every]
+        # Not from myself, not stale, not a copy (rule "retries") of what I heard.
+        takes = (rows.member[every] != k) & (epochs <= epoch) & (rows.mate_seq[every, k] < seq)
+        if not takes.any():
+            return []
+        for i in np.flatnonzero(takes & (epochs < epoch)).tolist():
+            cores[i]._new_epoch(epoch)  # we missed our primary's FOLLOW; start this epoch's tree afresh
+        positions = np.flatnonzero(takes)
+        which = every[positions]
+        landing, shift, landed = self.news
+        rows.mate_seq[which, k] = seq
+        rows.heard[which, k] = True
+        rows.corrections[which, k] = msg.correction_m
+        rows.astray_mates[which, k] = msg.astray
+        rows.derived[which, k] = msg.derived
+        rows.known[which, k] = rel is not None
+        rows.landing[which, k] = landing if motion is not None else 0.0
+        taking = [cores[i] for i in positions.tolist()]
+        if k == first.tree.root:
+            for core in taking:
                 core.find_fid = msg.looking_for
                 core.find_asked = core.find_asked or msg.looking_for >= 0
-            if sighted is not None:
-                anchor = core.assignment.anchor if core.is_primary else -1
-                if core.fid in sighted or (anchor >= 0 and anchor in sighted):
-                    mine_valid = not core.moving and now >= core.landed_at + LANDING_MARGIN_S
-                    core.sightings.take(now, k, msg, core.fid, mine_valid, anchor)
-            if rel is None:
-                view.known[k] = False
-            else:
-                view.known[k] = True
-                # Rule "edge before the parent's flight" (agent.rules.parent_flight): the edge's own time, not its
-                # arrival, says whether it was measured before the parent landed.
-                if core.config.parent_flight and up >= 0 and ((up == core.me and core.moving)
-                                                              or at < view.landed[up] + LANDING_MARGIN_S):
-                    view.rel[k] = edge_with_parent_flight(rel, view.motion[up])
-                else:
-                    plain.append(view.row)
-            view.motion[k] = motion
-            if motion is not None:
+        if msg.sighted_fids:
+            self._sightings(rows, k, cores, every, takes)
+        at = now if msg.at is None else msg.at
+        if rel is not None:
+            self._edges(rows, k, which, taking, rel, at)
+            rows.measured_at[which, k] = at
+        rows.has_motion[which, k] = motion is not None
+        if motion is not None:
+            rows.motion[which, k] = motion
+            for core in taking:
                 sightings = core.sightings
                 if sightings.of_me or sightings.of_anchor:
                     sightings.follow_move(k, shift)
-                view.landing[k] = landing
-            else:
-                view.landing[k] = 0.0
-            taken.append(view.row)
-            if latency_sample and core.watches_latency:  # only the two latency rules read the watch
-                watching.append(view.row)
-            if core.relocalizes and not core.debounce_armed and core.phase in IN_SHOW:
-                core.debounce_armed = True
-                debounced.append((i, core))
-        if not taken:
-            return []
-        rows = cores[0].view.rows
-        which = np.array(taken)
-        if rel is not None:
-            if plain:
-                rows.rel[plain if len(plain) < len(taken) else which, k] = rel
-            rows.measured_at[which, k] = at
-        if motion is not None:
             rows.dead_reckon(which, k, shift, landed)
             rows.landed[which, k] = landed
         else:
             rows.landed[which, k] = 0.0
-        if watching:
-            saw_rows(rows.latency, which if len(watching) == len(taken) else np.array(watching), k, msg.at, now)
-        return [(i, [StartTimer(DEBOUNCE, core.latency.debounce_s(core.config.debounce_s,
-                                                                  core.config.debounce_per_latency))])
-                for i, core in debounced]
+        if msg.at is not None and msg.resent == 0:  # only first copies: a copy's delay includes its back-offs
+            watching = [core.view.row for core in taking if core.watches_latency]  # only the latency rules read it
+            if watching:
+                saw_rows(rows.latency, which if len(watching) == len(which) else np.array(watching), k, msg.at, now)
+        out: list[tuple[int, list[Action]]] = []
+        for i, core in zip(positions.tolist(), taking, strict=True):
+            if core.relocalizes and not core.debounce_armed and core.phase in IN_SHOW:
+                core.debounce_armed = True
+                c = core.config
+                out.append((indices[i], [StartTimer(DEBOUNCE, core.latency.debounce_s(c.debounce_s,
+                                                                                      c.debounce_per_latency))]))
+        return out
+
+    def _sightings(self, rows: SwarmRows, k: int, cores: list[FlsCore], every: np.ndarray, takes: np.ndarray) -> None:
+        """Rule "seen by others": the receivers the pose's sightings concern (the sighted FLS itself, the primaries
+        whose anchor it is) take them."""
+        now, msg = self.now, self.msg
+        concerned: set[int] = set()
+        for f in set(msg.sighted_fids):
+            r = rows.row_of_fid.get(f)
+            if r is not None:
+                concerned.add(r)
+            concerned.update(rows.anchor_rows.get(f, ()))
+        if not concerned:
+            return
+        for i, r in enumerate(every.tolist()):
+            if r not in concerned or not takes[i]:
+                continue
+            core = cores[i]
+            anchor = core.assignment.anchor if core.is_primary else -1
+            mine_valid = not core.moving and now >= core.landed_at + LANDING_MARGIN_S
+            core.sightings.take(now, k, msg, core.fid, mine_valid, anchor)
+
+    @staticmethod
+    def _edges(rows: SwarmRows, k: int, which: np.ndarray, taking: list[FlsCore], rel: Vec, at: float) -> None:
+        """k's reported edge into the receivers' views. Rule "edge before the parent's flight"
+        (agent.rules.parent_flight): an edge measured (its own time, not its arrival) before its parent's announced
+        move ended gets that move again."""
+        up = int(taking[0].tree.parent[k])
+        flight = np.zeros(len(which), dtype=bool)
+        if up >= 0:
+            flight = at < rows.landed[which, up] + LANDING_MARGIN_S
+            for j in np.flatnonzero(rows.member[which] == up).tolist():  # k's parent itself, if it receives
+                flight[j] |= taking[j].moving
+            config = taking[0].config
+            if not all(core.config is config for core in taking):
+                flight &= np.array([core.config.parent_flight for core in taking])
+            elif not config.parent_flight:
+                flight[:] = False
+        if not flight.any():
+            rows.rel[which, k] = rel
+            return
+        rows.rel[which[~flight], k] = rel
+        for r in which[flight].tolist():
+            rows.rel[r, k] = edge_with_parent_flight(rel, _motion(rows, r, up))
+
+
+def _motion(rows: SwarmRows, r: int, k: int) -> Vec | None:
+    if not rows.has_motion[r, k]:
+        return None
+    m = rows.motion[r, k]
+    return (float(m[0]), float(m[1]), float(m[2]))

@@ -13,17 +13,16 @@ from agent.vectors import Vec
 
 
 class SwarmRows:
-    """The array parts of the views of the members of one swarm that one runtime hosts: one row per core.
+    """The views of the members of one swarm that one runtime hosts, as rows of shared arrays: one row per core.
 
-    A pose broadcast to a swarm reaches every hosted mate; with each view's edges in its own array, that was one
-    Python call and a few small-array operations per receiver (the largest share of a simulation's and of an agent
-    process's time: docs/BENCHMARKS.md). With the views as rows of one array per swarm, a batched delivery
-    (`FlsCore.deliver_pose`) updates every receiver's row in one array operation. Nothing is shared between cores:
-    row r belongs to one core, and whatever writes row r writes it for that core, as its own core would.
-
-    Per row and member k: `rel[r, k]` k's edge to its parent as last reported (dead-reckoned by announced moves),
-    `measured_at[r, k]` when that edge was measured and `landed[r, k]` when k's announced move ended (both on the
-    sender's clock), and row r of the latency watches (agent.rules.latency_debounce)."""
+    A pose broadcast to a swarm reaches every hosted mate; with each view in lists and arrays of its own, that was one
+    Python call and some twenty small updates per receiver (the largest share of a simulation's and of an agent
+    process's time: docs/BENCHMARKS.md). With the views as rows of one array per field and swarm, a batched delivery
+    (agent.core.pose_delivery) updates every receiver's row in one array operation per field. Nothing is shared
+    between cores: row r belongs to one core, and whatever writes row r writes it for that core, as its own core
+    would. The fields are those of `SwarmView` (per row r and member k), plus per row the core's epoch, its own local
+    index (`member`) and its latency watch (agent.rules.latency_debounce); `row_of_fid` and `anchor_rows` say which
+    rows a sighting of an FLS concerns (its own row; the rows of the primaries it anchors)."""
 
     def __init__(self, tree: SwarmTree, capacity: int) -> None:
         n = tree.size
@@ -32,7 +31,20 @@ class SwarmRows:
         self.rel = np.zeros((capacity, n, 3))
         self.measured_at = np.full((capacity, n), -math.inf)
         self.landed = np.zeros((capacity, n))
+        self.landing = np.zeros((capacity, n))
+        self.motion = np.zeros((capacity, n, 3))
+        self.has_motion = np.zeros((capacity, n), dtype=bool)
+        self.derived = np.zeros((capacity, n), dtype=bool)
+        self.known = np.zeros((capacity, n), dtype=bool)
+        self.heard = np.zeros((capacity, n), dtype=bool)
+        self.corrections = np.zeros((capacity, n))
+        self.astray_mates = np.zeros((capacity, n), dtype=bool)
+        self.mate_seq = np.full((capacity, n), -1, dtype=np.int64)
+        self.epoch = np.zeros(capacity, dtype=np.int64)
+        self.member = np.full(capacity, -1, dtype=np.int64)
         self.latency = LatencyRows(capacity, n)
+        self.row_of_fid: dict[int, int] = {}
+        self.anchor_rows: dict[int, list[int]] = {}
 
     @staticmethod
     def join(layouts: TreeLayouts) -> tuple[SwarmRows, int]:
@@ -62,34 +74,50 @@ class SwarmRows:
 
 
 class SwarmView:
-    """Per member k of my swarm (local index): `rel[k]` its edge to its parent as last reported (dead-reckoned by
-    announced moves), `known[k]` whether that edge is usable, `heard[k]` heard in this epoch, `corrections[k]` its last
-    correction (negative: it relates itself to nobody), `landing[k]` when an announced move should have ended,
-    `motion[k]` that move, `astray_mates[k]` it says it is astray, `derived[k]` its edge was derived, not measured,
-    `measured_at[k]` when its edge was measured and `landed[k]` when its announced move ended (both on the sender's
-    clock, the pose's `at`). Plain lists where one item is set per received pose and read one by one (cheaper than
-    numpy arrays); `rel`, `measured_at` and `landed` are this core's row of its swarm's `SwarmRows`."""
+    """One core's row of its swarm's `SwarmRows`. Per member k of my swarm (local index): `rel[k]` its edge to its
+    parent as last reported (dead-reckoned by announced moves), `known[k]` whether that edge is usable, `heard[k]`
+    heard in this epoch, `corrections[k]` its last correction (negative: it relates itself to nobody), `landing[k]`
+    when an announced move should have ended, its announced move (`motion_of`), `astray_mates[k]` it says it is
+    astray, `derived[k]` its edge was derived, not measured, `measured_at[k]` when its edge was measured and
+    `landed[k]` when its announced move ended (both on the sender's clock, the pose's `at`)."""
 
-    def __init__(self, tree: SwarmTree, me: int, rows: tuple[SwarmRows, int] | None = None) -> None:
+    def __init__(self, tree: SwarmTree, me: int, rows: tuple[SwarmRows, int] | None = None, fid: int = -1) -> None:
         n = tree.size
         self.size, self.me = n, me
         self.rows, self.row = rows if rows is not None else (SwarmRows(tree, 1), 0)
-        self.row_index = np.array([self.row])
-        self.rel = self.rows.rel[self.row]
-        self.measured_at = self.rows.measured_at[self.row]
-        self.landed = self.rows.landed[self.row]
-        self.landing = [0.0] * n
-        self.motion: list[Vec | None] = [None] * n
-        self.derived = [False] * n
-        self.new_epoch()
+        r, block = self.row, self.rows
+        self.row_index = np.array([r])
+        self.rel, self.measured_at, self.landed = block.rel[r], block.measured_at[r], block.landed[r]
+        self.landing, self.derived = block.landing[r], block.derived[r]
+        self.known, self.heard = block.known[r], block.heard[r]
+        self.corrections, self.astray_mates = block.corrections[r], block.astray_mates[r]
+        self.mate_seq = block.mate_seq[r]  # the newest pose seq heard from each swarm-mate (rule "retries")
+        block.member[r] = me
+        if fid >= 0:
+            block.row_of_fid[fid] = r
+        self.new_epoch(0)
 
-    def new_epoch(self) -> None:
-        """A FOLLOW moved the swarm: what was heard before describes the swarm where it was."""
-        n = self.size
-        self.known = [False] * n
-        self.heard = [k == self.me for k in range(n)]
-        self.corrections = [0.0] * n
-        self.astray_mates = [False] * n
+    def new_epoch(self, epoch: int) -> None:
+        """A FOLLOW moved the swarm (to epoch `epoch`): what was heard before describes the swarm where it was."""
+        self.rows.epoch[self.row] = epoch
+        self.known[:] = False
+        self.heard[:] = False
+        self.heard[self.me] = True
+        self.corrections[:] = 0.0
+        self.astray_mates[:] = False
+
+    def motion_of(self, k: int) -> Vec | None:
+        """Member k's announced move, while it lasts (None: none announced)."""
+        if not self.rows.has_motion[self.row, k]:
+            return None
+        m = self.rows.motion[self.row, k]
+        return (float(m[0]), float(m[1]), float(m[2]))
+
+    def set_motion(self, k: int, motion: Vec | None) -> None:
+        """Member k (me, when k is my index) announced `motion`, or its move ended (None)."""
+        self.rows.has_motion[self.row, k] = motion is not None
+        if motion is not None:
+            self.rows.motion[self.row, k] = motion
 
     def dead_reckon(self, k: int, motion: np.ndarray, landed: float = math.inf) -> None:
         """Member k starts moving by `motion` (3,), landing at `landed` (`SwarmRows.dead_reckon`)."""

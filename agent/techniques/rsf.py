@@ -93,7 +93,7 @@ class RandomSwarmFollower(Technique):
         if not (core.config.rsf_blind_by_tree and core.config.sight_astray_mates):
             return ()
         members = core.tree.members
-        return tuple(members[k] for k, b in enumerate(core.view.astray_mates) if b and k != core.me)
+        return tuple(members[k] for k in np.flatnonzero(core.view.astray_mates).tolist() if k != core.me)
 
     @staticmethod
     def _sighted(fids: tuple[int, ...], vectors: np.ndarray) -> list[tuple[int, tuple[float, float, float]]]:
@@ -124,7 +124,7 @@ class RandomSwarmFollower(Technique):
             motion = (float(v[0]), float(v[1]), float(v[2]))
             sighted = self._sighted(core.measured_targets[1:], vectors[1:])
             out = core._pose(now, (float(m[0]), float(m[1]), float(m[2])), motion=motion, sighted=sighted)
-            view.motion[core.me] = motion
+            view.set_motion(core.me, motion)
             view.dead_reckon(core.me, v)
         return out + core.move(v)
 
