@@ -13,6 +13,7 @@ from agent.protocol import (
     Pose,
     Status,
     SwarmerMessage,
+    Takeover,
     World,
 )
 
@@ -79,6 +80,11 @@ def fault(show: str, fid: int) -> str:
     return f"{show_prefix(show)}/fault/{fid}"
 
 
+def takeover(show: str, fid: int) -> str:
+    """The hub's `Takeover` record: a standby takes failed FLS `fid`'s role (docs/KEYSPACE.md)."""
+    return f"{show_prefix(show)}/takeover/{fid}"
+
+
 def alive(show: str, fid: int) -> str:
     return f"{show_prefix(show)}/alive/{fid}"
 
@@ -119,6 +125,8 @@ def key_for(show: str, message: Message) -> str:
         return control(show, message.cmd)
     if isinstance(message, Fault):
         return fault(show, message.fid)
+    if isinstance(message, Takeover):
+        return takeover(show, message.failed)
     if isinstance(message, SwarmerMessage):
         return swarmer(show, message)
     raise ValueError(f"{message.KIND} messages are not published (they are query replies)")
@@ -127,7 +135,7 @@ def key_for(show: str, message: Message) -> str:
 def is_published_on(show: str, key: str, message: Message) -> bool:
     """Does `message` belong on `key` (sender, swarm, destination agree; control comes from the hub)? Receivers drop
     messages that fail this, so a forged or misrouted payload cannot pass for another FLS's."""
-    if isinstance(message, Control | Fault) and message.src != HUB_ID:
+    if isinstance(message, Control | Fault | Takeover) and message.src != HUB_ID:
         return False
     if isinstance(message, SwarmerMessage) and (message.what == "thaw") != (message.src == HUB_ID):
         return False

@@ -157,6 +157,24 @@ class Fault(Message):
 
 
 @dataclass(frozen=True)
+class Takeover(Message):
+    """The hub's word that reserve standby `standby` of swarm `sid` takes the role of the failed FLS `failed` (issue
+    11): its target and its place in the swarm's FLS-tree (which every member's assignment holds already), and what
+    only the role's own assignment says: its anchor (`anchor`, -1 if none, at `anchor_target`), the primaries anchored
+    on it (`anchored`) and its camera type. Every FLS whose assignment names `failed` adopts the change
+    (agent.standby_takeover). Published by the hub (src -1) on `takeover/<failed>`."""
+
+    KIND: ClassVar[str] = "takeover"
+    failed: int
+    standby: int
+    sid: int
+    anchor: int
+    anchor_target: Vec3 | None
+    anchored: tuple[int, ...]
+    camera: str
+
+
+@dataclass(frozen=True)
 class Assignment(Message):
     """One FLS's slice of the plan, the hub's answer to the query `plan/fls/<fid>`.
 
@@ -226,7 +244,7 @@ class SwarmerMessage(Message):
 SWARMER_KINDS = ("init", "accept", "ack", "grant", "renew", "cancel", "fin", "waiting", "merge", "available", "thaw")
 
 MESSAGE_TYPES: dict[str, type[Message]] = {
-    cls.KIND: cls for cls in (Pose, Notify, Follow, Status, World, Flight, Control, Fault, Assignment,
+    cls.KIND: cls for cls in (Pose, Notify, Follow, Status, World, Flight, Control, Fault, Takeover, Assignment,
                                PlanMeta)
 }
 MESSAGE_TYPES[SwarmerMessage.KIND] = SwarmerMessage  # issue 9 (agent.swarmer)
@@ -338,6 +356,8 @@ def _check_semantics(message: Message) -> None:
         raise ProtocolError(f"fault.reason: {message.reason!r}, expected one of {FAULT_REASONS}")
     if isinstance(message, Control) and message.cmd not in CONTROL_COMMANDS:
         raise ProtocolError(f"control.cmd: {message.cmd!r}, expected one of {CONTROL_COMMANDS}")
+    if isinstance(message, Takeover) and message.failed == message.standby:
+        raise ProtocolError("takeover: an FLS cannot take its own role")
     if isinstance(message, SwarmerMessage) and message.what not in SWARMER_KINDS:
         raise ProtocolError(f"swarmer.what: {message.what!r}, expected one of {SWARMER_KINDS}")
     if isinstance(message, Pose) and len(message.sighted_fids) != len(message.sighted_vectors):

@@ -11,7 +11,10 @@ deployed so far; dark FLSs count unless `include_dark` is False.
 The shape as it is lit: a failed FLS (the hub's `Fault` records on `fault/<fid>`, orchestrator.failures; the
 simulator's injected failures) lights nothing, so it leaves E from the instant it failed until it comes back, while its
 target stays in P: the hole it leaves shows in HD and CD. `failed` counts the FLSs failed at the end of the run, and
-`survivors_hd_mm` is the final HD of the others to their own targets (how well the rest held its shape).
+`survivors_hd_mm` is the final HD of the others to their own targets (how well the rest held its shape). Hot standbys
+(issue 11): a reserve standby lights nothing and its reserve spot is no part of P; once a `Takeover` record
+(`takeover/<fid>`) gives it a failed FLS's role it enters E (if the role lights, or dark FLSs count), so the hole
+closes as it reaches the role's target; `replaced` counts the takeovers.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from agent.protocol import Fault, Flight, ProtocolError, World, decode
+from agent.protocol import Fault, Flight, ProtocolError, Takeover, World, decode
 from planner.plan import Plan
 from planner.plan_file import plan_from_bytes
 from swarical.errors import UserError
@@ -39,7 +42,8 @@ class Trajectories:
     """Every World record of a log, in time order: t (k,) seconds from the first record, fid (k,), position (k, 3)
     metres, moving (k,) bool. Plus message counts by kind, how many payloads could not be decoded, and `end_s`, the
     time of the log's last message of any kind on the same clock (a run that went quiet still lasted until then).
-    `faults`: (t, fid, failed) of every `Fault` record, in time order."""
+    `faults`: (t, fid, failed) of every `Fault` record, `takeovers`: (t, failed, standby) of every `Takeover`, in time
+    order."""
 
     t: np.ndarray
     fid: np.ndarray
@@ -49,6 +53,7 @@ class Trajectories:
     malformed: int
     end_s: float
     faults: tuple[tuple[float, int, bool], ...] = ()
+    takeovers: tuple[tuple[float, int, int], ...] = ()
 
 
 def read_trajectories(path: str, fls_count: int) -> Trajectories:
@@ -58,15 +63,22 @@ def read_trajectories(path: str, fls_count: int) -> Trajectories:
     start: int | None = None
     last_ns = 0
     faults: list[tuple[int, int, bool]] = []
+    takeovers: list[tuple[int, int, int]] = []
     for logged in read_messages(path):
         last_ns = max(last_ns, logged.publish_ns)
         kind = _kind_of(logged.key)
         if kind == "fault":
-            fault = _fault(logged.payload, fls_count)
+            fault = _hub_record(logged.payload, fls_count, Fault)
             if fault is None:
                 malformed += 1
                 continue
             faults.append((logged.publish_ns, fault.fid, fault.failed))
+        if kind == "takeover":
+            takeover = _hub_record(logged.payload, fls_count, Takeover)
+            if takeover is None or not 0 <= takeover.standby < fls_count:
+                malformed += 1
+                continue
+            takeovers.append((logged.publish_ns, takeover.failed, takeover.standby))
         if kind != "world":
             counts[kind] += 1
             continue
@@ -90,16 +102,18 @@ def read_trajectories(path: str, fls_count: int) -> Trajectories:
     return Trajectories(np.array(t, dtype=float), np.array(fid, dtype=np.int64),
                         np.array(pos, dtype=float).reshape(-1, 3), np.array(moving, dtype=bool), dict(counts),
                         malformed, 0.0 if start is None else max(0.0, (last_ns - start) / 1e9),
-                        tuple(sorted(((ns - (start or 0)) / 1e9, fid, failed) for ns, fid, failed in faults)))
+                        tuple(sorted(((ns - (start or 0)) / 1e9, fid, failed) for ns, fid, failed in faults)),
+                        tuple(sorted(((ns - (start or 0)) / 1e9, f, s) for ns, f, s in takeovers)))
 
 
-def _fault(payload: bytes, fls_count: int) -> Fault | None:
-    """The `Fault` record in `payload`, or None if it is not a valid one of this show's FLSs."""
+def _hub_record(payload: bytes, fls_count: int, kind: type[Fault] | type[Takeover]) -> Fault | Takeover | None:
+    """The `Fault` or `Takeover` record in `payload`, or None if it is not a valid one of this show's FLSs."""
     try:
         message = decode(payload)
     except ProtocolError:
         return None
-    return message if isinstance(message, Fault) and 0 <= message.fid < fls_count else None
+    fid = getattr(message, "fid" if kind is Fault else "failed", -1)
+    return message if isinstance(message, kind) and 0 <= fid < fls_count else None
 
 
 def _kind_of(key: str) -> str:
@@ -139,6 +153,7 @@ class RunMetrics:
     malformed: int
     failed: tuple[int, ...] = ()  # FLSs failed at the end of the run (they light nothing)
     survivors_hd_m: float | None = None  # final HD of the FLSs not failed to their own targets (how well they held)
+    replaced: int = 0  # roles of failed FLSs a standby took (`Takeover` records)
 
     def convergence_s(self) -> float | None:
         """First sample time from which the HD stays within 5 % of its final value."""
@@ -170,6 +185,7 @@ class RunMetrics:
             "malformed": self.malformed,
             "failed": len(self.failed),
             "failed_fids": list(self.failed),
+            "replaced": self.replaced,
             "survivors_hd_mm": None if self.survivors_hd_m is None else self.survivors_hd_m * 1e3,
         }
 
@@ -215,12 +231,20 @@ def measure_run(plan: Plan, tr: Trajectories, interval_s: float = DEFAULT_INTERV
     cd = np.full(samples.size, np.nan)
     within = np.full(samples.size, np.nan)
     failed = np.zeros(n, dtype=bool)
-    k = kf = 0
+    role = np.arange(n)  # the plan id whose target each FLS holds (a standby takes over a failed FLS's)
+    lights = keep & ~plan.standby  # a reserve standby lights nothing, nor is its spot part of the shape
+    shape = keep & ~plan.standby
+    k = kf = kt = 0
     for j, ts in enumerate(samples):
         while kf < len(tr.faults) and tr.faults[kf][0] <= ts + 1e-12:
             _, f, down = tr.faults[kf]
             failed[f] = down
             kf += 1
+        while kt < len(tr.takeovers) and tr.takeovers[kt][0] <= ts + 1e-12:
+            _, f, s = tr.takeovers[kt]
+            role[s] = role[f]
+            lights[s] = keep[role[f]]
+            kt += 1
         while k < tr.t.size and tr.t[k] <= ts + 1e-12:
             f = tr.fid[k]
             p = tr.position[k]
@@ -234,14 +258,15 @@ def measure_run(plan: Plan, tr: Trajectories, interval_s: float = DEFAULT_INTERV
                     landed[f] = True
                     position[f] = p
             k += 1
-        e_mask = landed & keep & ~failed
+        e_mask = landed & lights & ~failed
         if e_mask.sum() > 1:
-            hd[j], cd2[j], cd[j] = hausdorff_chamfer(position[e_mask], truth[deployed & keep])
+            hd[j], cd2[j], cd[j] = hausdorff_chamfer(position[e_mask], truth[deployed & shape])
         both = landed[children] & landed[plan.parent[children]]
         if both.any():
             gap = np.linalg.norm(position[children[both]] - position[plan.parent[children[both]]], axis=1)
             within[j] = float(np.mean(gap <= sight_m))
-    alive = landed & keep & ~failed
-    survivors = hausdorff_chamfer(position[alive], truth[alive])[0] if failed.any() and alive.sum() > 1 else None
+    alive = landed & lights & ~failed
+    survivors = (hausdorff_chamfer(position[alive], truth[role[alive]])[0] if failed.any() and alive.sum() > 1
+                 else None)
     return RunMetrics(samples, hd, cd2, cd, within, distance, position, tr.counts, tr.malformed,
-                      tuple(int(f) for f in np.flatnonzero(failed)), survivors)
+                      tuple(int(f) for f in np.flatnonzero(failed)), survivors, len(tr.takeovers))

@@ -28,13 +28,15 @@ from agent.body import Body, make_draws
 from agent.camera_emulation import camera_for
 from agent.config import CoreConfig, WorldConfig
 from agent.core import FlsCore
-from agent.protocol import HUB_ID, Fault, Vec3, encode
+from agent.events import MessageReceived
+from agent.protocol import HUB_ID, Fault, Takeover, Vec3, encode
 from agent.runtime.bus import NS, InProcessBus, MessageLog
 from agent.runtime.flight_log import FlightLog
-from agent.runtime.kernel import Kernel, VirtualClock
+from agent.runtime.kernel import DELIVER, Kernel, VirtualClock
 from agent.swarmer.runner import SWARMER, SwarmerShow, config_for, swarmer_cores
 from agent.tree_poses import SwarmTrees
 from orchestrator.assignments import ORIGIN, assignment_for
+from orchestrator.standby import StandbyPool
 from planner.plan import Plan
 from swarical import __version__
 
@@ -132,6 +134,7 @@ class Simulation:
         self.fault_seq = 0
         self.swarmer = (SwarmerShow(self.kernel, self.bus, self.cores, plan.positions, swarmer)
                         if swarmer is not None else None)
+        self.standbys = StandbyPool(plan) if plan.standby.any() and swarmer is None else None
 
     @property
     def positions(self) -> np.ndarray:
@@ -176,16 +179,29 @@ class Simulation:
 
 
     def _fail(self, now: float, fids: tuple[int, ...]) -> None:
-        """FLSs `fids` fail at `now`: they stop and go dark (Kernel.fail), and the log says so."""
-        for fid in fids:
-            if fid in self.kernel.failed:
-                continue
+        """FLSs `fids` fail at `now`: they stop and go dark (Kernel.fail), and the log says so; with standbys in the
+        plan the hub's takeovers follow at once (orchestrator.standby), each reaching its receivers after the latency
+        (never lost: hub messages are not, as with `agent --loss`)."""
+        fresh = tuple(fid for fid in fids if fid not in self.kernel.failed)
+        for fid in fresh:
             self.kernel.fail(fid)
-            self.fault_seq += 1
-            if self.log is not None:
-                message = Fault(HUB_ID, self.fault_seq, fid, True, "injected")
-                ns = round(now * NS)
-                self.log.write(keys.key_for(self.sim.show, message), encode(message), ns, ns)
+            self._log_hub(Fault(HUB_ID, self._next_seq(), fid, True, "injected"), now)
+        if self.standbys is None:
+            return
+        at = now + self.sim.latency_s
+        for takeover in self.standbys.fail(fresh, self._next_seq):
+            self._log_hub(takeover, now)
+            self.kernel.camera_types[takeover.standby] = self.plan.camera[self.standbys.role[takeover.standby]]
+            self.kernel.schedule(at, DELIVER, self.standbys.receivers(takeover), MessageReceived(at, takeover))
+
+    def _next_seq(self) -> int:
+        self.fault_seq += 1
+        return self.fault_seq
+
+    def _log_hub(self, message: Fault | Takeover, now: float) -> None:
+        if self.log is not None:
+            ns = round(now * NS)
+            self.log.write(keys.key_for(self.sim.show, message), encode(message), ns, ns)
 
 
 def manifest(plan_digest: str, core: CoreConfig, world: WorldConfig, sim: SimConfig) -> dict[str, str]:

@@ -1,8 +1,8 @@
 """The planner end to end: an input (mesh, point cloud, reference plan or built-in shape) becomes a checked `Plan`.
 
 Steps (paper section 3): shape → FLS cloud (sampling, meshes only) → k-means swarms → swarm-tree and FLS-trees →
-dark standby FLSs → camera types. A reference `.txt` import replaces the first three steps by the reference's own
-swarms and trees. Every option is recorded in the plan.
+dark FLSs → reserve standbys (`--standbys`, ours) → camera types. A reference `.txt` import replaces the first three
+steps by the reference's own swarms and trees. Every option is recorded in the plan.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from planner.layout import Layout
 from planner.plan import Plan, TrackingSensor
 from planner.plan_checks import check_plan
 from planner.reference_io import read_reference_plan
+from planner.standbys import add_standbys
 from swarical import __version__
 from swarical.errors import UserError
 
@@ -53,6 +54,8 @@ class PlanRequest:
     # ours: "sighted" swarms and trees prefer links some camera type sees (trees.LineOfSight, and with connect_swarms
     # swarms.connect_swarms by seen links); "mst" the paper's plain MSTs
     trees: str = "sighted"
+    # ours (issue 11): reserve standbys per swarm, dark leaves that take a failed FLS's role (planner.standbys)
+    standbys: int = 0
 
 
 @dataclass(frozen=True)
@@ -83,6 +86,8 @@ def check_request(request: PlanRequest) -> None:
         raise UserError(f"--cameras must be one of {', '.join(cameras.CAMERA_RULES)}, got {request.cameras!r}")
     if request.trees not in trees.TREE_RULES:
         raise UserError(f"--trees must be one of {', '.join(trees.TREE_RULES)}, got {request.trees!r}")
+    if request.standbys < 0:
+        raise UserError(f"--standbys must be ≥ 0, got {request.standbys}")
     if not request.fls_radius_m >= 0:
         raise UserError(f"FLS radius must be ≥ 0, got {request.fls_radius_m}")
 
@@ -126,9 +131,10 @@ def plan_from_input(request: PlanRequest) -> PlanOutcome:
     layout, dark_report = dark.insert_dark(layout, request.dark, request.tmin_m, request.tmax_m,
                                            leg_slack_m=dark.REFERENCE_LEG_SLACK_PU * scale, lens=request.lens)
     clock.step("dark")
+    layout, standby = add_standbys(layout, request.standbys, request.tmin_m, request.tmax_m, request.lens)
     camera, unseen = cameras.assign_cameras(layout, request.cameras, request.lens)
     clock.step("cameras")
-    plan = _plan(layout, camera, sensor, request, source_kind)
+    plan = _plan(layout, camera, standby, sensor, request, source_kind)
     check_plan(plan, f"plan of {request.input}")
     clock.step("check")
     return PlanOutcome(plan=plan, unseen_links=unseen, dark_crowded=dark_report.crowded, sampling=report,
@@ -148,15 +154,18 @@ class _StepClock:
         self._last = now
 
 
-def _plan(layout: Layout, camera: np.ndarray, sensor: TrackingSensor, request: PlanRequest, kind: str) -> Plan:
+def _plan(layout: Layout, camera: np.ndarray, standby: np.ndarray, sensor: TrackingSensor, request: PlanRequest,
+          kind: str) -> Plan:
     options = {"dark": request.dark, "cameras": request.cameras, "input_kind": kind,
                "connect_swarms": str(request.connect_swarms and kind != "reference-plan").lower()}
     if kind != "reference-plan":
         options["trees"] = request.trees
+    if request.standbys:
+        options["standbys"] = str(request.standbys)
     for key, value in (("size_m", request.size_m), ("scale", request.scale), ("axes", request.axes)):
         if value is not None:
             options[key] = str(value)
     return Plan(positions=layout.positions, dark=layout.dark, swarm=layout.swarm, parent=layout.parent,
                 anchor=layout.anchor, camera=camera, swarm_parent=layout.swarm_parent, sensor=sensor,
                 seed=request.seed, source=request.input, group_size=request.group, options=options,
-                planner_version=__version__)
+                planner_version=__version__, standby=standby)

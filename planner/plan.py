@@ -35,12 +35,14 @@ class Plan:
 
     Arrays (N = FLS count, S = swarm count):
       positions     (N, 3) float64  target coordinates, metres, Z up
-      dark          (N,)   bool     True for a dark standby FLS (localizes, does not illuminate)
+      dark          (N,)   bool     True for a dark FLS (localizes, does not illuminate): a relay or a standby
       swarm         (N,)   int32    swarm id; 0 is the root swarm, a parent swarm has a smaller id than its children
       parent        (N,)   int32    FLS-tree parent, NO_FLS for the root of each FLS-tree (a swarm's primary)
       anchor        (N,)   int32    for a primary of a non-root swarm: its anchor in the parent swarm, else NO_FLS
       camera        (N,)   int8     index into CAMERA_TYPES of the camera that sees this FLS's anchor
       swarm_parent  (S,)   int32    parent swarm in the swarm-tree, NO_FLS for the root swarm
+      standby       (N,)   bool     True for a reserve standby (dark, a leaf; it takes a failed FLS's role, issue 11);
+                                    all False when the plan has none (planner.standbys)
     """
 
     positions: np.ndarray
@@ -56,6 +58,11 @@ class Plan:
     group_size: int
     options: dict[str, str] = field(default_factory=dict)
     planner_version: str = ""
+    standby: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.standby is None:
+            object.__setattr__(self, "standby", np.zeros(self.positions.shape[0], dtype=bool))
 
     @property
     def fls_count(self) -> int:

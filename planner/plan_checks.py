@@ -44,6 +44,7 @@ def check_plan(plan: Plan, source_name: str) -> None:
     _check_swarm_tree(plan.swarm_parent, fail)
     _check_fls_trees(plan, fail)
     _check_anchors(plan, fail)
+    _check_standbys(plan, fail)
 
 
 def _check_swarm_tree(swarm_parent: np.ndarray, fail) -> None:
@@ -92,3 +93,19 @@ def _check_anchors(plan: Plan, fail) -> None:
     wrong = plan.swarm[plan.anchor[fids]] != plan.swarm_parent[plan.swarm[fids]]
     if wrong.any():
         fail("anchor", "of a primary must be in its swarm's parent swarm", fids[wrong])
+
+
+def _check_standbys(plan: Plan, fail) -> None:
+    """A reserve standby is dark and a leaf: nobody localizes against it until it takes a role (planner.standbys)."""
+    standby = plan.standby
+    if standby.shape != (plan.fls_count,):
+        fail("standby", f"has shape {standby.shape}, expected ({plan.fls_count},)")
+    bad = np.flatnonzero(standby & ~plan.dark)
+    if bad.size:
+        fail("standby", "marks an FLS that is not dark", bad)
+    leaning = np.zeros(plan.fls_count, dtype=bool)
+    leaning[plan.parent[plan.parent != NO_FLS]] = True
+    leaning[plan.anchor[plan.anchor != NO_FLS]] = True
+    bad = np.flatnonzero(standby & (leaning | (plan.parent == NO_FLS)))
+    if bad.size:
+        fail("standby", "marks an FLS that is a primary, a parent or an anchor (a standby must be a leaf)", bad)

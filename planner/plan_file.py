@@ -23,7 +23,10 @@ from swarical.errors import UserError
 from swarical.files import atomic_output
 
 FORMAT_NAME = "swarical-plan"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 1  # a plan without standbys: written as version 1, so its bytes (and digest) stay what they were
+STANDBY_VERSION = 2  # version 2 adds the member `standby.npy` (issue 11, hub plan --standbys)
+READ_VERSIONS = (FORMAT_VERSION, STANDBY_VERSION)
+STANDBY = ("standby", "bool", (), "N")
 META_MEMBER = "meta.json"
 # (member name, dtype, trailing shape) of every array; the leading dimension is N (FLS) or S (swarm).
 ARRAYS: tuple[tuple[str, str, tuple[int, ...], str], ...] = (
@@ -40,9 +43,10 @@ _ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 
 def plan_to_bytes(plan: Plan) -> bytes:
     """The plan file's bytes (deterministic: the same plan always gives the same bytes)."""
+    arrays = (*ARRAYS, STANDBY) if plan.standby.any() else ARRAYS
     meta = {
         "format": FORMAT_NAME,
-        "version": FORMAT_VERSION,
+        "version": STANDBY_VERSION if plan.standby.any() else FORMAT_VERSION,
         "planner_version": plan.planner_version,
         "source": plan.source,
         "seed": int(plan.seed),
@@ -62,7 +66,7 @@ def plan_to_bytes(plan: Plan) -> bytes:
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=6) as archive:
         _write_member(archive, META_MEMBER, json.dumps(meta, indent=1, sort_keys=True).encode())
-        for name, dtype, _shape, _dim in ARRAYS:
+        for name, dtype, _shape, _dim in arrays:
             array_buffer = io.BytesIO()
             np.lib.format.write_array(array_buffer, np.ascontiguousarray(getattr(plan, name), dtype=dtype),
                                       allow_pickle=False)
@@ -119,10 +123,11 @@ def plan_from_bytes(data: bytes, source_name: str) -> Plan:
         raise UserError(f"{source_name}: not a swarical plan file (not a zip/npz archive: {exc})") from None
     with archive:
         meta = _read_meta(archive, members, source_name)
+        layout = (*ARRAYS, STANDBY) if meta["version"] == STANDBY_VERSION else ARRAYS
         arrays = {name: _read_array(archive, members, source_name, name, dtype, shape)
-                  for name, dtype, shape, _dim in ARRAYS}
+                  for name, dtype, shape, _dim in layout}
     counts = {"N": meta["fls"], "S": meta["swarms"]}
-    for name, _dtype, _shape, dim in ARRAYS:
+    for name, _dtype, _shape, dim in layout:
         if arrays[name].shape[0] != counts[dim]:
             raise UserError(f"{source_name}: field '{name}' has {arrays[name].shape[0]} rows, "
                             f"expected {counts[dim]} ({'fls' if dim == 'N' else 'swarms'} in {META_MEMBER})")
@@ -134,7 +139,7 @@ def plan_from_bytes(data: bytes, source_name: str) -> Plan:
                               fls_radius_m=sensor_meta["fls_radius_m"], camera=sensor_meta["camera"],
                               error_pct=sensor_meta["error_pct"]),
         seed=meta["seed"], source=meta["source"], group_size=meta["group_size"], options=meta["options"],
-        planner_version=meta["planner_version"],
+        planner_version=meta["planner_version"], standby=arrays.get("standby"),
     )
     check_plan(plan, source_name)
     return plan
@@ -150,9 +155,9 @@ def _read_meta(archive: zipfile.ZipFile, members: set[str], source_name: str) ->
     if not isinstance(meta, dict) or meta.get("format") != FORMAT_NAME:
         raise UserError(f"{source_name}: not a swarical plan file ('{META_MEMBER}' field 'format' is not "
                         f"'{FORMAT_NAME}')")
-    if meta.get("version") != FORMAT_VERSION:
+    if meta.get("version") not in READ_VERSIONS or isinstance(meta.get("version"), bool):
         raise UserError(f"{source_name}: plan format version {meta.get('version')!r} is not supported "
-                        f"(this swarical reads version {FORMAT_VERSION})")
+                        f"(this swarical reads versions {', '.join(map(str, READ_VERSIONS))})")
     expected = {"planner_version": str, "source": str, "seed": int, "group_size": int, "options": dict,
                 "sensor": dict, "fls": int, "swarms": int, "camera_types": list}
     for key, kind in expected.items():

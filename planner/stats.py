@@ -70,6 +70,7 @@ def plan_statistics(plan: Plan) -> dict:
         "fls": plan.fls_count,
         "illuminating": int((~plan.dark).sum()),
         "dark": int(plan.dark.sum()),
+        "standbys": int(plan.standby.sum()),
         "swarms": plan.swarm_count,
         "swarm_tree_depth": int(swarm_depths(plan.swarm_parent).max()),
         "cameras": {name: int(c) for name, c in zip(CAMERA_TYPES, cams, strict=True)},
@@ -97,7 +98,9 @@ def plan_statistics(plan: Plan) -> dict:
 def summary_line(stats: dict) -> str:
     """One line for a person: counts, depth, camera mix and the link checks."""
     cams = stats["cameras"]
-    return (f"{stats['fls']} FLSs ({stats['illuminating']} illuminating, {stats['dark']} dark), {stats['swarms']} "
+    standbys = f" of which {stats['standbys']} standbys" if stats["standbys"] else ""
+    return (f"{stats['fls']} FLSs ({stats['illuminating']} illuminating, {stats['dark']} dark{standbys}), "
+            f"{stats['swarms']} "
             f"swarms, swarm-tree depth {stats['swarm_tree_depth']}, cameras top/side/bottom "
             f"{cams['top']}/{cams['side']}/{cams['bottom']}, links > Tmax {stats['links_over_tmax']}, "
             f"< Tmin {stats['links_under_tmin']}, unseen {stats['unseen_links']}")

@@ -36,7 +36,7 @@ from agent.events import (
     StartTimer,
     TimerFired,
 )
-from agent.protocol import Assignment, Follow, Message, Notify, Pose, Status
+from agent.protocol import Assignment, Follow, Message, Notify, Pose, Status, Takeover
 from agent.rules.blind_members import swarm_settled
 from agent.rules.dead_band import DeadBand
 from agent.rules.derived_edge import derived_parent_edge
@@ -49,6 +49,7 @@ from agent.rules.quiet_backoff import next_tick
 from agent.rules.retries import Retry
 from agent.rules.search import HeightSearch
 from agent.rules.seen_by_others import Sighted, Sightings, same_sightings
+from agent.standby_takeover import forget_slots, reassigned
 from agent.techniques import make_technique
 from agent.tree_poses import CorrectionMemo, SwarmTrees, neighbour_correction, tree_path_correction
 from agent.vectors import Vec, close
@@ -73,24 +74,11 @@ class FlsCore:
 
     def __init__(self, assignment: Assignment, config: CoreConfig, trees: SwarmTrees | None = None) -> None:
         a = assignment
-        self.assignment = a
         self.config = config
         self.technique = make_technique(config.technique)
-        self.fid, self.sid = a.fid, a.sid
-        self.layouts = (trees if trees is not None else SwarmTrees()).get(a.members, a.member_parents,
-                                                                          a.member_targets)
-        self.tree = self.layouts.tree
-        self.me = self.tree.index[a.fid]
-        self.memo = CorrectionMemo()
-        self.target = np.array(a.target, dtype=float)
+        self.trees = trees if trees is not None else SwarmTrees()
+        self._adopt(a)
         self.deploy_length_m = vector_length(self.target - np.array(a.dispatcher, dtype=float))
-        self.is_primary = a.parent < 0
-        self.in_root_swarm = a.sid == ROOT_SWARM
-        self.has_anchor = a.anchor >= 0
-        self.anchor_offset = (np.array(a.anchor_target, dtype=float) - self.target
-                              if a.anchor_target is not None else None)
-        self.parent_offset = (self.tree.targets[self.tree.index[a.parent]] - self.target if a.parent >= 0 else None)
-        self.fallbacks = fallback_mates(self.tree, self.me, config.fallback_mates, config.descendant_fallbacks)
         self.tree_rule = config.intra_rule == "tree_path"
         self.relocalizes = config.relocalize_on_pose and self.technique.relocalizes_on_pose(config)
         self.watches_latency = config.debounce_per_latency > 0.0 or config.latency_damping_s > 0.0
@@ -149,6 +137,24 @@ class FlsCore:
         self.mate_seq = [-1] * self.tree.size  # the newest pose seq heard from each swarm-mate
         self.followed_epoch = 0  # the epoch of the last FOLLOW I flew (a pose may tell me of a newer epoch first)
 
+    def _adopt(self, a: Assignment) -> None:
+        """Take assignment `a`: at the start, and when a standby takes a failed FLS's role (`_on_takeover`)."""
+        self.assignment = a
+        self.fid, self.sid = a.fid, a.sid
+        self.layouts = self.trees.get(a.members, a.member_parents, a.member_targets)
+        self.tree = self.layouts.tree
+        self.me = self.tree.index[a.fid]
+        self.memo = CorrectionMemo()
+        self.target = np.array(a.target, dtype=float)
+        self.is_primary = a.parent < 0
+        self.in_root_swarm = a.sid == ROOT_SWARM
+        self.has_anchor = a.anchor >= 0
+        self.anchor_offset = (np.array(a.anchor_target, dtype=float) - self.target
+                              if a.anchor_target is not None else None)
+        self.parent_offset = (self.tree.targets[self.tree.index[a.parent]] - self.target if a.parent >= 0 else None)
+        self.fallbacks = fallback_mates(self.tree, self.me, self.config.fallback_mates,
+                                        self.config.descendant_fallbacks)
+
     # ---- dispatch: which event goes where ---------------------------------------------------------------------
     def handle(self, event: Event) -> list[Action]:
         kind = type(event)
@@ -180,6 +186,8 @@ class FlsCore:
             if msg.sid == self.sid and msg.src != self.fid:
                 return self._on_follow(now, msg)
             return []
+        if kind is Takeover:
+            return self._on_takeover(now, msg)
         if kind is Notify and msg.dest == self.fid:
             if msg.scope == "internal":
                 return self.technique.on_internal_notify(self, now, msg.src)
@@ -345,6 +353,38 @@ class FlsCore:
             return out
         self.pending_localize = starts_round
         return out + self.move(v)
+
+    def _on_takeover(self, now: float, msg: Takeover) -> list[Action]:
+        """Hot standbys (agent.standby_takeover): a standby takes a failed FLS's role. Whoever's assignment
+        names the failed FLS adopts the change and forgets what it knew of the two swarm slots; the standby itself
+        flies the planned way from its reserve spot to its new target (once landed, if in flight), then localizes."""
+        changed = reassigned(self.assignment, msg)
+        if changed is None:
+            return []
+        before = self.tree.index
+        old_target = self.target
+        self._adopt(changed)
+        if msg.sid != self.sid:
+            return []
+        slots = (before[msg.failed], before[msg.standby])
+        self.view.me = self.me
+        forget_slots(self.view, slots)
+        for k in slots:
+            self.mate_seq[k] = -1
+        if self.fid != msg.standby:
+            self.need_fallback = True
+            return []
+        if self.phase is Phase.IDLE:
+            return []  # not deployed yet: it deploys to its new target
+        self.settled = False
+        self.last_pose = None
+        self.last_pose_flags = None
+        self.pending_localize = True
+        v = self.target - old_target
+        if self.moving or self.phase not in IN_SHOW:
+            self.pending_follow.append(v)
+            return []
+        return self.move(v)
 
     # ---- localization -----------------------------------------------------------------------------------------
     def _localize(self, now: float) -> list[Action]:

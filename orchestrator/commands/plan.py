@@ -40,6 +40,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--trees", choices=("sighted", "mst"), default="sighted",
                         help="sighted (default): FLS-trees, primaries/anchors and swarm-tree prefer links within TMAX "
                         "that some camera type sees (--lens); mst: the paper's plain minimum spanning trees")
+    parser.add_argument("--standbys", metavar="K", type=int, default=0,
+                        help="hot standbys: K dark reserve FLSs per swarm, leaves of its FLS-tree, each taking a "
+                        "failed FLS's role in the show (default 0)")
     parser.add_argument("--report", metavar="DIR", help="also write statistics (JSON) and PNG plots here")
     parser.add_argument("--export-reference", metavar="TXT", help="also write the plan in the reference's format "
                         "(TXT plus two JSON companions, planner units = metres / 0.034)")
@@ -57,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
         input=args.input, group=args.group, size_m=args.size, scale=args.scale, axes=args.axes,
         tmin_m=tmin_m, tmax_m=tmax_m, seed=args.seed, dark=args.dark, cameras=args.cameras,
         lens=args.lens, connect_swarms=args.swarms == "connected", trees=args.trees,
-        error_pct=args.max_error_pct))
+        error_pct=args.max_error_pct, standbys=args.standbys))
     stats = plan_statistics(outcome.plan)
     if outcome.sampling is not None:
         stats["sampling"] = asdict(outcome.sampling)

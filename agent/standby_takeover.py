@@ -1,0 +1,62 @@
+"""Hot standbys (issue 11): how an FLS's assignment changes when a reserve standby takes a failed FLS's role.
+
+A `Takeover` (the hub's, orchestrator.standby) says standby s takes failed f's role. In swarm-local indices nothing
+moves: s goes to f's slot k_f (f's target, f's parent, f's children) and the dead f to s's old slot k_s (a leaf, heard
+by nobody again), so every member's tree has the very same shape and targets, only the two member ids swap. Outside
+the swarm, a primary anchored on f is anchored on s now, and f's own anchor names s among the primaries it anchors.
+Pure functions: the core (agent.core.fls `_on_takeover`) applies them and forgets what it knew of the two slots.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import TYPE_CHECKING
+
+from agent.protocol import Assignment, Takeover
+
+if TYPE_CHECKING:  # agent.core imports this module
+    from agent.core.swarm_view import SwarmView
+
+
+def reassigned(a: Assignment, t: Takeover) -> Assignment | None:
+    """`a` with `t.standby` in `t.failed`'s role; None when `a` does not change (or is the failed FLS's own)."""
+    f, s = t.failed, t.standby
+    if a.fid == f:
+        return None
+
+    def swap(fid: int) -> int:
+        return s if fid == f else f if fid == s else fid
+
+    changes: dict = {}
+    if a.sid == t.sid and f in a.members and s in a.members:
+        members = tuple(swap(m) for m in a.members)
+        parents = tuple(s if p == f else p for p in a.member_parents)
+        changes.update(members=members, member_parents=parents, parent=s if a.parent == f else a.parent,
+                       children=tuple(swap(c) for c in a.children))
+        if a.fid == s:
+            k = members.index(s)
+            changes.update(target=a.member_targets[k], parent=parents[k],
+                           children=tuple(m for m, p in zip(members, parents, strict=True) if p == s),
+                           anchor=t.anchor, anchor_target=t.anchor_target, anchored=t.anchored, camera=t.camera)
+    if a.anchor == f:
+        changes["anchor"] = s
+    if f in a.anchored:
+        changes["anchored"] = tuple(swap(p) for p in a.anchored)
+    if a.swarm_anchor == f:
+        changes["swarm_anchor"] = s
+    return replace(a, **changes) if changes else None
+
+
+def forget_slots(view: SwarmView, slots: tuple[int, ...]) -> None:
+    """What `view` held of swarm slots `slots` described their old holders: unknown, unheard, not moving."""
+    for k in slots:
+        view.known[k] = False
+        view.heard[k] = k == view.me
+        view.corrections[k] = 0.0
+        view.astray_mates[k] = False
+        view.derived[k] = False
+        view.motion[k] = None
+        view.landing[k] = view.landed[k] = 0.0
+        view.measured_at[k] = -math.inf
+        view.rel[k] = 0.0

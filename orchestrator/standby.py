@@ -1,0 +1,75 @@
+"""Hot standbys at the hub (issue 11): which reserve takes a failed FLS's role, and who must hear of it.
+
+The plan's reserve standbys (planner.standbys) wait, dark, as leaves of their swarms' FLS-trees. When an FLS that
+holds a role fails (an illuminating FLS, a dark relay, a primary, an anchor, or a standby that took a role before),
+the reserve of its swarm whose planned spot is nearest the role's target (ties: the lower id) takes it, announced by
+one `Takeover` (agent.protocol) to the swarm, the role's anchor and the primaries anchored on it. A failed reserve
+leaves the pool. When a swarm has no reserve left the role stays vacant: the failed FLS's children fall back on the
+swarm-mates they see (rule "fallback mates"), and a vacant primary's swarm is no longer placed against its anchor
+(`vacant` lists them; dark relays of other swarms do not stand in, see docs/REPRODUCTION.md section 6).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+
+import numpy as np
+
+from agent.protocol import HUB_ID, Takeover
+from planner.plan import CAMERA_TYPES, NO_FLS, Plan
+
+
+class StandbyPool:
+    """The roles (plan ids) and who holds each, the reserves left, and the takeovers so far."""
+
+    def __init__(self, plan: Plan) -> None:
+        self.plan = plan
+        n = plan.fls_count
+        self.holder = np.arange(n)  # role -> the FLS holding it
+        self.role = np.arange(n)  # FLS -> the role it holds (a reserve holds its own, empty one)
+        self.reserves = {int(f) for f in np.flatnonzero(plan.standby)}
+        self.vacant: list[int] = []  # roles left without anybody (no reserve left in the swarm)
+
+    def fail(self, fids: Iterable[int], next_seq: Callable[[], int]) -> list[Takeover]:
+        """FLSs `fids` failed at the same instant: the takeovers that follow, in id order (seq from `next_seq`)."""
+        fids = sorted(set(int(f) for f in fids))
+        self.reserves.difference_update(fids)  # a reserve failing with others cannot replace them
+        out = []
+        for f in fids:
+            role = int(self.role[f])
+            if self.plan.standby[role]:
+                continue  # a reserve that held nothing
+            standby = self._nearest_reserve(role)
+            if standby is None:
+                self.vacant.append(role)
+                continue
+            self.reserves.discard(standby)
+            self.holder[role], self.role[standby] = standby, role
+            out.append(self._takeover(next_seq(), f, standby, role))
+        return out
+
+    def receivers(self, takeover: Takeover) -> tuple[int, ...]:
+        """Whose assignment names the failed FLS: its swarm, its anchor and the primaries it anchors."""
+        who = set(int(f) for f in self.plan.members(takeover.sid)) | set(takeover.anchored)
+        if takeover.anchor != NO_FLS:
+            who.add(takeover.anchor)
+        who.discard(takeover.failed)
+        return tuple(sorted(who))
+
+    def _nearest_reserve(self, role: int) -> int | None:
+        plan = self.plan
+        mine = sorted(s for s in self.reserves if plan.swarm[s] == plan.swarm[role])
+        if not mine:
+            return None
+        d = np.linalg.norm(plan.positions[mine] - plan.positions[role], axis=1)
+        return mine[int(np.argmin(d))]
+
+    def _takeover(self, seq: int, failed: int, standby: int, role: int) -> Takeover:
+        plan = self.plan
+        anchor = int(plan.anchor[role])
+        return Takeover(
+            HUB_ID, seq, failed, standby, int(plan.swarm[role]),
+            anchor=int(self.holder[anchor]) if anchor != NO_FLS else NO_FLS,
+            anchor_target=tuple(float(x) for x in plan.positions[anchor]) if anchor != NO_FLS else None,
+            anchored=tuple(int(self.holder[p]) for p in plan.anchored(role)),
+            camera=CAMERA_TYPES[int(plan.camera[role])])

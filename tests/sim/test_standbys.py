@@ -1,0 +1,113 @@
+"""Hot standbys (issue 11): `hub plan --standbys K` adds reserves, and in `hub simulate --fail-ids` they take the
+failed FLSs' roles, so the lit shape closes its holes.
+
+On a 121-FLS grid (3 swarms, 10 virtual seconds, exact sensor) FLSs 13 (the anchor of swarms 1 and 2), 39 (the primary
+of swarm 1) and 100 (a member of swarm 2) fail at 4 s. Claims: the plan with 2 standbys per swarm is the plain plan
+plus 6 dark leaves, each within [Tmin, Tmax] of its parent; with them every failed role is taken by the nearest
+reserve of its swarm (`Takeover` records, `hub metrics` counts 3 failed, 3 replaced) and the final HD is within
+max(2 × the failure-free run, failure-free + 1 mm); without them the same failures leave holes (HD over 10 mm).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agent.protocol import Takeover, decode
+from agent.standby_takeover import reassigned
+from orchestrator.assignments import assignment_for
+from orchestrator.cli import main as hub_main
+from orchestrator.standby import StandbyPool
+from planner.plan_file import load_plan
+from swarical.mcap_log import read_messages
+
+REPO = Path(__file__).resolve().parents[2]
+HUB = [sys.executable, "-m", "orchestrator.cli"]
+FAILED = (13, 39, 100)
+AT_S = 4.0
+
+
+def _hub(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([*HUB, *args], cwd=REPO, capture_output=True, text=True, timeout=120)
+
+
+@pytest.fixture(scope="module")
+def plans(tmp_path_factory) -> dict[int, Path]:
+    folder = tmp_path_factory.mktemp("plans")
+    out = {}
+    for k in (0, 2):
+        out[k] = folder / f"grid121_sb{k}.npz"
+        made = _hub("plan", "builtin:grid", "--size", "0.7", "--standbys", str(k), "-o", str(out[k]))
+        assert made.returncode == 0, made.stderr
+    return out
+
+
+def _simulate(plan: Path, out: Path, *extra: str) -> dict:
+    done = _hub("simulate", str(plan), "-o", str(out), "--duration", "10", "--quiet", *extra)
+    assert done.returncode == 0, done.stderr
+    return json.loads(_hub("metrics", str(out), "--json").stdout)
+
+
+def test_standbys_are_dark_leaves_appended_to_the_plain_plan(plans):
+    plain, spare = load_plan(plans[0]), load_plan(plans[2])
+    n = plain.fls_count
+    assert spare.fls_count == n + 2 * plain.swarm_count and not plain.standby.any()
+    assert np.flatnonzero(spare.standby).tolist() == list(range(n, spare.fls_count))
+    for name in ("positions", "dark", "swarm", "parent", "anchor", "camera"):
+        assert np.array_equal(getattr(spare, name)[:n], getattr(plain, name)), name
+    assert spare.dark[n:].all() and not np.isin(np.arange(n, spare.fls_count), spare.parent).any()
+    assert np.bincount(spare.swarm[n:]).tolist() == [2] * plain.swarm_count
+    link = np.linalg.norm(spare.positions[n:] - spare.positions[spare.parent[n:]], axis=1)
+    assert ((link >= spare.sensor.tmin_m) & (link <= spare.sensor.tmax_m)).all(), link
+
+
+def test_standbys_take_the_failed_roles_and_close_the_holes(plans, tmp_path):
+    fail = ["--fail-ids", f"{','.join(map(str, FAILED))}@{AT_S:g}"]
+    clean = _simulate(plans[2], tmp_path / "clean.mcap")
+    kept = _simulate(plans[2], tmp_path / "kept.mcap", *fail)
+    holes = _simulate(plans[0], tmp_path / "holes.mcap", *fail)
+    bound = max(2 * clean["final"]["hd_mm"], clean["final"]["hd_mm"] + 1.0)
+    assert kept["failed"] == holes["failed"] == len(FAILED) and clean["failed"] == 0
+    assert kept["replaced"] == len(FAILED) and holes["replaced"] == 0
+    assert kept["final"]["hd_mm"] <= bound, (kept["final"], clean["final"])
+    assert holes["final"]["hd_mm"] > 10.0, holes["final"]
+    plan = load_plan(plans[2])
+    takeovers = [decode(m.payload) for m in read_messages(tmp_path / "kept.mcap") if "/takeover/" in m.key]
+    assert sorted(t.failed for t in takeovers) == list(FAILED)
+    for t in takeovers:
+        reserves = np.flatnonzero(plan.standby & (plan.swarm == plan.swarm[t.failed]))
+        nearest = reserves[np.argmin(np.linalg.norm(plan.positions[reserves] - plan.positions[t.failed], axis=1))]
+        assert isinstance(t, Takeover) and t.standby == nearest and t.sid == plan.swarm[t.failed]
+
+
+def test_a_takeover_swaps_two_ids_and_leaves_the_tree_shape_alone(plans):
+    plan = load_plan(plans[2])
+    pool = StandbyPool(plan)
+    seq = iter(range(1, 100))
+    (primary,) = pool.fail([39], lambda: next(seq))  # swarm 1's primary, anchored on 13
+    s = primary.standby
+    assert primary.anchor == 13 and primary.anchor_target == tuple(plan.positions[13])
+    mine = reassigned(assignment_for(plan, s), primary)
+    old = assignment_for(plan, 39)
+    assert (mine.parent, mine.target, mine.anchor, mine.children) == (-1, old.target, 13, old.children)
+    assert mine.members == tuple(s if m == 39 else 39 if m == s else m for m in old.members)
+    assert mine.member_targets == old.member_targets  # the same slots, the same targets
+    assert 39 not in reassigned(assignment_for(plan, 13), primary).anchored
+    assert reassigned(assignment_for(plan, 39), primary) is None  # the failed FLS's own
+    assert reassigned(assignment_for(plan, 0), primary) is None  # names neither
+    (anchor,) = pool.fail([13], lambda: next(seq))  # the anchor of swarm 1 (now held by s) and of swarm 2
+    assert set(anchor.anchored) == {s, 81}
+    rest = [f for f in plan.members(0) if not plan.standby[f] and f != 13][:3]
+    assert len(pool.fail(rest, lambda: next(seq))) == 1 and len(pool.vacant) == 2  # swarm 0 had 2 reserves
+
+
+def test_bad_standby_count_is_a_one_line_user_error(tmp_path, capsys):
+    code = hub_main(["plan", "builtin:grid", "--standbys", "-1", "-o", str(tmp_path / "x.npz")])
+    err = capsys.readouterr().err
+    assert code == 2 and "--standbys" in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "x.npz").exists()
