@@ -43,6 +43,7 @@ from agent.protocol import (
     Notify,
     Pose,
     ProtocolError,
+    Takeover,
     World,
     decode,
     encode,
@@ -108,7 +109,7 @@ def subscription_keys(show: str, assignments: list[Assignment]) -> list[str]:
         framed.update(a.members)
         framed.update(f for f in (a.anchor, a.swarm_anchor) if f >= 0)
     out += [keys.world(show, fid) for fid in sorted(framed - hosted)]
-    return out
+    return [*out, f"{keys.show_prefix(show)}/takeover/*"]  # the hub's word that a standby takes a role (issue 11)
 
 
 class FlsNode:
@@ -153,6 +154,7 @@ class FlsNode:
         self._deployed = False
         self._stop = threading.Event()
         self._subscribers: list = []
+        self._subscribed: list[str] = []
         self._inbox: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
         self._commands: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
         self._control_prefix = keys.control(show, "")
@@ -167,8 +169,8 @@ class FlsNode:
     # ---- lifecycle --------------------------------------------------------------------------------------------
     def start(self) -> None:
         """Subscribe, announce every hosted FLS (liveliness) and publish where each body stands."""
-        self._subscribers = [self._session.declare_subscriber(key, self._on_sample)
-                             for key in subscription_keys(self._show, list(self._assignments.values()))]
+        self._subscribed = subscription_keys(self._show, list(self._assignments.values()))
+        self._subscribers = [self._session.declare_subscriber(key, self._on_sample) for key in self._subscribed]
         liveliness = self._session.liveliness()
         self._tokens = [liveliness.declare_token(keys.alive(self._show, fid)) for fid in self._assignments]
         for fid in self._assignments:
@@ -286,6 +288,8 @@ class FlsNode:
                                                   message.started_unix_ns * 1e-9)
         elif isinstance(message, Control):
             self._on_control(message)
+        elif isinstance(message, Takeover):
+            self._on_takeover(message)
         else:
             fids = self._lossy(message, self._receivers(message))
             if fids:
@@ -330,6 +334,22 @@ class FlsNode:
             if self._flight_log is not None:
                 self._flight_log.header(a, core.config)
             self.kernel.add_core(fid, core, now + a.dispatch_index / rate)
+
+    def _on_takeover(self, message: Takeover) -> None:
+        """[standby hook, issue 11] A standby takes a failed FLS's role (agent.standby_takeover): the hosted FLSs whose
+        assignment names it adopt the change, a hosted standby points its camera as the role needs, and what the new
+        assignments must hear (a primary's notifies, its anchor's truth) is subscribed to."""
+        hosted = [f for f in self._assignments if self.kernel.cores[f] is not None]
+        self.kernel.deliver(hosted, message)
+        for fid in hosted:
+            self._assignments[fid] = self.kernel.cores[fid].assignment
+        if message.standby in self._assignments:
+            self.kernel.camera_types[message.standby] = message.camera
+        heard = set(self._subscribed)
+        for key in subscription_keys(self._show, list(self._assignments.values())):
+            if key not in heard:
+                self._subscribed.append(key)
+                self._subscribers.append(self._session.declare_subscriber(key, self._on_sample))
 
     def _guard_move(self, fid: int, vector: np.ndarray, now: float) -> np.ndarray:
         """[envelope hook, issue 10] No move ends outside the show's box plus margin, whatever led the core to it: such

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from agent import keys
-from agent.protocol import HUB_ID, Control, Fault, Vec3, encode
+from agent.protocol import HUB_ID, Control, Fault, Message, Vec3, encode
 from agent.wire import publish_time_attachment
 from swarical.errors import UserError
 
@@ -32,8 +32,8 @@ def parse_dispatchers(text: str) -> tuple[Vec3, ...]:
 
 
 class ShowControl:
-    """Publishes the hub's commands to every FLS of the show, and its `Fault` records (reliably: BLOCK congestion
-    control)."""
+    """Publishes the hub's commands to every FLS of the show, and its `Fault` and `Takeover` records (reliably: BLOCK
+    congestion control)."""
 
     def __init__(self, session, show: str, technique: str, rate_hz: float) -> None:
         self._session = session
@@ -43,18 +43,21 @@ class ShowControl:
         self._seq = 0
 
     def send(self, cmd: str) -> None:
-        import zenoh
-
-        self._seq += 1
-        message = Control(src=HUB_ID, seq=self._seq, cmd=cmd, technique=self._technique, rate_hz=self._rate_hz)
-        self._session.put(keys.control(self._show, cmd), encode(message),
-                          congestion_control=zenoh.CongestionControl.BLOCK, attachment=publish_time_attachment())
+        self.put(Control(src=HUB_ID, seq=self.next_seq(), cmd=cmd, technique=self._technique, rate_hz=self._rate_hz))
 
     def fault(self, fid: int, failed: bool) -> None:
         """FLS `fid` failed (its token went away during the show) or came back: on `fault/<fid>`, for the record."""
+        self.put(Fault(src=HUB_ID, seq=self.next_seq(), fid=fid, failed=failed,
+                       reason="left" if failed else "rejoined"))
+
+    def next_seq(self) -> int:
+        """The hub's next message sequence number."""
+        self._seq += 1
+        return self._seq
+
+    def put(self, message: Message) -> None:
+        """Publish one hub message on its key (a `Takeover`, orchestrator.standby, comes this way too)."""
         import zenoh
 
-        self._seq += 1
-        message = Fault(src=HUB_ID, seq=self._seq, fid=fid, failed=failed, reason="left" if failed else "rejoined")
         self._session.put(keys.key_for(self._show, message), encode(message),
                           congestion_control=zenoh.CongestionControl.BLOCK, attachment=publish_time_attachment())

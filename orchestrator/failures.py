@@ -72,8 +72,9 @@ class FailureDetector:
 
 
 def announce(detector: FailureDetector, publish: Callable[[int, bool], None],
-             say: Callable[[str], None]) -> None:
-    """Publish the detector's news as `Fault` records and say them in one line each (failed ones, back ones)."""
+             say: Callable[[str], None]) -> list[int]:
+    """Publish the detector's news as `Fault` records and say them in one line each (failed ones, back ones); returns
+    the FLSs that failed in this news (for hot standbys, orchestrator.standby)."""
     from agent.id_ranges import format_ids
 
     news = detector.take_news()
@@ -85,3 +86,4 @@ def announce(detector: FailureDetector, publish: Callable[[int, bool], None],
         say(f"failed: {len(down)} FLS(s) left during the show: {format_ids(down)}")
     if back:
         say(f"back: {len(back)} failed FLS(s) re-joined: {format_ids(back)}")
+    return down

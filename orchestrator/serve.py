@@ -29,6 +29,7 @@ from orchestrator.failures import FailureDetector, announce
 from orchestrator.live import LiveView, ProgressPrinter
 from orchestrator.presence import Presence
 from orchestrator.recorder import Recorder
+from orchestrator.standby import StandbyPool, hand_over
 from orchestrator.tap import Tap
 from planner.plan import Plan
 
@@ -80,6 +81,7 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
 
     presence = Presence(f"{prefix}/alive")
     detector = FailureDetector(f"{prefix}/alive")
+    standbys = StandbyPool(plan) if plan.standby.any() else None  # hot standbys take failed roles (issue 11)
     live = LiveView(settings.show, plan.positions, plan.dark)
     recorder = None
     if settings.record is not None:
@@ -142,7 +144,9 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
                         f"{settings.duration_s:g} s")
             end = time.monotonic() + settings.duration_s
             while not stop.wait(min(0.2, max(0.0, end - time.monotonic()))) and time.monotonic() < end:
-                announce(detector, control.fault, printer.say)
+                down = announce(detector, control.fault, printer.say)
+                if standbys is not None and down:  # [standby hook, issue 11]
+                    hand_over(standbys, down, control.put, control.next_seq, printer.say)
                 printer.maybe_print(live, len(presence.alive()))
             detector.disarm()
             announce(detector, control.fault, printer.say)

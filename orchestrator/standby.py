@@ -73,3 +73,18 @@ class StandbyPool:
             anchor_target=tuple(float(x) for x in plan.positions[anchor]) if anchor != NO_FLS else None,
             anchored=tuple(int(self.holder[p]) for p in plan.anchored(role)),
             camera=CAMERA_TYPES[int(plan.camera[role])])
+
+
+def hand_over(pool: StandbyPool, failed: list[int], publish: Callable[[Takeover], None],
+              next_seq: Callable[[], int], say: Callable[[str], None]) -> None:
+    """The hub's part: FLSs `failed` were just found failed; publish the takeovers and say them in one line."""
+    vacant = len(pool.vacant)
+    takeovers = pool.fail(failed, next_seq)
+    for takeover in takeovers:
+        publish(takeover)
+    if takeovers:
+        say(f"replaced: {len(takeovers)} failed FLS(s) by standbys: "
+            + ", ".join(f"{t.failed}->{t.standby}" for t in takeovers))
+    if len(pool.vacant) > vacant:
+        say(f"vacant: no standby left for {len(pool.vacant) - vacant} role(s): "
+            + ", ".join(map(str, pool.vacant[vacant:])))

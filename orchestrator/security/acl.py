@@ -7,8 +7,10 @@ Default deny. Subjects are matched by their certificate's common name (mutual TL
 - `host-<NAME>`: publishes only keys that name one of its FLSs as the source (`world/<fid>`, `status/<fid>`,
   `swarm/<sid>/pose/<fid>`, the liveliness token `alive/<fid>`) and what its FLSs send to others, derived from the plan
   (a primary's `swarm/<sid>/follow`; `fls/<dest>/notify` for the primaries it anchors, its FLS-tree children and, for
-  a primary, its own anchor); asks only for `plan/meta`, its own FLSs' `plan/fls/<fid>` and `plan/swarm/<sid>` of
-  their swarms (`agent --swarms`), so the router drops a query for another host's assignment (no reply comes).
+  a primary, its own anchor; with hot standbys also what the roles a reserve may take send, and notifies to the
+  reserves of the swarms it notifies); asks only for `plan/meta`, its own FLSs' `plan/fls/<fid>` and
+  `plan/swarm/<sid>` of their swarms (`agent --swarms`), so the router drops a query for another host's assignment
+  (no reply comes).
 Ingress rules say what a subject may send into the router; egress rules what the router may hand it (samples,
 replies, liveliness tokens and the declarations that route them).
 """
@@ -45,6 +47,12 @@ def host_publish_keys(plan: Plan, prefix: str, fids: Sequence[int]) -> list[str]
             out.add(f"{prefix}/swarm/{sid}/follow")
             if int(plan.anchor[fid]) != NO_FLS:
                 dests.append(int(plan.anchor[fid]))
+        if plan.standby.any():  # hot standbys (issue 11): a reserve may take any role of its swarm, and notifies
+            # that went to a role go to whoever holds it
+            dests += [int(r) for d in set(dests) for r in plan.members(int(plan.swarm[d])) if plan.standby[r]]
+            if plan.standby[fid]:
+                roles = [int(m) for m in plan.members(sid) if not plan.standby[m]]
+                out |= {k for k in host_publish_keys(plan, prefix, roles) if k.endswith(("/notify", "/follow"))}
         out |= {f"{prefix}/fls/{d}/notify" for d in dests}
     return sorted(out)
 

@@ -1,0 +1,73 @@
+"""Hot standbys over real Zenoh (issue 11): an agent process dies, the hub hands its FLSs' roles to reserves.
+
+A 5 x 5 grid with 2 standbys (`hub plan --standbys 2`: 27 FLSs, one swarm) flown by the hub and three agent processes on
+loopback; the process hosting FLS 0 (the swarm's primary) and FLS 12 is killed with SIGKILL mid-show. Claims: the hub
+names both failed and says which reserve took each role; the recording holds the two `Takeover` records and
+`hub metrics --json` counts 2 failed, 2 replaced, with a final HD far below the hole the two would leave (a grid
+spacing, 75 mm); each standby ends near the target of the role it took; the other processes end with exit 0.
+Takes about 25 s (a show of 18 s).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import time
+
+import numpy as np
+import pytest
+from net_helpers import HUB, REPO, endpoint, finish, reaped, spawn, spawn_agents, wait_for_text
+
+from agent.protocol import Takeover, World, decode
+from planner.plan_file import load_plan
+from swarical.mcap_log import read_messages
+
+SHOW = "standbys"
+RANGES = ("1-11,13-18", "0,12", "19-26")
+VICTIM = 1
+
+
+@pytest.fixture(scope="module")
+def grid25_sb2(tmp_path_factory):
+    path = tmp_path_factory.mktemp("plans") / "grid25sb2.npz"
+    subprocess.run([*HUB, "plan", "builtin:grid", "--size", "0.3", "--standbys", "2", "-o", str(path)], cwd=REPO,
+                   check=True, capture_output=True, timeout=120)
+    return path
+
+
+@pytest.mark.slow
+def test_reserves_take_the_roles_of_a_killed_process(tmp_path, port, grid25_sb2):
+    record = tmp_path / "run.mcap"
+    hub_log = tmp_path / "hub.log"
+    with reaped() as procs:
+        hub = spawn([*HUB, "serve", str(grid25_sb2), "--show", SHOW, "--listen", endpoint(port), "--duration", "18",
+                     "--join-timeout", "30", "--progress", "0.5", "--record", str(record)], hub_log)
+        procs.append(hub)
+        agents = spawn_agents(tmp_path, port, SHOW, RANGES)
+        procs += agents
+        wait_for_text(hub_log, "launched 27", 30)
+        time.sleep(3.0)
+        os.killpg(agents[VICTIM].pid, signal.SIGKILL)
+        wait_for_text(hub_log, "replaced: 2 failed FLS(s) by standbys", 10)
+        assert finish(hub, 60) == 0
+        assert [finish(a, 20) for i, a in enumerate(agents) if i != VICTIM] == [0, 0]
+    metrics = json.loads(subprocess.run([*HUB, "metrics", str(record), "--json"], cwd=REPO, capture_output=True,
+                                        text=True, check=True, timeout=60).stdout)
+    print("final", metrics["final"], "failed", metrics["failed"], "replaced", metrics["replaced"])
+    assert metrics["failed"] == 2 and set(metrics["failed_fids"]) == {0, 12} and metrics["replaced"] == 2
+    assert metrics["final"]["hd_mm"] < 10.0, metrics["final"]
+    takeovers, last = {}, {}
+    for m in read_messages(record):
+        message = decode(m.payload)
+        if isinstance(message, Takeover):
+            takeovers[message.failed] = message.standby
+        elif isinstance(message, World):
+            last[message.src] = np.array(message.position)
+    assert set(takeovers) == {0, 12} and set(takeovers.values()) == {25, 26}
+    plan = load_plan(grid25_sb2)
+    for failed, standby in takeovers.items():  # the whole swarm may have shifted a little: compare to the others
+        shift = np.mean([last[f] - plan.positions[f] for f in range(1, 25) if f != 12], axis=0)
+        off = np.linalg.norm(last[standby] - shift - plan.positions[failed])
+        assert off < 0.01, f"standby {standby} ended {off * 1e3:.1f} mm from FLS {failed}'s target"
