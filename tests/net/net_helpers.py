@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import secrets
 import signal
 import socket
 import subprocess
@@ -16,6 +17,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[2]
 HUB = [sys.executable, "-m", "orchestrator.cli"]
 AGENT = [sys.executable, "-m", "agent.cli"]
+LEASE = "{ transport: { link: { tx: { lease: 2000, keep_alive: 4 } } } }"  # a Zenoh config: a cut noticed in 2 s
 
 
 def free_port() -> int:
@@ -83,3 +85,33 @@ def spawn_agents(tmp_path: Path, port: int, show: str, ranges: tuple[str, ...], 
     """One agent process per id range, connected to the hub on `port`, each reporting to `<tmp>/<range>.json`."""
     return [spawn([*AGENT, "--ids", ids, "--show", show, "--connect", endpoint(port), "--report",
                    str(tmp_path / f"{ids}.json"), *extra], tmp_path / f"{ids}.log") for ids in ranges]
+
+
+def ip(*args: str) -> None:
+    """`ip ARGS`, which must succeed (network-namespace tests)."""
+    subprocess.run(["ip", *args], check=True, capture_output=True, timeout=10)
+
+
+@contextlib.contextmanager
+def three_hosts() -> Iterator[dict[str, str]]:
+    """Three network namespaces, hub <-> a over 10.213.1.0/24 and hub <-> b over 10.213.2.0/24 (veth pairs, no routes
+    out); removed again whatever happens. Yields the namespace names and `a_link`, host a's end of its veth."""
+    tag = secrets.token_hex(2)
+    ns = {"hub": f"swh{tag}", "a": f"swa{tag}", "b": f"swb{tag}"}
+    links = {"a": (f"swha{tag}", f"swa{tag}0", "1"), "b": (f"swhb{tag}", f"swb{tag}0", "2")}
+    try:
+        for name in ns.values():
+            ip("netns", "add", name)
+            ip("-n", name, "link", "set", "lo", "up")
+        for host, (hub_end, host_end, net) in links.items():
+            ip("link", "add", hub_end, "netns", ns["hub"], "type", "veth", "peer", "name", host_end, "netns", ns[host])
+            ip("-n", ns["hub"], "addr", "add", f"10.213.{net}.1/24", "dev", hub_end)
+            ip("-n", ns[host], "addr", "add", f"10.213.{net}.2/24", "dev", host_end)
+            ip("-n", ns["hub"], "link", "set", hub_end, "up")
+            ip("-n", ns[host], "link", "set", host_end, "up")
+        yield {**ns, "a_link": links["a"][1]}
+    finally:
+        for name in ns.values():
+            subprocess.run(["ip", "netns", "del", name], capture_output=True, timeout=10)
+        leftover = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True, timeout=10).stdout
+        assert tag not in leftover, "a namespace was left behind"

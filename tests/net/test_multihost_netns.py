@@ -8,15 +8,11 @@ repair they re-register and their messages flow again, and the show ends normall
 
 from __future__ import annotations
 
-import contextlib
 import re
-import secrets
-import subprocess
 import time
-from collections.abc import Iterator
 
 import pytest
-from net_helpers import AGENT, HUB, finish, read_report, reaped, spawn, wait_for_text
+from net_helpers import AGENT, HUB, LEASE, finish, ip, read_report, reaped, spawn, three_hosts, wait_for_text
 
 from agent import keys
 from agent.protocol import decode
@@ -25,35 +21,6 @@ from swarical.mcap_log import read_messages
 pytestmark = pytest.mark.netns
 SHOW = "multihost"
 HOST_A_IDS, HOST_B_IDS = range(0, 13), range(13, 25)
-LEASE = "{ transport: { link: { tx: { lease: 2000, keep_alive: 4 } } } }"
-
-
-def _ip(*args: str) -> None:
-    subprocess.run(["ip", *args], check=True, capture_output=True, timeout=10)
-
-
-@contextlib.contextmanager
-def three_hosts() -> Iterator[dict[str, str]]:
-    """hub <-> a over 10.213.1.0/24, hub <-> b over 10.213.2.0/24; removed again whatever happens."""
-    tag = secrets.token_hex(2)
-    ns = {"hub": f"swh{tag}", "a": f"swa{tag}", "b": f"swb{tag}"}
-    links = {"a": (f"swha{tag}", f"swa{tag}0", "1"), "b": (f"swhb{tag}", f"swb{tag}0", "2")}
-    try:
-        for name in ns.values():
-            _ip("netns", "add", name)
-            _ip("-n", name, "link", "set", "lo", "up")
-        for host, (hub_end, host_end, net) in links.items():
-            _ip("link", "add", hub_end, "netns", ns["hub"], "type", "veth", "peer", "name", host_end, "netns", ns[host])
-            _ip("-n", ns["hub"], "addr", "add", f"10.213.{net}.1/24", "dev", hub_end)
-            _ip("-n", ns[host], "addr", "add", f"10.213.{net}.2/24", "dev", host_end)
-            _ip("-n", ns["hub"], "link", "set", hub_end, "up")
-            _ip("-n", ns[host], "link", "set", host_end, "up")
-        yield {**ns, "a_link": links["a"][1]}
-    finally:
-        for name in ns.values():
-            subprocess.run(["ip", "netns", "del", name], capture_output=True, timeout=10)
-        leftover = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True, timeout=10).stdout
-        assert tag not in leftover, "a namespace was left behind"
 
 
 def test_show_spans_three_namespaces_and_agents_resume_after_a_cut_link(tmp_path, grid25):
@@ -74,10 +41,10 @@ def test_show_spans_three_namespaces_and_agents_resume_after_a_cut_link(tmp_path
         wait_for_text(tmp_path / "hub.log", "launched 25", 30)
         time.sleep(3.0)
         cut_ns = time.time_ns()
-        _ip("-n", ns["a"], "link", "set", ns["a_link"], "down")
+        ip("-n", ns["a"], "link", "set", ns["a_link"], "down")
         time.sleep(6.0)  # longer than the 2 s lease (the hub sees host A's FLSs leave) and the core's 5 s heartbeat
         restore_ns = time.time_ns()
-        _ip("-n", ns["a"], "link", "set", ns["a_link"], "up")
+        ip("-n", ns["a"], "link", "set", ns["a_link"], "up")
         assert [finish(p, 60) for p in (hub, host_a, host_b)] == [0, 0, 0]
     hub_text = (tmp_path / "hub.log").read_text()
     assert re.search(r"25 FLS\(s\) joined, 13 re-join\(s\); stopped", hub_text), hub_text[-2000:]
