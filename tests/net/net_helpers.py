@@ -81,6 +81,14 @@ def wait_for_text(path: Path, text: str, timeout_s: float) -> None:
         time.sleep(0.1)
 
 
+def spawn_recorded_show(tmp_path: Path, port: int, plan: Path, show: str, ranges: tuple[str, ...], duration_s: float,
+                        record: Path) -> tuple[subprocess.Popen, list[subprocess.Popen]]:
+    """A recording hub (progress every 0.5 s in `<tmp>/hub.log`) and one agent process per id range."""
+    hub = spawn([*HUB, "serve", str(plan), "--show", show, "--listen", endpoint(port), "--duration", f"{duration_s:g}",
+                 "--join-timeout", "30", "--progress", "0.5", "--record", str(record)], tmp_path / "hub.log")
+    return hub, spawn_agents(tmp_path, port, show, ranges)
+
+
 def spawn_agents(tmp_path: Path, port: int, show: str, ranges: tuple[str, ...], *extra: str) -> list[subprocess.Popen]:
     """One agent process per id range, connected to the hub on `port`, each reporting to `<tmp>/<range>.json`."""
     return [spawn([*AGENT, "--ids", ids, "--show", show, "--connect", endpoint(port), "--report",

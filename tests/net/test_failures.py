@@ -14,7 +14,7 @@ import signal
 import subprocess
 import time
 
-from net_helpers import HUB, REPO, endpoint, finish, read_report, reaped, spawn, spawn_agents
+from net_helpers import HUB, REPO, finish, read_report, reaped, spawn_recorded_show
 
 from agent.id_ranges import parse_ids
 from agent.protocol import decode
@@ -40,11 +40,8 @@ def test_killed_agent_process_is_reported_failed_and_survivors_go_on(tmp_path, p
     hub_log = tmp_path / "hub.log"
     victim_fids = set(parse_ids(VICTIM))
     with reaped() as procs:
-        hub = spawn([*HUB, "serve", str(grid25), "--show", SHOW, "--listen", endpoint(port), "--duration", "16",
-                     "--join-timeout", "30", "--progress", "0.5", "--record", str(record)], hub_log)
-        procs.append(hub)
-        agents = spawn_agents(tmp_path, port, SHOW, RANGES)
-        procs += agents
+        hub, agents = spawn_recorded_show(tmp_path, port, grid25, SHOW, RANGES, 16, record)
+        procs += [hub, *agents]
         _wait_for(hub_log, "launched 25", 30)
         time.sleep(2.0)
         kill_ns = time.time_ns()

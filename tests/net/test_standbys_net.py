@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 import pytest
-from net_helpers import HUB, REPO, endpoint, finish, reaped, spawn, spawn_agents, wait_for_text
+from net_helpers import HUB, REPO, finish, reaped, spawn_recorded_show, wait_for_text
 
 from agent.protocol import Takeover, World, decode
 from planner.plan_file import load_plan
@@ -42,11 +42,8 @@ def test_reserves_take_the_roles_of_a_killed_process(tmp_path, port, grid25_sb2)
     record = tmp_path / "run.mcap"
     hub_log = tmp_path / "hub.log"
     with reaped() as procs:
-        hub = spawn([*HUB, "serve", str(grid25_sb2), "--show", SHOW, "--listen", endpoint(port), "--duration", "18",
-                     "--join-timeout", "30", "--progress", "0.5", "--record", str(record)], hub_log)
-        procs.append(hub)
-        agents = spawn_agents(tmp_path, port, SHOW, RANGES)
-        procs += agents
+        hub, agents = spawn_recorded_show(tmp_path, port, grid25_sb2, SHOW, RANGES, 18, record)
+        procs += [hub, *agents]
         wait_for_text(hub_log, "launched 27", 30)
         time.sleep(3.0)
         os.killpg(agents[VICTIM].pid, signal.SIGKILL)
