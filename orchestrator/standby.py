@@ -4,9 +4,11 @@ The plan's reserve standbys (planner.standbys) wait, dark, as leaves of their sw
 holds a role fails (an illuminating FLS, a dark relay, a primary, an anchor, or a standby that took a role before),
 the reserve of its swarm whose planned spot is nearest the role's target (ties: the lower id) takes it, announced by
 one `Takeover` (agent.protocol) to the swarm, the role's anchor and the primaries anchored on it. A failed reserve
-leaves the pool. When a swarm has no reserve left the role stays vacant: the failed FLS's children fall back on the
-swarm-mates they see (rule "fallback mates"), and a vacant primary's swarm is no longer placed against its anchor
-(`vacant` lists them; dark relays of other swarms do not stand in, see docs/REPRODUCTION.md section 6).
+leaves the pool. When a swarm has no reserve left the role stays vacant (`vacant` lists them; dark relays do not
+stand in): the failed FLS's children fall back on the swarm-mates they see (rule "fallback mates"), and its swarm's
+primary, which never hears it again, stops placing the swarm against its anchor after the next FOLLOW. Telling the
+swarm to stop waiting for a vacant role was tried and made it worse (a cut chain's lower part then drifts while the
+primary moves the swarm: docs/REPRODUCTION.md section 6).
 """
 
 from __future__ import annotations

@@ -136,6 +136,7 @@ class FlsCore:
         self.follow_retry = Retry(RETRY_FOLLOW, config.retries, config.retry_s)
         self.mate_seq = [-1] * self.tree.size  # the newest pose seq heard from each swarm-mate
         self.followed_epoch = 0  # the epoch of the last FOLLOW I flew (a pose may tell me of a newer epoch first)
+        self.vacated: frozenset[int] = frozenset()  # swarm slots of failed FLSs whose roles standbys took
 
     def _adopt(self, a: Assignment) -> None:
         """Take assignment `a`: at the start, and when a standby takes a failed FLS's role (`_on_takeover`)."""
@@ -367,6 +368,7 @@ class FlsCore:
         if msg.sid != self.sid:
             return []
         slots = (before[msg.failed], before[msg.standby])
+        self.vacated |= {before[msg.standby]}  # where the failed FLS's id now sits
         self.view.me = self.me
         forget_slots(self.view, slots)
         for k in slots:
@@ -587,7 +589,10 @@ class FlsCore:
             return False
         if not c.swarm_wide_convergence:
             return True
-        return swarm_settled(self.view.heard, self.view.corrections, c.threshold_m, c.blind_members_block)
+        heard = self.view.heard
+        if self.vacated:  # hot standbys: a failed FLS's slot is never heard again, and must not block the swarm
+            heard = [h or k in self.vacated for k, h in enumerate(heard)]
+        return swarm_settled(heard, self.view.corrections, c.threshold_m, c.blind_members_block)
 
     def _inter(self, now: float, m: np.ndarray) -> list[Action]:
         """A primary measured its anchor: move the whole swarm by the correction (paper HC/ISR, reference HC/ISR)."""
