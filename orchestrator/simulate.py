@@ -11,7 +11,7 @@ agents draw it. Every message is encoded with the protocol codec and logged on i
 (`swarical.mcap_log`), together with the bodies' `World` truth at the start and end of every move, so metrics read
 simulated and recorded runs alike. Same inputs and seed, same file contents. Injected failures
 (orchestrator.fault_injection) happen between the entries due at their time and the later ones, each logged as a
-`Fault` record.
+`Fault` record; with reserve standbys in the plan the hub's takeovers (orchestrator.standby) follow at once.
 """
 
 from __future__ import annotations

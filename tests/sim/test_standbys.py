@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +24,7 @@ from agent.standby_takeover import reassigned
 from orchestrator.assignments import assignment_for
 from orchestrator.cli import main as hub_main
 from orchestrator.standby import StandbyPool
-from planner.plan_file import load_plan
+from planner.plan_file import load_plan, plan_from_bytes, plan_to_bytes
 from swarical.mcap_log import read_messages
 
 REPO = Path(__file__).resolve().parents[2]
@@ -64,6 +65,9 @@ def test_standbys_are_dark_leaves_appended_to_the_plain_plan(plans):
     assert np.bincount(spare.swarm[n:]).tolist() == [2] * plain.swarm_count
     link = np.linalg.norm(spare.positions[n:] - spare.positions[spare.parent[n:]], axis=1)
     assert ((link >= spare.sensor.tmin_m) & (link <= spare.sensor.tmax_m)).all(), link
+    versions = [json.loads(zipfile.ZipFile(plans[k]).read("meta.json"))["version"] for k in (0, 2)]
+    assert versions == [1, 2]  # a plan without standbys keeps the old format, byte for byte
+    assert np.array_equal(plan_from_bytes(plan_to_bytes(spare), "again").standby, spare.standby)
 
 
 def test_standbys_take_the_failed_roles_and_close_the_holes(plans, tmp_path):
