@@ -123,3 +123,14 @@ def three_hosts() -> Iterator[dict[str, str]]:
             subprocess.run(["ip", "netns", "del", name], capture_output=True, timeout=10)
         leftover = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True, timeout=10).stdout
         assert tag not in leftover, "a namespace was left behind"
+
+
+def spawn_swarm_hosts(tmp_path: Path, ns: dict[str, str], show: str, swarms_a: str, swarms_b: str,
+                      zenoh_config: list[str]) -> list[subprocess.Popen]:
+    """In `three_hosts` namespaces: host a's agent (router mode, as a machine's router) flying swarms `swarms_a`, host
+    b's (a client) flying `swarms_b`, logs in `<tmp>/a.log` and `<tmp>/b.log`."""
+    return [spawn([*AGENT, "--swarms", swarms_a, "--show", show, "--mode", "router", "--listen", "tcp/127.0.0.1:7447",
+                   "--connect", "tcp/10.213.1.1:7447", "--wait", "20", *zenoh_config], tmp_path / "a.log",
+                  netns=ns["a"]),
+            spawn([*AGENT, "--swarms", swarms_b, "--show", show, "--connect", "tcp/10.213.2.1:7447", "--wait", "20",
+                   *zenoh_config], tmp_path / "b.log", netns=ns["b"])]

@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 import pytest
-from net_helpers import AGENT, HUB, LEASE, REPO, finish, ip, reaped, spawn, three_hosts, wait_for_text
+from net_helpers import HUB, LEASE, REPO, finish, ip, reaped, spawn, spawn_swarm_hosts, three_hosts, wait_for_text
 
 from swarical.mcap_log import read_messages
 
@@ -46,11 +46,7 @@ def test_hub_restart_and_a_cut_link_mid_localization_end_converged(tmp_path, gri
         recorder = spawn([*HUB, "record", "-o", str(record), "--show", SHOW, "--connect", "tcp/10.213.1.1:7447",
                           "--wait", "20", "--duration", "90", *zenoh_config], tmp_path / "record.log",
                          netns=ns["hub"])
-        host_a = spawn([*AGENT, "--swarms", "0", "--show", SHOW, "--mode", "router", "--listen",
-                        "tcp/127.0.0.1:7447", "--connect", "tcp/10.213.1.1:7447", "--wait", "20", *zenoh_config],
-                       tmp_path / "a.log", netns=ns["a"])
-        host_b = spawn([*AGENT, "--swarms", "1-2", "--show", SHOW, "--connect", "tcp/10.213.2.1:7447", "--wait", "20",
-                        *zenoh_config], tmp_path / "b.log", netns=ns["b"])
+        host_a, host_b = spawn_swarm_hosts(tmp_path, ns, SHOW, "0", "1-2", zenoh_config)
         procs += [recorder, host_a, host_b]
         wait_for_text(tmp_path / "hub1.log", "launched 121", 40)
         time.sleep(CUT_AFTER_S)
