@@ -6,7 +6,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from net_helpers import HUB, REPO, free_port
+from net_helpers import HUB, LEASE, REPO, free_port
 
 
 def _plan(tmp_path_factory: pytest.TempPathFactory, name: str, *args: str) -> Path:
@@ -36,3 +36,11 @@ def chess(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture
 def port() -> int:
     return free_port()
+
+
+@pytest.fixture
+def lease_flags(tmp_path: Path) -> list[str]:
+    """`--config FILE` of a Zenoh config with the 2 s lease (a cut link is noticed in 2 s), for every process."""
+    path = tmp_path / "lease.json5"
+    path.write_text(LEASE)
+    return ["--config", str(path)]

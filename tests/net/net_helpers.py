@@ -18,6 +18,7 @@ REPO = Path(__file__).resolve().parents[2]
 HUB = [sys.executable, "-m", "orchestrator.cli"]
 AGENT = [sys.executable, "-m", "agent.cli"]
 LEASE = "{ transport: { link: { tx: { lease: 2000, keep_alive: 4 } } } }"  # a Zenoh config: a cut noticed in 2 s
+HUB_LISTEN = ["--listen", "tcp/10.213.1.1:7447", "--listen", "tcp/10.213.2.1:7447"]  # in three_hosts' hub namespace
 
 
 def free_port() -> int:

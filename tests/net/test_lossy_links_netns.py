@@ -16,7 +16,7 @@ import re
 import subprocess
 
 import pytest
-from net_helpers import HUB, LEASE, REPO, finish, reaped, spawn, spawn_swarm_hosts, three_hosts
+from net_helpers import HUB, HUB_LISTEN, REPO, finish, reaped, spawn, spawn_swarm_hosts, three_hosts
 
 pytestmark = pytest.mark.netns
 SHOW = "lossy"
@@ -43,16 +43,13 @@ def _dropped(netns: str) -> int:
 
 
 @pytest.mark.slow
-def test_a_show_over_lossy_links_converges(tmp_path, grid121):
-    lease = tmp_path / "lease.json5"
-    lease.write_text(LEASE)
-    zenoh_config = ["--config", str(lease)]
+def test_a_show_over_lossy_links_converges(tmp_path, lease_flags, grid121):
+    zenoh_config = lease_flags
     record = tmp_path / "run.mcap"
     with three_hosts() as ns, reaped() as procs:
         _drop(ns["hub"], LOSS_PCT)
-        hub = spawn([*HUB, "serve", str(grid121), "--show", SHOW, "--listen", "tcp/10.213.1.1:7447", "--listen",
-                     "tcp/10.213.2.1:7447", "--duration", "25", "--join-timeout", "40", "--record", str(record),
-                     *zenoh_config], tmp_path / "hub.log", netns=ns["hub"])
+        hub = spawn([*HUB, "serve", str(grid121), "--show", SHOW, *HUB_LISTEN, "--duration", "25", "--join-timeout",
+                     "40", "--record", str(record), *zenoh_config], tmp_path / "hub.log", netns=ns["hub"])
         procs += [hub, *spawn_swarm_hosts(tmp_path, ns, SHOW, "0", "1-2", zenoh_config)]
         assert [finish(p, 90) for p in procs] == [0, 0, 0]
         dropped = _dropped(ns["hub"])

@@ -12,7 +12,7 @@ import re
 import time
 
 import pytest
-from net_helpers import AGENT, HUB, LEASE, finish, ip, read_report, reaped, spawn, three_hosts, wait_for_text
+from net_helpers import AGENT, HUB, HUB_LISTEN, finish, ip, read_report, reaped, spawn, three_hosts, wait_for_text
 
 from agent import keys
 from agent.protocol import decode
@@ -23,15 +23,12 @@ SHOW = "multihost"
 HOST_A_IDS, HOST_B_IDS = range(0, 13), range(13, 25)
 
 
-def test_show_spans_three_namespaces_and_agents_resume_after_a_cut_link(tmp_path, grid25):
-    lease = tmp_path / "lease.json5"
-    lease.write_text(LEASE)
-    zenoh_config = ["--config", str(lease)]
+def test_show_spans_three_namespaces_and_agents_resume_after_a_cut_link(tmp_path, lease_flags, grid25):
+    zenoh_config = lease_flags
     record = tmp_path / "multihost.mcap"
     with three_hosts() as ns, reaped() as procs:
-        hub = spawn([*HUB, "serve", str(grid25), "--show", SHOW, "--listen", "tcp/10.213.1.1:7447", "--listen",
-                     "tcp/10.213.2.1:7447", "--duration", "24", "--join-timeout", "30", "--record", str(record),
-                     *zenoh_config], tmp_path / "hub.log", netns=ns["hub"])
+        hub = spawn([*HUB, "serve", str(grid25), "--show", SHOW, *HUB_LISTEN, "--duration", "24", "--join-timeout",
+                     "30", "--record", str(record), *zenoh_config], tmp_path / "hub.log", netns=ns["hub"])
         host_a = spawn([*AGENT, "--ids", "0-12", "--show", SHOW, "--mode", "router", "--listen", "tcp/127.0.0.1:7447",
                         "--connect", "tcp/10.213.1.1:7447", "--wait", "20", "--report", str(tmp_path / "a.json"),
                         *zenoh_config], tmp_path / "a.log", netns=ns["a"])

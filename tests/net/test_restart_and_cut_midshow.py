@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 import pytest
-from net_helpers import HUB, LEASE, REPO, finish, ip, reaped, spawn, spawn_swarm_hosts, three_hosts, wait_for_text
+from net_helpers import HUB, HUB_LISTEN, REPO, finish, ip, reaped, spawn, spawn_swarm_hosts, three_hosts, wait_for_text
 
 from swarical.mcap_log import read_messages
 
@@ -29,15 +29,12 @@ CONVERGED_MM = 1.0
 
 
 @pytest.mark.slow
-def test_hub_restart_and_a_cut_link_mid_localization_end_converged(tmp_path, grid121):
-    lease = tmp_path / "lease.json5"
-    lease.write_text(LEASE)
-    zenoh_config = ["--config", str(lease)]
+def test_hub_restart_and_a_cut_link_mid_localization_end_converged(tmp_path, lease_flags, grid121):
+    zenoh_config = lease_flags
     record = tmp_path / "run.mcap"
-    listen = ["--listen", "tcp/10.213.1.1:7447", "--listen", "tcp/10.213.2.1:7447"]
 
     def hub(name: str, duration_s: float) -> subprocess.Popen:
-        return spawn([*HUB, "serve", str(grid121), "--show", SHOW, *listen, "--duration", f"{duration_s:g}",
+        return spawn([*HUB, "serve", str(grid121), "--show", SHOW, *HUB_LISTEN, "--duration", f"{duration_s:g}",
                       "--join-timeout", "40", *zenoh_config], tmp_path / f"{name}.log", netns=ns["hub"])
 
     with three_hosts() as ns, reaped() as procs:
