@@ -57,6 +57,8 @@ def test_reserves_take_the_roles_of_a_killed_process(tmp_path, port, grid25_sb2)
     assert metrics["final"]["hd_mm"] < 10.0, metrics["final"]
     takeovers, last = {}, {}
     for m in read_messages(record):
+        if "/takeover/" not in m.key and "/world/" not in m.key:
+            continue
         message = decode(m.payload)
         if isinstance(message, Takeover):
             takeovers[message.failed] = message.standby
