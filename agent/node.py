@@ -19,6 +19,7 @@ that cannot be decoded, or whose key disagrees with its content, is counted by r
 from __future__ import annotations
 
 import contextlib
+import math
 import queue
 import threading
 import time
@@ -55,6 +56,7 @@ from agent.tree_poses import SwarmTrees
 from agent.wire import publish_time_attachment
 
 IDLE_POLL_S = 0.05
+REANNOUNCE_S = 1.0  # a node re-announces its resting bodies at most this often when FLSs elsewhere (re-)join
 _WAKE = ("", b"")  # put by `stop()` to wake a loop blocked on the inbox
 DRAIN_BATCH = 1000  # samples (or due timers) handled before the hub's commands get their turn again
 LATENESS_SAMPLES = 100_000  # the most recent timer firings kept for the lateness figures
@@ -155,6 +157,10 @@ class FlsNode:
         self._stop = threading.Event()
         self._subscribers: list = []
         self._subscribed: list[str] = []
+        self._peers = None  # the liveliness subscriber that tells when an FLS elsewhere (re-)joins
+        self._hosted = {str(fid) for fid in self._assignments}
+        self._reannounce = False
+        self._reannounced_at = -math.inf
         self._inbox: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
         self._commands: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
         self._control_prefix = keys.control(show, "")
@@ -173,8 +179,17 @@ class FlsNode:
         self._subscribers = [self._session.declare_subscriber(key, self._on_sample) for key in self._subscribed]
         liveliness = self._session.liveliness()
         self._tokens = [liveliness.declare_token(keys.alive(self._show, fid)) for fid in self._assignments]
+        self._peers = liveliness.declare_subscriber(keys.alive(self._show, "*"), self._on_peer)
         for fid in self._assignments:
             self.kernel.announce(fid, self.now())
+
+    def _on_peer(self, sample) -> None:
+        """Zenoh's thread: an FLS elsewhere (re-)joined, e.g. across a repaired link. What it (and a recorder beside
+        it) heard of my bodies may be stale: the truth of a resting body goes out only when it moves, and whatever
+        went out while the link was cut was lost. So my resting bodies announce themselves again (`run`)."""
+        if sample.kind == self._zenoh.SampleKind.PUT and str(sample.key_expr).rpartition("/")[2] not in self._hosted:
+            self._reannounce = True
+            self._inbox.put(_WAKE)
 
     def run(self, duration_s: float | None = None) -> None:
         """Loop until stopped (by the hub, `stop()`, or after `duration_s` seconds if given)."""
@@ -185,6 +200,11 @@ class FlsNode:
                 break
             while not self._commands.empty():
                 self._on_payload(*self._commands.get_nowait())
+            if self._reannounce and now >= self._reannounced_at + REANNOUNCE_S:  # [fault hook, issue 11]
+                self._reannounce, self._reannounced_at = False, now  # a peer came (back): my resting bodies' truth
+                for fid in self._assignments:
+                    if not self.kernel.bodies[fid].moving:
+                        self.kernel.announce(fid, now)
             due = self.kernel.next_due()
             wait = IDLE_POLL_S if due is None else min(IDLE_POLL_S, max(0.0, due - now))
             if self._local:
@@ -238,6 +258,9 @@ class FlsNode:
         for subscriber in self._subscribers:
             subscriber.undeclare()
         self._subscribers = []
+        if self._peers is not None:
+            self._peers.undeclare()
+            self._peers = None
 
     @property
     def stopped(self) -> bool:

@@ -14,7 +14,9 @@ target stays in P: the hole it leaves shows in HD and CD. `failed` counts the FL
 `survivors_hd_mm` is the final HD of the others to their own targets (how well the rest held its shape). Hot standbys
 (issue 11): a reserve standby lights nothing and its reserve spot is no part of P; once a `Takeover` record
 (`takeover/<fid>`) gives it a failed FLS's role it enters E (if the role lights, or dark FLSs count), so the hole
-closes as it reaches the role's target; `replaced` counts the takeovers.
+closes as it reaches the role's target; `replaced` counts the takeovers. A failed FLS whose pose or status is
+recorded later is back from then on, with or without a `Fault` saying so: a hub restarted while the FLS was cut off
+knows nothing of its failure, so it never announces its return.
 """
 
 from __future__ import annotations
@@ -64,6 +66,7 @@ def read_trajectories(path: str, fls_count: int) -> Trajectories:
     last_ns = 0
     faults: list[tuple[int, int, bool]] = []
     takeovers: list[tuple[int, int, int]] = []
+    down: set[int] = set()  # failed by the Fault records so far
     for logged in read_messages(path):
         last_ns = max(last_ns, logged.publish_ns)
         kind = _kind_of(logged.key)
@@ -73,6 +76,12 @@ def read_trajectories(path: str, fls_count: int) -> Trajectories:
                 malformed += 1
                 continue
             faults.append((logged.publish_ns, fault.fid, fault.failed))
+            (down.add if fault.failed else down.discard)(fault.fid)
+        elif down and (kind == "pose" or kind == "status"):  # heard again: back (a hub restarted meanwhile forgot)
+            back = _fid_in_key(logged.key)
+            if back in down:
+                faults.append((logged.publish_ns, back, False))
+                down.discard(back)
         if kind == "takeover":
             takeover = _hub_record(logged.payload, fls_count, Takeover)
             if takeover is None or not 0 <= takeover.standby < fls_count:
@@ -114,6 +123,12 @@ def _hub_record(payload: bytes, fls_count: int, kind: type[Fault] | type[Takeove
         return None
     fid = getattr(message, "fid" if kind is Fault else "failed", -1)
     return message if isinstance(message, kind) and 0 <= fid < fls_count else None
+
+
+def _fid_in_key(key: str) -> int:
+    """The sender of a `.../pose/<fid>` or `.../status/<fid>` key (-1 if the last chunk is not an id)."""
+    last = key.rpartition("/")[2]
+    return int(last) if last.isdigit() else -1
 
 
 def _kind_of(key: str) -> str:
