@@ -502,7 +502,7 @@ class FlsCore:
         # Astray: nothing I see relates me to my primary, so I (and whoever relates to me) cannot tell where the swarm
         # is (a primary: I relate myself to nobody, my children cannot see me and I see none of them).
         self.astray = related <= 1 if self.is_primary else not with_root
-        whole = related >= c.inter_min_related * self.tree.size
+        whole = related >= c.inter_min_related * (self.tree.size - len(self.vacated))  # (a failed FLS relates none)
         noise = 0.0
         if v is not None and self.averager.active:
             averaged = self.averager.add(v)
