@@ -4,9 +4,9 @@ Three network namespaces (net_helpers.three_hosts: the hub's, host A's, host B's
 grid: host A (a router-mode agent) flies swarm 0, host B swarms 1-2; a recorder (`hub record`) in the hub's namespace
 records the whole show. One second after the launch, while the FLSs are still deploying and localizing, host A's link
 goes down for 10 s; 3 s into the cut the hub is stopped (SIGTERM: agents keep flying) and a new hub started, which
-waits for every FLS to join again. Claims: at the cut the lit shape was far from converged (HD over 5 mm); at the end
-it is converged (final HD within 1 mm, measured 0.3-0.5 mm) and stays so (a convergence time exists); every process
-ends with exit 0. Takes about 45 s.
+waits for every FLS to join again. Claims: at the cut the lit shape was far from converged (HD over 5 mm; measured
+82 mm); at the end it is converged (final HD within 1 mm; measured 0.16 mm, converged 17.75 s into the recording) and
+stays so (a convergence time exists); every process ends with exit 0. Takes about 35 s.
 """
 
 from __future__ import annotations

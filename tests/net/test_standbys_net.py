@@ -4,8 +4,8 @@ A 5 x 5 grid with 2 standbys (`hub plan --standbys 2`: 27 FLSs, one swarm) flown
 loopback; the process hosting FLS 0 (the swarm's primary) and FLS 12 is killed with SIGKILL mid-show. Claims: the hub
 names both failed and says which reserve took each role; the recording holds the two `Takeover` records and
 `hub metrics --json` counts 2 failed, 2 replaced, with a final HD far below the hole the two would leave (a grid
-spacing, 75 mm); each standby ends near the target of the role it took; the other processes end with exit 0.
-Takes about 25 s (a show of 18 s).
+spacing, 75 mm; measured 0.13 and 0.16 mm in two runs); each standby ends near the target of the role it took; the
+other processes end with exit 0. Takes about 20 s (a show of 18 s).
 """
 
 from __future__ import annotations
