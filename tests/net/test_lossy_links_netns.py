@@ -6,9 +6,8 @@ packet in or out of the hub's two veths is dropped with probability `LOSS_PCT` %
 what TCP's retransmissions of the lost segments add (Zenoh runs over TCP here, so a lost packet is a late message).
 The 121-FLS grid: host A (a router-mode agent) flies swarm 0, host B swarms 1-2, the hub records. Claims: the rule
 dropped packets; the show converges (a convergence time exists) to a final HD within `BOUND_MM` (measured: 340
-packets dropped, 0.29 mm, converged 3.5 s into the recording; the same grid in these namespaces without loss but with a
-10 s cut and a hub restart ended at 0.16 mm, test_restart_and_cut_midshow); every process ends with exit 0. Takes
-about 30 s.
+packets dropped, 0.29 mm, converged 3.5 s into the recording; the same test with `LOSS_PCT` 0: 0.15 mm, 3.75 s; one
+run each, under load); every process ends with exit 0. Takes about 30 s.
 """
 
 from __future__ import annotations
