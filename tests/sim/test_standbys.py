@@ -5,7 +5,8 @@ On a 121-FLS grid (3 swarms, 10 virtual seconds, exact sensor) FLSs 13 (the anch
 of swarm 1) and 100 (a member of swarm 2) fail at 4 s. Claims: the plan with 2 standbys per swarm is the plain plan
 plus 6 dark leaves, each within [Tmin, Tmax] of its parent; with them every failed role is taken by the nearest
 reserve of its swarm (`Takeover` records, `hub metrics` counts 3 failed, 3 replaced) and the final HD is within
-max(2 × the failure-free run, failure-free + 1 mm); without them the same failures leave holes (HD over 10 mm).
+max(2 × the failure-free run, failure-free + 1 mm); without them the same failures leave holes (HD over 10 mm). A
+takeover swaps two ids and nothing else; the router's access list lets a reserve send what its swarm's roles send.
 """
 
 from __future__ import annotations
@@ -115,3 +116,16 @@ def test_bad_standby_count_is_a_one_line_user_error(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and "--standbys" in err and len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "x.npz").exists()
+
+
+def test_the_routers_access_list_lets_a_reserve_speak_for_the_roles_it_may_take(plans):
+    from orchestrator.security.acl import host_publish_keys
+
+    plan, prefix = load_plan(plans[2]), "swarical/s"
+    reserve = int(np.flatnonzero(plan.standby & (plan.swarm == 1))[0])
+    allowed = set(host_publish_keys(plan, prefix, [reserve]))
+    assert f"{prefix}/swarm/1/follow" in allowed  # it may become swarm 1's primary
+    assert f"{prefix}/fls/{plan.anchor[plan.primaries[1]]}/notify" in allowed  # ... and ask its anchor
+    assert not any(k.startswith(f"{prefix}/swarm/0/") or k.startswith(f"{prefix}/swarm/2/") for k in allowed)
+    anchor_host = set(host_publish_keys(plan, prefix, [13]))  # 13 anchors swarms 1 and 2: it notifies their reserves
+    assert {f"{prefix}/fls/{r}/notify" for r in np.flatnonzero(plan.standby & (plan.swarm > 0))} <= anchor_host
