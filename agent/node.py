@@ -19,6 +19,7 @@ that cannot be decoded, or whose key disagrees with its content, is counted by r
 from __future__ import annotations
 
 import contextlib
+import math
 import queue
 import threading
 import time
@@ -43,6 +44,7 @@ from agent.protocol import (
     Notify,
     Pose,
     ProtocolError,
+    Takeover,
     World,
     decode,
     encode,
@@ -54,6 +56,7 @@ from agent.tree_poses import SwarmTrees
 from agent.wire import publish_time_attachment
 
 IDLE_POLL_S = 0.05
+REANNOUNCE_S = 1.0  # a node re-announces its resting bodies at most this often when FLSs elsewhere (re-)join
 _WAKE = ("", b"")  # put by `stop()` to wake a loop blocked on the inbox
 DRAIN_BATCH = 1000  # samples (or due timers) handled before the hub's commands get their turn again
 LATENESS_SAMPLES = 100_000  # the most recent timer firings kept for the lateness figures
@@ -108,7 +111,7 @@ def subscription_keys(show: str, assignments: list[Assignment]) -> list[str]:
         framed.update(a.members)
         framed.update(f for f in (a.anchor, a.swarm_anchor) if f >= 0)
     out += [keys.world(show, fid) for fid in sorted(framed - hosted)]
-    return out
+    return [*out, f"{keys.show_prefix(show)}/takeover/*"]  # the hub's word that a standby takes a role (issue 11)
 
 
 class FlsNode:
@@ -153,6 +156,11 @@ class FlsNode:
         self._deployed = False
         self._stop = threading.Event()
         self._subscribers: list = []
+        self._subscribed: list[str] = []
+        self._peers = None  # the liveliness subscriber that tells when an FLS elsewhere (re-)joins
+        self._hosted = {str(fid) for fid in self._assignments}
+        self._reannounce = False
+        self._reannounced_at = -math.inf
         self._inbox: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
         self._commands: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
         self._control_prefix = keys.control(show, "")
@@ -167,12 +175,21 @@ class FlsNode:
     # ---- lifecycle --------------------------------------------------------------------------------------------
     def start(self) -> None:
         """Subscribe, announce every hosted FLS (liveliness) and publish where each body stands."""
-        self._subscribers = [self._session.declare_subscriber(key, self._on_sample)
-                             for key in subscription_keys(self._show, list(self._assignments.values()))]
+        self._subscribed = subscription_keys(self._show, list(self._assignments.values()))
+        self._subscribers = [self._session.declare_subscriber(key, self._on_sample) for key in self._subscribed]
         liveliness = self._session.liveliness()
         self._tokens = [liveliness.declare_token(keys.alive(self._show, fid)) for fid in self._assignments]
+        self._peers = liveliness.declare_subscriber(keys.alive(self._show, "*"), self._on_peer)
         for fid in self._assignments:
             self.kernel.announce(fid, self.now())
+
+    def _on_peer(self, sample) -> None:
+        """Zenoh's thread: an FLS elsewhere (re-)joined, e.g. across a repaired link. What it (and a recorder beside
+        it) heard of my bodies may be stale: the truth of a resting body goes out only when it moves, and whatever
+        went out while the link was cut was lost. So my resting bodies announce themselves again (`run`)."""
+        if sample.kind == self._zenoh.SampleKind.PUT and str(sample.key_expr).rpartition("/")[2] not in self._hosted:
+            self._reannounce = True
+            self._inbox.put(_WAKE)
 
     def run(self, duration_s: float | None = None) -> None:
         """Loop until stopped (by the hub, `stop()`, or after `duration_s` seconds if given)."""
@@ -183,6 +200,11 @@ class FlsNode:
                 break
             while not self._commands.empty():
                 self._on_payload(*self._commands.get_nowait())
+            if self._reannounce and now >= self._reannounced_at + REANNOUNCE_S:  # [fault hook, issue 11]
+                self._reannounce, self._reannounced_at = False, now  # a peer came (back): my resting bodies' truth
+                for fid in self._assignments:
+                    if not self.kernel.bodies[fid].moving:
+                        self.kernel.announce(fid, now)
             due = self.kernel.next_due()
             wait = IDLE_POLL_S if due is None else min(IDLE_POLL_S, max(0.0, due - now))
             if self._local:
@@ -236,6 +258,9 @@ class FlsNode:
         for subscriber in self._subscribers:
             subscriber.undeclare()
         self._subscribers = []
+        if self._peers is not None:
+            self._peers.undeclare()
+            self._peers = None
 
     @property
     def stopped(self) -> bool:
@@ -286,6 +311,8 @@ class FlsNode:
                                                   message.started_unix_ns * 1e-9)
         elif isinstance(message, Control):
             self._on_control(message)
+        elif isinstance(message, Takeover):
+            self._on_takeover(message)
         else:
             fids = self._lossy(message, self._receivers(message))
             if fids:
@@ -330,6 +357,22 @@ class FlsNode:
             if self._flight_log is not None:
                 self._flight_log.header(a, core.config)
             self.kernel.add_core(fid, core, now + a.dispatch_index / rate)
+
+    def _on_takeover(self, message: Takeover) -> None:
+        """[standby hook, issue 11] A standby takes a failed FLS's role (agent.standby_takeover): the hosted FLSs whose
+        assignment names it adopt the change, a hosted standby points its camera as the role needs, and what the new
+        assignments must hear (a primary's notifies, its anchor's truth) is subscribed to."""
+        hosted = [f for f in self._assignments if self.kernel.cores[f] is not None]
+        self.kernel.deliver(hosted, message)
+        for fid in hosted:
+            self._assignments[fid] = self.kernel.cores[fid].assignment
+        if message.standby in self._assignments:
+            self.kernel.camera_types[message.standby] = message.camera
+        heard = set(self._subscribed)
+        for key in subscription_keys(self._show, list(self._assignments.values())):
+            if key not in heard:
+                self._subscribed.append(key)
+                self._subscribers.append(self._session.declare_subscriber(key, self._on_sample))
 
     def _guard_move(self, fid: int, vector: np.ndarray, now: float) -> np.ndarray:
         """[envelope hook, issue 10] No move ends outside the show's box plus margin, whatever led the core to it: such

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import secrets
 import signal
 import socket
 import subprocess
@@ -16,6 +17,8 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[2]
 HUB = [sys.executable, "-m", "orchestrator.cli"]
 AGENT = [sys.executable, "-m", "agent.cli"]
+LEASE = "{ transport: { link: { tx: { lease: 2000, keep_alive: 4 } } } }"  # a Zenoh config: a cut noticed in 2 s
+HUB_LISTEN = ["--listen", "tcp/10.213.1.1:7447", "--listen", "tcp/10.213.2.1:7447"]  # in three_hosts' hub namespace
 
 
 def free_port() -> int:
@@ -79,7 +82,56 @@ def wait_for_text(path: Path, text: str, timeout_s: float) -> None:
         time.sleep(0.1)
 
 
+def spawn_recorded_show(tmp_path: Path, port: int, plan: Path, show: str, ranges: tuple[str, ...], duration_s: float,
+                        record: Path) -> tuple[subprocess.Popen, list[subprocess.Popen]]:
+    """A recording hub (progress every 0.5 s in `<tmp>/hub.log`) and one agent process per id range."""
+    hub = spawn([*HUB, "serve", str(plan), "--show", show, "--listen", endpoint(port), "--duration", f"{duration_s:g}",
+                 "--join-timeout", "30", "--progress", "0.5", "--record", str(record)], tmp_path / "hub.log")
+    return hub, spawn_agents(tmp_path, port, show, ranges)
+
+
 def spawn_agents(tmp_path: Path, port: int, show: str, ranges: tuple[str, ...], *extra: str) -> list[subprocess.Popen]:
     """One agent process per id range, connected to the hub on `port`, each reporting to `<tmp>/<range>.json`."""
     return [spawn([*AGENT, "--ids", ids, "--show", show, "--connect", endpoint(port), "--report",
                    str(tmp_path / f"{ids}.json"), *extra], tmp_path / f"{ids}.log") for ids in ranges]
+
+
+def ip(*args: str) -> None:
+    """`ip ARGS`, which must succeed (network-namespace tests)."""
+    subprocess.run(["ip", *args], check=True, capture_output=True, timeout=10)
+
+
+@contextlib.contextmanager
+def three_hosts() -> Iterator[dict[str, str]]:
+    """Three network namespaces, hub <-> a over 10.213.1.0/24 and hub <-> b over 10.213.2.0/24 (veth pairs, no routes
+    out); removed again whatever happens. Yields the namespace names and `a_link`, host a's end of its veth."""
+    tag = secrets.token_hex(2)
+    ns = {"hub": f"swh{tag}", "a": f"swa{tag}", "b": f"swb{tag}"}
+    links = {"a": (f"swha{tag}", f"swa{tag}0", "1"), "b": (f"swhb{tag}", f"swb{tag}0", "2")}
+    try:
+        for name in ns.values():
+            ip("netns", "add", name)
+            ip("-n", name, "link", "set", "lo", "up")
+        for host, (hub_end, host_end, net) in links.items():
+            ip("link", "add", hub_end, "netns", ns["hub"], "type", "veth", "peer", "name", host_end, "netns", ns[host])
+            ip("-n", ns["hub"], "addr", "add", f"10.213.{net}.1/24", "dev", hub_end)
+            ip("-n", ns[host], "addr", "add", f"10.213.{net}.2/24", "dev", host_end)
+            ip("-n", ns["hub"], "link", "set", hub_end, "up")
+            ip("-n", ns[host], "link", "set", host_end, "up")
+        yield {**ns, "a_link": links["a"][1]}
+    finally:
+        for name in ns.values():
+            subprocess.run(["ip", "netns", "del", name], capture_output=True, timeout=10)
+        leftover = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True, timeout=10).stdout
+        assert tag not in leftover, "a namespace was left behind"
+
+
+def spawn_swarm_hosts(tmp_path: Path, ns: dict[str, str], show: str, swarms_a: str, swarms_b: str,
+                      zenoh_config: list[str]) -> list[subprocess.Popen]:
+    """In `three_hosts` namespaces: host a's agent (router mode, as a machine's router) flying swarms `swarms_a`, host
+    b's (a client) flying `swarms_b`, logs in `<tmp>/a.log` and `<tmp>/b.log`."""
+    return [spawn([*AGENT, "--swarms", swarms_a, "--show", show, "--mode", "router", "--listen", "tcp/127.0.0.1:7447",
+                   "--connect", "tcp/10.213.1.1:7447", "--wait", "20", *zenoh_config], tmp_path / "a.log",
+                  netns=ns["a"]),
+            spawn([*AGENT, "--swarms", swarms_b, "--show", show, "--connect", "tcp/10.213.2.1:7447", "--wait", "20",
+                   *zenoh_config], tmp_path / "b.log", netns=ns["b"])]
