@@ -56,7 +56,7 @@ def forget_slots(view: SwarmView, slots: tuple[int, ...]) -> None:
         view.corrections[k] = 0.0
         view.astray_mates[k] = False
         view.derived[k] = False
-        view.motion[k] = None
+        view.set_motion(k, None)
         view.landing[k] = view.landed[k] = 0.0
         view.measured_at[k] = -math.inf
         view.rel[k] = 0.0

@@ -86,8 +86,7 @@ class FlsCore:
         # What I know of my swarm in this epoch, and what others' frames said of me (rule "seen by others").
         self.epoch = 0
         self.view = SwarmView(self.tree, self.me, SwarmRows.join(self.layouts), a.fid)
-        if self.is_primary and self.has_anchor:
-            self.view.rows.anchor_rows.setdefault(a.anchor, []).append(self.view.row)
+        self.view.anchored_on(a.anchor if self.is_primary else -1)
         self.sightings = Sightings()
         self.astray = False  # nothing I see relates me to my primary
         self.looking_for = -1  # primary: the anchor it cannot see and asks its swarm to look for
@@ -254,12 +253,14 @@ class FlsCore:
             actions = receivers[0]._on_pose(now, msg)
             return [(0, actions)] if actions else []
         delivery = PoseDelivery(now, msg, FlsCore._pose_news(now, msg))
-        rows, rule = receivers[0].view.rows, receivers[0].tree_rule
-        if all(core.view.rows is rows and core.tree_rule is rule for core in receivers):  # one swarm's block
-            return delivery.to(receivers, list(range(len(receivers))))
-        blocks: dict[tuple[int, bool], list[int]] = {}
+        first = receivers[0]
+        rows, tree, rule = first.view.rows, first.tree, first.tree_rule
+        if all(core.view.rows is rows and core.tree is tree and core.tree_rule is rule for core in receivers):
+            return delivery.to(receivers, list(range(len(receivers))))  # one swarm's block (the usual case)
+        # (a takeover gives the cores of a swarm their new tree one by one: meanwhile they look members up in two)
+        blocks: dict[tuple[int, int, bool], list[int]] = {}
         for i, core in enumerate(receivers):
-            blocks.setdefault((id(core.view.rows), core.tree_rule), []).append(i)
+            blocks.setdefault((id(core.view.rows), id(core.tree), core.tree_rule), []).append(i)
         out: list[tuple[int, list[Action]]] = []
         for which in blocks.values():
             out += delivery.to([receivers[i] for i in which], which)
@@ -325,10 +326,11 @@ class FlsCore:
             return []
         slots = (before[msg.failed], before[msg.standby])
         self.vacated |= {before[msg.standby]}  # where the failed FLS's id now sits
-        self.view.me = self.me
+        self.view.take_slot(self.me)
+        self.view.anchored_on(self.assignment.anchor if self.is_primary else -1)
         forget_slots(self.view, slots)
         for k in slots:
-            self.mate_seq[k] = -1
+            self.view.mate_seq[k] = -1
         if self.fid != msg.standby:
             self.need_fallback = True
             return []

@@ -141,11 +141,5 @@ class PoseDelivery:
             return
         rows.rel[which[~flight], k] = rel
         for r in which[flight].tolist():
-            rows.rel[r, k] = edge_with_parent_flight(rel, _motion(rows, r, up))
+            rows.rel[r, k] = edge_with_parent_flight(rel, rows.motion_of(r, up))
 
-
-def _motion(rows: SwarmRows, r: int, k: int) -> Vec | None:
-    if not rows.has_motion[r, k]:
-        return None
-    m = rows.motion[r, k]
-    return (float(m[0]), float(m[1]), float(m[2]))

@@ -57,6 +57,13 @@ class SwarmRows:
         rows.used += 1
         return rows, rows.used - 1
 
+    def motion_of(self, r: int, k: int) -> Vec | None:
+        """Member k's announced move as row r knows it, while it lasts (None: none announced)."""
+        if not self.has_motion[r, k]:
+            return None
+        m = self.motion[r, k]
+        return (float(m[0]), float(m[1]), float(m[2]))
+
     def dead_reckon(self, rows: np.ndarray, k: int, motion: np.ndarray, landed: float = math.inf) -> None:
         """In the views of `rows` (an index array), member k starts moving by `motion` (3,), landing at `landed`: its
         edge to its parent shortens by it, its children's edges lengthen, except an edge measured after the landing,
@@ -77,8 +84,8 @@ class SwarmView:
     """One core's row of its swarm's `SwarmRows`. Per member k of my swarm (local index): `rel[k]` its edge to its
     parent as last reported (dead-reckoned by announced moves), `known[k]` whether that edge is usable, `heard[k]`
     heard in this epoch, `corrections[k]` its last correction (negative: it relates itself to nobody), `landing[k]`
-    when an announced move should have ended, its announced move (`motion_of`), `astray_mates[k]` it says it is
-    astray, `derived[k]` its edge was derived, not measured, `measured_at[k]` when its edge was measured and
+    when an announced move should have ended, its announced move (`SwarmRows.motion_of`), `astray_mates[k]` it says
+    it is astray, `derived[k]` its edge was derived, not measured, `measured_at[k]` when its edge was measured and
     `landed[k]` when its announced move ended (both on the sender's clock, the pose's `at`)."""
 
     def __init__(self, tree: SwarmTree, me: int, rows: tuple[SwarmRows, int] | None = None, fid: int = -1) -> None:
@@ -106,12 +113,18 @@ class SwarmView:
         self.corrections[:] = 0.0
         self.astray_mates[:] = False
 
-    def motion_of(self, k: int) -> Vec | None:
-        """Member k's announced move, while it lasts (None: none announced)."""
-        if not self.rows.has_motion[self.row, k]:
-            return None
-        m = self.rows.motion[self.row, k]
-        return (float(m[0]), float(m[1]), float(m[2]))
+    def take_slot(self, me: int) -> None:
+        """A takeover (agent.standby_takeover) moved me to slot `me` of the same tree."""
+        self.me = me
+        self.rows.member[self.row] = me
+
+    def anchored_on(self, anchor: int) -> None:
+        """I am a primary anchored on FLS `anchor` (-1: not a primary, or no anchor): sightings of it concern me."""
+        for rows in self.rows.anchor_rows.values():
+            if self.row in rows:
+                rows.remove(self.row)
+        if anchor >= 0:
+            self.rows.anchor_rows.setdefault(anchor, []).append(self.row)
 
     def set_motion(self, k: int, motion: Vec | None) -> None:
         """Member k (me, when k is my index) announced `motion`, or its move ended (None)."""
