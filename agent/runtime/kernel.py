@@ -222,15 +222,24 @@ class Kernel:
             self.feed(fid, event)
 
     def _pose_to(self, fids: Sequence[int], cores: list[FlsCore], now: float, message: Pose) -> None:
-        """One broadcast pose to the cores of `fids`: in one `FlsCore.deliver_pose` call, unless a flight log wants
-        each receiver's input on its own (or a core is not an FlsCore)."""
-        if self.flight_log is None and self.batch_poses:
-            for i, actions in FlsCore.deliver_pose(cores, now, message):
+        """One broadcast pose to the cores of `fids`: in one `FlsCore.deliver_pose` call (each receiver's input and
+        answer logged on its own when a flight log is written), unless a core is not an FlsCore."""
+        if not self.batch_poses:
+            event = MessageReceived(now, message)
+            for fid in fids:
+                self.feed(fid, event)
+            return
+        answers = FlsCore.deliver_pose(cores, now, message)
+        if self.flight_log is None:
+            for i, actions in answers:
                 self._carry_out(fids[i], actions)
             return
-        event = MessageReceived(now, message)
-        for fid in fids:
-            self.feed(fid, event)
+        event, by_index = MessageReceived(now, message), dict(answers)
+        for i, fid in enumerate(fids):  # as `feed` would have, receiver by receiver (a pose's answers are timers)
+            actions = by_index.get(i, [])
+            self.flight_log.record(fid, event, actions)
+            if actions:
+                self._carry_out(fid, actions)
 
     def _carry_out(self, fid: int, actions: list[Action]) -> None:
         if self.failed and fid in self.failed:  # [fault hook, issue 11]
