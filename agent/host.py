@@ -26,6 +26,9 @@ from agent.protocol import Assignment, PlanMeta, ProtocolError, decode
 from agent.receive_loss import ReceiveLoss
 from agent.runtime.flight_log import FlightLog
 from agent.show_config import InvalidShowConfig, ShowConfig, from_meta, with_overrides
+from agent.swarmer import SwarmerCore
+from agent.swarmer.network import SwarmerPlug
+from agent.swarmer.runner import SWARMER, config_for, swarmer_rng
 from agent.tree_poses import SwarmTrees
 from agent.zenoh_config import ZenohFlags, open_session
 from swarical.errors import UserError
@@ -61,6 +64,7 @@ class AgentHost:
         self._wait_s = wait_s
         self._session = None
         self._node: FlsNode | None = None
+        self._swarmer: SwarmerPlug | None = None  # the show flies SwarMer (issue 9)
         self._interrupted = False
         self.counts = NodeCounts()
 
@@ -97,6 +101,10 @@ class AgentHost:
         # from its own stream of that seed (agent.camera_emulation.camera_rng), whichever process hosts it.
         world = config.world()
         camera = camera_for(world, config.lens, config.seed)
+        if config.technique == SWARMER:
+            if self._flight_log_dir is not None:
+                raise UserError("--flight-log: not for technique swarmer (hub replay --redrive re-drives FlsCore only)")
+            self._swarmer = SwarmerPlug(assignments, config_for(world).reach_m)
         flight_log = None
         if self._flight_log_dir is not None:
             flight_log = FlightLog(Path(self._flight_log_dir) / f"agent-{min(self._fids)}.mcap")
@@ -108,7 +116,7 @@ class AgentHost:
             self.loss = ReceiveLoss(self._loss_p, config.seed, min(self._fids))
         self._node = FlsNode(self._session, self._show, assignments, self._make_core, camera,
                              draws=make_draws(world.dr_rng, config.seed, meta.fls), fls_count=meta.fls,
-                             flight_log=flight_log, envelope=envelope, loss=self.loss)
+                             flight_log=flight_log, envelope=envelope, loss=self.loss, swarmer=self._swarmer)
         self._node.counts.dropped.update(self.counts.dropped)  # what fetching the plan already dropped
         self.counts = self._node.counts
         self._node.start()
@@ -119,10 +127,14 @@ class AgentHost:
             return "ended by signal"
         return "stopped by the hub" if self._node.stopped else "ended after --duration"
 
-    def _make_core(self, assignment: Assignment, technique: str, trees: SwarmTrees) -> FlsCore:
+    def _make_core(self, assignment: Assignment, technique: str, trees: SwarmTrees) -> FlsCore | SwarmerCore:
         """The show's core options (from `plan/meta`, with this agent's overrides), with the technique of the hub's
-        deploy command."""
+        deploy command; SwarMer's core with the show's seed and the node's registry of swarm ids."""
         assert self.config is not None
+        if technique == SWARMER and self._swarmer is not None:
+            world = self.config.world()
+            return SwarmerCore(assignment, config_for(world), swarmer_rng(self.config.seed, assignment.fid),
+                               self._swarmer.members)
         return FlsCore(assignment, replace(self.config.core_config(), technique=technique), trees)
 
     @property

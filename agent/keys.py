@@ -13,6 +13,7 @@ from agent.protocol import (
     Pose,
     Status,
     SwarmerMessage,
+    SwarmerSids,
     World,
 )
 
@@ -99,6 +100,11 @@ def swarmer(show: str, message: SwarmerMessage) -> str:
     return f"{base}/fls/{message.dest}/{message.what}"
 
 
+def swarmer_sids(show: str, src: int) -> str:
+    """An agent process's report of its FLSs' SwarMer swarm ids to the hub (`src`: its smallest fid)."""
+    return f"{show_prefix(show)}/swarmer/sids/{src}"
+
+
 def everything(show: str) -> str:
     return f"{show_prefix(show)}/**"
 
@@ -121,6 +127,8 @@ def key_for(show: str, message: Message) -> str:
         return fault(show, message.fid)
     if isinstance(message, SwarmerMessage):
         return swarmer(show, message)
+    if isinstance(message, SwarmerSids):
+        return swarmer_sids(show, message.src)
     raise ValueError(f"{message.KIND} messages are not published (they are query replies)")
 
 

@@ -43,6 +43,7 @@ from agent.protocol import (
     Notify,
     Pose,
     ProtocolError,
+    SwarmerMessage,
     World,
     decode,
     encode,
@@ -50,6 +51,7 @@ from agent.protocol import (
 from agent.receive_loss import DROPPED as LOSS_DROPPED
 from agent.receive_loss import ReceiveLoss
 from agent.runtime.kernel import FlightLogWriter, Kernel
+from agent.swarmer.network import SwarmerPlug
 from agent.tree_poses import SwarmTrees
 from agent.wire import publish_time_attachment
 
@@ -123,7 +125,8 @@ class FlsNode:
     def __init__(self, session, show: str, assignments: Iterable[Assignment], core_factory: CoreFactory,
                  camera: EmulatedCamera, draws: DrawSource, clock: Callable[[], float] = time.monotonic,
                  fls_count: int | None = None, flight_log: FlightLogWriter | None = None,
-                 envelope: Envelope | None = None, loss: ReceiveLoss | None = None) -> None:
+                 envelope: Envelope | None = None, loss: ReceiveLoss | None = None,
+                 swarmer: SwarmerPlug | None = None) -> None:
         import zenoh
 
         self._zenoh = zenoh
@@ -150,6 +153,7 @@ class FlsNode:
         self._envelope = envelope or envelope_for(self._assignments.values())
         self.kernel.move_guard = self._guard_move
         self._loss = loss  # [loss hook, issue 11] `agent --loss P` (agent/receive_loss.py)
+        self._swarmer = swarmer  # [swarmer hook, issue 9] its subscriptions, receivers and swarm-id reports
         self._deployed = False
         self._stop = threading.Event()
         self._subscribers: list = []
@@ -167,8 +171,9 @@ class FlsNode:
     # ---- lifecycle --------------------------------------------------------------------------------------------
     def start(self) -> None:
         """Subscribe, announce every hosted FLS (liveliness) and publish where each body stands."""
-        self._subscribers = [self._session.declare_subscriber(key, self._on_sample)
-                             for key in subscription_keys(self._show, list(self._assignments.values()))]
+        wanted = (self._swarmer.subscriptions(self._show) if self._swarmer is not None
+                  else subscription_keys(self._show, list(self._assignments.values())))
+        self._subscribers = [self._session.declare_subscriber(key, self._on_sample) for key in wanted]
         liveliness = self._session.liveliness()
         self._tokens = [liveliness.declare_token(keys.alive(self._show, fid)) for fid in self._assignments]
         for fid in self._assignments:
@@ -204,6 +209,8 @@ class FlsNode:
                 if not self.kernel.run_due(1):
                     break
                 self._deliver_local()
+            if self._swarmer is not None and (report := self._swarmer.report(self.now())) is not None:
+                self._put(report)  # [swarmer hook, issue 9] for the hub's thaw rule
         self._count_the_rest()
 
     def _count_the_rest(self) -> None:
@@ -296,6 +303,8 @@ class FlsNode:
             return [f for f in self._swarm_members.get(message.sid, ()) if f != message.src]
         if isinstance(message, Notify) and message.dest in self._assignments:
             return [message.dest]
+        if isinstance(message, SwarmerMessage) and self._swarmer is not None:
+            return self._swarmer.receivers(message)
         return []
 
     def _lossy(self, message: Message, fids: list[int]) -> list[int]:

@@ -223,13 +223,23 @@ class SwarmerMessage(Message):
     vector: Vec3
 
 
+@dataclass(frozen=True)
+class SwarmerSids(Message):
+    """The swarm ids of the FLSs one agent process hosts, `sids[i]` of `fids[i]` (`src`: the smallest of them), so
+    that the hub can apply SwarMer's central thaw rule over the network (the simulator's hub reads the cores)."""
+
+    KIND: ClassVar[str] = "swarmer_sids"
+    fids: tuple[int, ...]
+    sids: tuple[int, ...]
+
+
 SWARMER_KINDS = ("init", "accept", "ack", "grant", "renew", "cancel", "fin", "waiting", "merge", "available", "thaw")
 
 MESSAGE_TYPES: dict[str, type[Message]] = {
     cls.KIND: cls for cls in (Pose, Notify, Follow, Status, World, Flight, Control, Fault, Assignment,
                                PlanMeta)
 }
-MESSAGE_TYPES[SwarmerMessage.KIND] = SwarmerMessage  # issue 9 (agent.swarmer)
+MESSAGE_TYPES.update({cls.KIND: cls for cls in (SwarmerMessage, SwarmerSids)})  # issue 9 (agent.swarmer)
 NOTIFY_SCOPES = ("inter", "internal")
 FAULT_REASONS = ("left", "injected", "rejoined")
 CONTROL_COMMANDS = ("deploy", "start", "stop")
@@ -340,6 +350,9 @@ def _check_semantics(message: Message) -> None:
         raise ProtocolError(f"control.cmd: {message.cmd!r}, expected one of {CONTROL_COMMANDS}")
     if isinstance(message, SwarmerMessage) and message.what not in SWARMER_KINDS:
         raise ProtocolError(f"swarmer.what: {message.what!r}, expected one of {SWARMER_KINDS}")
+    if isinstance(message, SwarmerSids) and (len(message.fids) != len(message.sids) or not message.fids
+                                             or message.src != min(message.fids)):
+        raise ProtocolError("swarmer_sids: fids and sids differ in length, are empty, or src is not the smallest fid")
     if isinstance(message, Pose) and len(message.sighted_fids) != len(message.sighted_vectors):
         raise ProtocolError("pose: sighted_fids and sighted_vectors differ in length")
     if isinstance(message, Assignment):

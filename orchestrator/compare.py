@@ -37,19 +37,28 @@ class CountingLog:
 
 def message_kind(key: str) -> str:
     """`swarical/<show>/swarm/3/pose/7` → pose, `.../fls/7/notify` → notify, `.../swarmer/fls/7/ack` → swarmer.ack,
-    `.../swarmer/challenge/7` → swarmer.init, `.../world/7` → world."""
+    `.../swarmer/challenge/7` → swarmer.init, `.../swarmer/sids/7` → swarmer.sids, `.../world/7` → world."""
     parts = key.split("/")[2:]
     if not parts:
         return "other"
     if parts[0] == "swarmer" and len(parts) >= 2:
-        if parts[1] == "challenge":
-            return "swarmer.init"
+        if parts[1] in ("challenge", "sids"):
+            return "swarmer.init" if parts[1] == "challenge" else "swarmer.sids"
         return f"swarmer.{parts[-1]}"
     if parts[0] == "swarm" and len(parts) >= 3:
         return parts[2]
     if parts[0] == "fls" and len(parts) >= 3:
         return parts[2]
     return parts[0]
+
+
+def time_to(t_s: np.ndarray, hd: np.ndarray, threshold: float) -> float | None:
+    """First sample time from which the HD stays ≤ `threshold` to the end (None: never); any unit, HD's."""
+    above = np.flatnonzero(~(hd <= threshold))  # NaN (nobody landed yet) counts as above
+    if above.size == 0:
+        return float(t_s[0])
+    last = int(above[-1])
+    return float(t_s[last + 1]) if last + 1 < t_s.size else None
 
 
 @dataclass
@@ -70,12 +79,7 @@ class RunResult:
     wall_s: float = 0.0
 
     def time_to(self, threshold_m: float) -> float | None:
-        """First sample time from which the HD stays ≤ `threshold_m` to the end (None: never)."""
-        above = np.flatnonzero(~(self.hd_m <= threshold_m))  # NaN (nobody landed yet) counts as above
-        if above.size == 0:
-            return float(self.t_s[0])
-        last = int(above[-1])
-        return float(self.t_s[last + 1]) if last + 1 < self.t_s.size else None
+        return time_to(self.t_s, self.hd_m, threshold_m)
 
     @property
     def final_hd_m(self) -> float:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from agent import keys
-from agent.protocol import HUB_ID, Control, Fault, Vec3, encode
+from agent.protocol import HUB_ID, Control, Fault, Message, Vec3, encode
 from agent.wire import publish_time_attachment
 from swarical.errors import UserError
 
@@ -43,18 +43,17 @@ class ShowControl:
         self._seq = 0
 
     def send(self, cmd: str) -> None:
-        import zenoh
-
         self._seq += 1
-        message = Control(src=HUB_ID, seq=self._seq, cmd=cmd, technique=self._technique, rate_hz=self._rate_hz)
-        self._session.put(keys.control(self._show, cmd), encode(message),
-                          congestion_control=zenoh.CongestionControl.BLOCK, attachment=publish_time_attachment())
+        self.put(Control(src=HUB_ID, seq=self._seq, cmd=cmd, technique=self._technique, rate_hz=self._rate_hz))
 
     def fault(self, fid: int, failed: bool) -> None:
         """FLS `fid` failed (its token went away during the show) or came back: on `fault/<fid>`, for the record."""
+        self._seq += 1
+        self.put(Fault(src=HUB_ID, seq=self._seq, fid=fid, failed=failed, reason="left" if failed else "rejoined"))
+
+    def put(self, message: Message) -> None:
+        """One message of the hub's on its key (also SwarMer's thaw, orchestrator.swarmer_thaw)."""
         import zenoh
 
-        self._seq += 1
-        message = Fault(src=HUB_ID, seq=self._seq, fid=fid, failed=failed, reason="left" if failed else "rejoined")
         self._session.put(keys.key_for(self._show, message), encode(message),
                           congestion_control=zenoh.CongestionControl.BLOCK, attachment=publish_time_attachment())

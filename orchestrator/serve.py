@@ -6,9 +6,10 @@ the show control (deploy, stop). The show: wait until the expected FLSs joined (
 missing), deploy, run for the duration with live progress, stop, wait (bounded) for the agents to leave so the
 recording holds their last words, close the recording. While the show runs, the failure detector
 (orchestrator.failures) names every FLS whose liveliness token went away and the hub puts a `Fault` record for it on
-`fault/<fid>`. The show's sensing and behaviour (`ShowConfig`) go to every agent in `plan/meta` and into the
-recording's manifest. A signal ends the hub early without stopping the agents: a restarted hub picks the show up
-again (agents keep their assignments and re-register by themselves).
+`fault/<fid>`. With SwarMer the hub also thaws (orchestrator.swarmer_thaw). The show's sensing and behaviour
+(`ShowConfig`) go to every agent in `plan/meta` and into the recording's manifest. A signal ends the hub early
+without stopping the agents: a restarted hub picks the show up again (agents keep their assignments and re-register
+by themselves).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from agent import keys
 from agent.id_ranges import format_ids
 from agent.protocol import Assignment, PlanMeta, Vec3
 from agent.show_config import ShowConfig
+from agent.swarmer.runner import SWARMER, config_for
 from agent.zenoh_config import ZenohFlags, open_session
 from orchestrator.dispatch import ShowControl
 from orchestrator.dissemination import Dissemination
@@ -29,6 +31,7 @@ from orchestrator.failures import FailureDetector, announce
 from orchestrator.live import LiveView, ProgressPrinter
 from orchestrator.presence import Presence
 from orchestrator.recorder import Recorder
+from orchestrator.swarmer_thaw import ThawService
 from orchestrator.tap import Tap
 from planner.plan import Plan
 
@@ -108,10 +111,13 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
         if viewer is not None:
             viewer.stop()
         raise
-    tap = Tap(session, settings.show, [s for s in (presence, detector, live, recorder) if s is not None])
     service = Dissemination(session, settings.show, meta, settings.plan_bytes, plan.fls_count, assignment_of,
                             lambda sid: int(plan.members(sid)[0]))
     control = ShowControl(session, settings.show, settings.config.technique, settings.rate_hz)
+    thaw = None
+    if settings.config.technique == SWARMER:
+        thaw = ThawService(settings.show, plan.fls_count, config_for(settings.config.world()), control.put)
+    tap = Tap(session, settings.show, [s for s in (presence, detector, live, recorder, thaw) if s is not None])
     counts = None
     try:
         if recorder is not None:
@@ -137,6 +143,8 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
         if not stop.is_set():
             detector.arm()
             control.send("deploy")
+            if thaw is not None:
+                thaw.start()
             phase("running")
             printer.say(f"deployed: {len(presence.alive())} FLS(s), technique {settings.config.technique}, "
                         f"{settings.duration_s:g} s")
@@ -145,6 +153,9 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
                 announce(detector, control.fault, printer.say)
                 printer.maybe_print(live, len(presence.alive()))
             detector.disarm()
+            if thaw is not None:
+                thaw.stop()
+                printer.say(f"swarmer: {thaw.rule.rounds} thaw(s)")
             announce(detector, control.fault, printer.say)
             printer.maybe_print(live, len(presence.alive()), force=True)
         if not stop.is_set():
@@ -163,6 +174,8 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
                 tap.stop()
                 recorder.stop()  # keep what was recorded (an interrupted show is still a show worth reading)
         finally:
+            if thaw is not None:
+                thaw.stop()  # (idempotent) before the session it publishes on closes
             service.stop()
             session.close()
             if viewer is not None:

@@ -17,6 +17,9 @@ Departures from the reference, each for a reason:
   and range, the sensor model's visibility) gives no measurement, the merge is called off (`cancel` to the anchor,
   `available` to its own swarm) and that FLS is not paired with again until the next thaw (a challenge is answered,
   and an answer taken, only from FLSs planned within `reach_m`, the camera's range);
+- crossed challenges (two FLSs answer each other's challenge and each takes the other's answer) agree on the roles
+  (by swarm id), but the localizing one waits for a grant its anchor never sends: the anchor's `ack` counts as that
+  grant (without it both gave up after the lease and, in step on the simulator's clock, crossed again for ever);
 - a follower flies a `merge` in any state but busy (the reference drops one that arrives outside WAITING, splitting
   the swarm; a busy member still keeps its old id, as there), and re-enters AVAILABLE when it lands, not while flying;
 - timers are the core's own timers on the runtime's clock; one draw per entry into AVAILABLE from `rng`.
@@ -230,6 +233,10 @@ class SwarmerCore:
         return out + self._become_anchor(now, m.src, grant=False)
 
     def _on_ack(self, now: float, m: SwarmerMessage) -> list[Action]:
+        if (self.state is State.LOCALIZING and self.awaiting == "grant" and self.partner is not None
+                and m.src == self.partner.src):  # crossed challenges (each took the other's answer): its ack
+            self.partner = m                     # commits it as my anchor, as its grant would
+            return self._measure_partner()
         if m.src not in self.potential:
             return []
         if not self._free() or m.sid == self.sid:  # busy meanwhile, or one swarm now: the challenger loses it

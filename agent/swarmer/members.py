@@ -27,3 +27,7 @@ class SwarmMembers:
 
     def of(self, sid: int) -> set[int]:
         return self._members.get(sid, set())
+
+    def by_fid(self) -> dict[int, int]:
+        """Every registered FLS's swarm id (the networked node reports them to the hub, agent.swarmer.network)."""
+        return {fid: sid for sid, group in self._members.items() for fid in group}

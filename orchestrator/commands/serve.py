@@ -58,8 +58,6 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--foxglove {args.foxglove}: expected a TCP port (0 picks a free one)")
     if not 0 < args.foxglove_rate <= 100:
         raise UserError(f"--foxglove-rate {args.foxglove_rate}: expected updates per second in (0, 100]")
-    if args.technique == "swarmer":  # issue 9: its core runs on the simulator's kernel only so far
-        raise UserError("--technique swarmer: not yet over the network (hub simulate and hub compare run it)")
     source = load_plan_source(args.plan)
     plan = source.plan
     config = from_args(args, plan.sensor.camera)

@@ -54,6 +54,18 @@ def test_landing_challenges_and_the_localizing_side_merges_into_the_smaller_id()
     assert sent(out, "fin")[0].dest == 2 and core.state is State.AVAILABLE and sent(out, "init")
 
 
+def test_crossed_challenges_merge_the_anchors_ack_standing_for_its_grant():
+    core, out = landed(5)
+    mine = sent(out, "init")[0].challenge
+    # 2 and I challenged at once: I answer its challenge, it answers mine, I commit (to localize: 5 > 2) ...
+    assert sent(core.handle(MessageReceived(1.1, msg("init", 2, 2, challenge=7))), "accept")
+    out = core.handle(MessageReceived(1.2, msg("accept", 2, 2, dest=5, dest_sid=5, challenge=mine)))
+    assert core.state is State.LOCALIZING and not any(isinstance(a, Measure) for a in out)
+    # ... and 2, having taken my answer, acks it: committed as my anchor, as a grant would say.
+    out = core.handle(MessageReceived(1.2, msg("ack", 2, 2, dest=5, dest_sid=5, challenge=7)))
+    assert [a.target for a in out if isinstance(a, Measure)] == [2] and sent(out, "renew")[0].dest == 2
+
+
 def test_the_anchor_side_grants_waits_and_is_released_by_fin_or_an_expired_lease():
     anchor, out = landed(2)
     challenge = sent(out, "init")[0].challenge

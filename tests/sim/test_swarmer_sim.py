@@ -96,9 +96,8 @@ def test_compare_refuses_bad_input_in_one_line(grid_file, tmp_path, capsys, flag
     assert err.startswith("hub: error:") and "\n" not in err
 
 
-@pytest.mark.parametrize("command", [["simulate", "-o", "run.mcap", "--flight-log", "fl"], ["serve", "--show", "x"]])
-def test_what_swarmer_cannot_do_yet_is_refused_in_one_line(grid_file, tmp_path, capsys, monkeypatch, command):
+def test_what_swarmer_cannot_do_yet_is_refused_in_one_line(grid_file, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    assert main([command[0], str(grid_file), *command[1:], "--technique", "swarmer"]) == 2
+    assert main(["simulate", str(grid_file), "-o", "run.mcap", "--flight-log", "fl", "--technique", "swarmer"]) == 2
     err = capsys.readouterr().err.strip()
     assert "swarmer" in err and "\n" not in err and not (tmp_path / "run.mcap").exists()
