@@ -34,7 +34,7 @@ class ShowConfig:
     from streams keyed by seed and fid); core: `NAME=VALUE` options of the core; sight_m: see nothing farther (None:
     the mode's default); anchor_sight_m: a primary sees its anchor within this (None: 29 cm in reference mode,
     otherwise no exception); dr_rng: dead-reckoning draws (None: the mode's default). Technique swarmer
-    (agent.swarmer) runs in the simulator only, and ignores the core options."""
+    (agent.swarmer) ignores the core options."""
 
     technique: str = "isr"
     sensor: str = WorldConfig().sensor
