@@ -131,7 +131,9 @@ class SwarmerCore:
 
     def _on_message(self, now: float, m: SwarmerMessage) -> list[Action]:
         what = m.what
-        if what == "init" and (self.state is not State.AVAILABLE or self.moving):  # the hot path: most are busy
+        # The hot path: most challenges reach FLSs that are busy, or of the challenger's swarm (all of it, once the show
+        # is one swarm); `_on_init` would refuse both, so they are refused before anything else is looked at.
+        if what == "init" and (self.state is not State.AVAILABLE or self.moving or m.sid == self._sid):
             return []
         if m.src == self.fid or (m.dest >= 0 and m.dest != self.fid):
             return []
