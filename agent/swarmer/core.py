@@ -117,8 +117,13 @@ class SwarmerCore:
     def handle(self, event: Event) -> list[Action]:
         kind = type(event)
         if kind is MessageReceived:
-            msg = event.message
-            return self._on_message(event.now, msg) if type(msg) is SwarmerMessage else []
+            m = event.message
+            # The hot path: most challenges reach FLSs that are busy, or of the challenger's swarm (all of it, once the
+            # show is one swarm); `_on_init` would refuse both, so they are refused before anything else is looked at.
+            if type(m) is not SwarmerMessage or (m.what == "init" and (self.state is not State.AVAILABLE or self.moving
+                                                                         or m.sid == self._sid)):
+                return []
+            return self._on_message(event.now, m)
         if kind is TimerFired:
             return self._on_timer(event.now, event.name)
         if kind is Measured:
@@ -131,10 +136,6 @@ class SwarmerCore:
 
     def _on_message(self, now: float, m: SwarmerMessage) -> list[Action]:
         what = m.what
-        # The hot path: most challenges reach FLSs that are busy, or of the challenger's swarm (all of it, once the show
-        # is one swarm); `_on_init` would refuse both, so they are refused before anything else is looked at.
-        if what == "init" and (self.state is not State.AVAILABLE or self.moving or m.sid == self._sid):
-            return []
         if m.src == self.fid or (m.dest >= 0 and m.dest != self.fid):
             return []
         if what == "thaw":
