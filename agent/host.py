@@ -27,8 +27,8 @@ from agent.receive_loss import ReceiveLoss
 from agent.runtime.flight_log import FlightLog
 from agent.show_config import InvalidShowConfig, ShowConfig, from_meta, with_overrides
 from agent.swarmer import SwarmerCore
+from agent.swarmer.config import SWARMER, config_for, swarmer_rng
 from agent.swarmer.network import SwarmerPlug
-from agent.swarmer.runner import SWARMER, config_for, swarmer_rng
 from agent.tree_poses import SwarmTrees
 from agent.zenoh_config import ZenohFlags, open_session
 from swarical.errors import UserError

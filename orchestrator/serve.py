@@ -23,7 +23,7 @@ from agent import keys
 from agent.id_ranges import format_ids
 from agent.protocol import Assignment, PlanMeta, Vec3
 from agent.show_config import ShowConfig
-from agent.swarmer.runner import SWARMER, config_for
+from agent.swarmer.config import SWARMER, config_for
 from agent.zenoh_config import ZenohFlags, open_session
 from orchestrator.dispatch import ShowControl
 from orchestrator.dissemination import Dissemination

@@ -32,7 +32,8 @@ from agent.protocol import HUB_ID, Fault, Vec3, encode
 from agent.runtime.bus import NS, InProcessBus, MessageLog
 from agent.runtime.flight_log import FlightLog
 from agent.runtime.kernel import Kernel, VirtualClock
-from agent.swarmer.runner import SWARMER, SwarmerShow, config_for, swarmer_cores
+from agent.swarmer.config import SWARMER, config_for
+from agent.swarmer.runner import SwarmerShow, swarmer_cores
 from agent.tree_poses import SwarmTrees
 from orchestrator.assignments import ORIGIN, assignment_for
 from planner.plan import Plan

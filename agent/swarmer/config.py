@@ -10,6 +10,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
+from agent.config import WorldConfig
+
+SWARMER = "swarmer"  # the technique name (agent.config.TECHNIQUES)
+SWARMER_STREAM = 2  # FLS k's challenge draws: spawn key (2, k) of the show's seed
+
 
 @dataclass(frozen=True)
 class SwarmerConfig:
@@ -44,3 +51,14 @@ class SwarmerConfig:
     def thaw_period(self, fls_count: int) -> float:
         """Seconds between thaws at the latest: the reference's log2 N."""
         return self.thaw_period_s if self.thaw_period_s is not None else math.log2(max(fls_count, 2))
+
+
+def config_for(world: WorldConfig) -> SwarmerConfig:
+    """SwarMer's constants in this world: a partner must be planned within the camera's range."""
+    reach = world.visibility_m if world.visibility_m is not None else SwarmerConfig().max_range_m
+    return SwarmerConfig(reach_m=reach)
+
+
+def swarmer_rng(seed: int, fid: int) -> np.random.Generator:
+    """FLS `fid`'s challenge draws for the show's `seed` (in the simulator and on every agent alike)."""
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(SWARMER_STREAM, fid)))

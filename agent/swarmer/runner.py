@@ -2,7 +2,7 @@
 
 `SwarmerShow.run_virtual` advances the kernel's virtual clock in steps of the thaw poll and, between steps, lets the
 thaw rule look at the swarm ids (the reference's server polls every 0.2 s). FLS k's challenge draws come from spawn key
-(2, k) of the show's seed (dead reckoning uses (k,), the camera (0, k), the bus's loss (1, 0)).
+(2, k) of the show's seed (`config.swarmer_rng`; dead reckoning uses (k,), the camera (0, k), the bus's loss (1, 0)).
 """
 
 from __future__ import annotations
@@ -11,29 +11,14 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from agent.config import WorldConfig
 from agent.protocol import HUB_ID, Assignment
 from agent.runtime.bus import InProcessBus
 from agent.runtime.kernel import Kernel
-from agent.swarmer.config import SwarmerConfig
+from agent.swarmer.config import SwarmerConfig, swarmer_rng
 from agent.swarmer.core import SwarmerCore
 from agent.swarmer.members import SwarmMembers
 from agent.swarmer.routing import SwarmerRouter
 from agent.swarmer.thaw import ThawRule
-
-SWARMER = "swarmer"  # the technique name (agent.config.TECHNIQUES)
-SWARMER_STREAM = 2
-
-
-def swarmer_rng(seed: int, fid: int) -> np.random.Generator:
-    """FLS `fid`'s challenge draws for the show's `seed`."""
-    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(SWARMER_STREAM, fid)))
-
-
-def config_for(world: WorldConfig) -> SwarmerConfig:
-    """SwarMer's constants in this world: a partner must be planned within the camera's range."""
-    reach = world.visibility_m if world.visibility_m is not None else SwarmerConfig().max_range_m
-    return SwarmerConfig(reach_m=reach)
 
 
 def swarmer_cores(assignments: Sequence[Assignment], config: SwarmerConfig, seed: int) -> list[SwarmerCore]:
