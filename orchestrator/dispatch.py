@@ -56,7 +56,8 @@ class ShowControl:
         return self._seq
 
     def put(self, message: Message) -> None:
-        """Publish one hub message on its key (a `Takeover`, orchestrator.standby, comes this way too)."""
+        """Publish one hub message on its key (a `Takeover`, orchestrator.standby, and SwarMer's thaw,
+        orchestrator.swarmer_thaw, come this way too)."""
         import zenoh
 
         self._session.put(keys.key_for(self._show, message), encode(message),

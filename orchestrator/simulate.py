@@ -33,7 +33,8 @@ from agent.protocol import HUB_ID, Fault, Takeover, Vec3, encode
 from agent.runtime.bus import NS, InProcessBus, MessageLog
 from agent.runtime.flight_log import FlightLog
 from agent.runtime.kernel import DELIVER, Kernel, VirtualClock
-from agent.swarmer.runner import SWARMER, SwarmerShow, config_for, swarmer_cores
+from agent.swarmer.config import SWARMER, config_for
+from agent.swarmer.runner import SwarmerShow, swarmer_cores
 from agent.tree_poses import SwarmTrees
 from orchestrator.assignments import ORIGIN, assignment_for
 from orchestrator.standby import StandbyPool
