@@ -5,9 +5,9 @@ Subscribers on only the keys its FLSs need (`subscription_keys`: the swarms it h
 other processes, the truth of FLSs its cameras may frame, control) hand every sample to an unbounded queue (Zenoh's
 thread does nothing else); one loop thread drains it, decodes, routes by key to the local cores and lets the kernel fire
 what is due and carry out the cores' actions: publishing, measuring a neighbour with the emulated camera, flying the
-bodies (found along their flights at any instant; a `World` at each flight's start and end, and a `Flight` that lets
-other processes' cameras find the body along it). The hub's commands jump the queue, so a node that has fallen behind
-still stops at once (the reference also gave STOP the highest priority). What the node publishes goes to remote
+bodies (found along their flights at any instant; a `Flight` at each flight's start, which lets other processes' cameras
+find the body along it, and a `World` where it rests). The hub's commands jump the queue, so a node that has fallen
+behind still stops at once (the reference also gave STOP the highest priority). What the node publishes goes to remote
 processes only (`Locality.REMOTE`) and reaches its own FLSs directly, as a message object, before anything else happens:
 loopback through its own subscriber cost a decode per message and, with the callback thread fighting the loop for the
 GIL, ~100 µs per `put`. (Not a bounded Zenoh FIFO channel either: the node's own puts would fill it, and a full channel
@@ -400,7 +400,10 @@ class FlsNode:
             self._local.append((fids, message))
 
     def truth(self, message: World, now: float) -> None:
-        self._put(message)
+        """A resting body's truth. A flight's start (`moving`) is not published: the `Flight` that follows it at once
+        holds its start, and one put fewer per move is a third of all `world/` traffic (docs/BENCHMARKS.md)."""
+        if not message.moving:
+            self._put(message)
 
     def flight(self, fid: int, start: tuple[float, float, float], destination: tuple[float, float, float],
                now: float) -> None:

@@ -154,9 +154,9 @@ def per_process(work: Path, duration_s: float) -> None:
           f"{(b['cpu_pct'] - a['cpu_pct']) / span:.3f} % of a core")
 
 
-def skateboard(work: Path, duration_s: float) -> None:
+def skateboard(work: Path, duration_s: float, record: bool) -> None:
     plan = plan_skateboard(work)
-    run = show(work, plan, by_swarm(plan, 2), duration_s, record=True)
+    run = show(work, plan, by_swarm(plan, 2), duration_s, record=record)
     print(json.dumps(run))
 
 
@@ -219,6 +219,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenario", choices=("per-process", "skateboard", "traffic", "recorder"))
     parser.add_argument("--duration", type=float, default=30.0, help="show length in seconds (default 30)")
+    parser.add_argument("--no-record", action="store_true",
+                        help="skateboard: the hub does not record (to tell the recorder's share of the load)")
     parser.add_argument("--count", type=int, default=200_000, help="messages for the recorder scenario")
     args = parser.parse_args()
     work = Path(tempfile.mkdtemp(prefix="bench-network-"))  # kept: the processes' logs are there
@@ -226,7 +228,7 @@ def main() -> int:
     if args.scenario == "per-process":
         per_process(work, args.duration)
     elif args.scenario == "skateboard":
-        skateboard(work, args.duration)
+        skateboard(work, args.duration, record=not args.no_record)
     elif args.scenario == "traffic":
         traffic(work, args.duration)
     else:

@@ -23,7 +23,7 @@ from typing import TextIO
 import numpy as np
 
 from agent import keys
-from agent.protocol import Fault, Pose, ProtocolError, Status, World, decode
+from agent.protocol import Fault, Flight, Pose, ProtocolError, Status, World, decode
 from orchestrator.tap import TapSample
 
 SETTLED_BELOW_M = 5e-4  # the paper's convergence threshold (agent.config.CoreConfig.threshold_m)
@@ -89,9 +89,10 @@ class LiveView:
                 self.malformed += 1
             return
         with self._lock:
-            if isinstance(message, World) and 0 <= message.src < len(self._targets):
-                self._positions[message.src] = message.position
-                if message.moving:
+            if isinstance(message, World | Flight) and 0 <= message.src < len(self._targets):
+                flight = isinstance(message, Flight)  # a networked flight's start (agent.node)
+                self._positions[message.src] = message.start if flight else message.position
+                if flight or message.moving:
                     self._launched.add(message.src)
             elif isinstance(message, Status):
                 self._states[message.src] = message.state

@@ -41,11 +41,11 @@ CONVERGENCE_BAND = 0.05
 
 @dataclass(frozen=True)
 class Trajectories:
-    """Every World record of a log, in time order: t (k,) seconds from the first record, fid (k,), position (k, 3)
-    metres, moving (k,) bool. Plus message counts by kind, how many payloads could not be decoded, and `end_s`, the
-    time of the log's last message of any kind on the same clock (a run that went quiet still lasted until then).
-    `faults`: (t, fid, failed) of every `Fault` record, `takeovers`: (t, failed, standby) of every `Takeover`, in time
-    order."""
+    """Every truth record of a log (a `World`, or a networked flight's start, its `Flight`), in time order: t (k,)
+    seconds from the first record, fid (k,), position (k, 3) metres, moving (k,) bool. Plus message counts by kind, how
+    many payloads could not be decoded, and `end_s`, the time of the log's last message of any kind on the same clock
+    (a run that went quiet still lasted until then). `faults`: (t, fid, failed) of every `Fault` record,
+    `takeovers`: (t, failed, standby) of every `Takeover`, in time order."""
 
     t: np.ndarray
     fid: np.ndarray
@@ -96,18 +96,22 @@ def read_trajectories(path: str, fls_count: int) -> Trajectories:
         except ProtocolError:
             malformed += 1
             continue
-        if isinstance(message, Flight):  # a flight's profile (agent.node): the truth is in its World records
-            counts["flight"] += 1
-            continue
-        if not isinstance(message, World) or not 0 <= message.src < fls_count:
+        if isinstance(message, Flight):  # a networked flight's start (agent.node): where it leaves from, moving
+            position, flying = message.start, True
+        elif isinstance(message, World):
+            position, flying = message.position, message.moving
+        else:
             malformed += 1
             continue
-        counts["world"] += 1
+        if not 0 <= message.src < fls_count:
+            malformed += 1
+            continue
+        counts[message.KIND] += 1
         start = logged.publish_ns if start is None else start
         t.append((logged.publish_ns - start) / 1e9)
         fid.append(message.src)
-        pos.append(message.position)
-        moving.append(message.moving)
+        pos.append(position)
+        moving.append(flying)
     return Trajectories(np.array(t, dtype=float), np.array(fid, dtype=np.int64),
                         np.array(pos, dtype=float).reshape(-1, 3), np.array(moving, dtype=bool), dict(counts),
                         malformed, 0.0 if start is None else max(0.0, (last_ns - start) / 1e9),
