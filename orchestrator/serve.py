@@ -152,9 +152,11 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
                         f"{settings.duration_s:g} s")
             end = time.monotonic() + settings.duration_s
             while not stop.wait(min(0.2, max(0.0, end - time.monotonic()))) and time.monotonic() < end:
-                down = announce(detector, control.fault, printer.say)
+                down, back = announce(detector, control.fault, printer.say)
                 if standbys is not None and down:  # [standby hook, issue 11]
                     hand_over(standbys, down, control.put, control.next_seq, printer.say)
+                if back:  # a restarted agent process missed the deploy (a process already deployed ignores it)
+                    control.send("deploy")
                 printer.maybe_print(live, len(presence.alive()))
             detector.disarm()
             if thaw is not None:

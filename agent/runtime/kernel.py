@@ -215,7 +215,8 @@ class Kernel:
         now = self.clock()
         if type(message) is Pose:
             hosts = [f for f in fids if self.cores[f] is not None]
-            self._pose_to(hosts, [self.cores[f] for f in hosts], now, message)
+            if hosts:  # (a process that joined a running show has no cores until it is deployed)
+                self._pose_to(hosts, [self.cores[f] for f in hosts], now, message)
             return
         event = MessageReceived(now, message)
         for fid in fids:
