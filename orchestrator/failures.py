@@ -72,9 +72,9 @@ class FailureDetector:
 
 
 def announce(detector: FailureDetector, publish: Callable[[int, bool], None],
-             say: Callable[[str], None]) -> tuple[list[int], list[int]]:
+             say: Callable[[str], None]) -> list[int]:
     """Publish the detector's news as `Fault` records and say them in one line each (failed ones, back ones); returns
-    the FLSs that failed in this news (for hot standbys, orchestrator.standby) and those back (to deploy again)."""
+    the FLSs that failed in this news (for hot standbys, orchestrator.standby)."""
     from agent.id_ranges import format_ids
 
     news = detector.take_news()
@@ -86,4 +86,4 @@ def announce(detector: FailureDetector, publish: Callable[[int, bool], None],
         say(f"failed: {len(down)} FLS(s) left during the show: {format_ids(down)}")
     if back:
         say(f"back: {len(back)} failed FLS(s) re-joined: {format_ids(back)}")
-    return down, back
+    return down

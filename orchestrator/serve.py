@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -68,6 +69,23 @@ class ShowResult:
     recorder_counts: dict[str, int] | None
     rejoins: int
     failed: tuple[int, ...] = ()  # FLSs that failed during the show and had not come back at its end
+
+
+def deploy_joiners(alive: frozenset[int], deployed_to: frozenset[int], standbys: StandbyPool | None,
+                   send: Callable[[str], None], say: Callable[[str], None]) -> frozenset[int]:
+    """FLSs that joined since the deploy (late, or back in a restarted agent process) missed it: deploy again (a
+    process already deployed ignores a repeated deploy). Not when a standby holds the role of one of them: its
+    process would fly it to that role too (the hub cannot yet tell it to stand down, docs/REPRODUCTION.md section 6).
+    Returns the FLSs deployed to, as far as the hub knows."""
+    fresh = alive - deployed_to
+    if not fresh:
+        return alive
+    taken = standbys.replaced(fresh) if standbys is not None else []
+    if taken:
+        say(f"not deployed again: standbys hold the roles of {format_ids(taken)}")
+    else:
+        send("deploy")
+    return alive
 
 
 def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
@@ -145,6 +163,7 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
         if not stop.is_set():
             detector.arm()
             control.send("deploy")
+            deployed_to = presence.alive()
             if thaw is not None:
                 thaw.start()
             phase("running")
@@ -152,11 +171,10 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
                         f"{settings.duration_s:g} s")
             end = time.monotonic() + settings.duration_s
             while not stop.wait(min(0.2, max(0.0, end - time.monotonic()))) and time.monotonic() < end:
-                down, back = announce(detector, control.fault, printer.say)
+                down = announce(detector, control.fault, printer.say)
                 if standbys is not None and down:  # [standby hook, issue 11]
                     hand_over(standbys, down, control.put, control.next_seq, printer.say)
-                if back:  # a restarted agent process missed the deploy (a process already deployed ignores it)
-                    control.send("deploy")
+                deployed_to = deploy_joiners(presence.alive(), deployed_to, standbys, control.send, printer.say)
                 printer.maybe_print(live, len(presence.alive()))
             detector.disarm()
             if thaw is not None:

@@ -50,6 +50,10 @@ class StandbyPool:
             out.append(self._takeover(next_seq(), f, standby, role))
         return out
 
+    def replaced(self, fids: Iterable[int]) -> list[int]:
+        """Which of `fids` lost their roles to standbys (in id order)."""
+        return sorted(int(f) for f in fids if self.holder[self.role[int(f)]] != int(f))
+
     def receivers(self, takeover: Takeover) -> tuple[int, ...]:
         """Whose assignment names the failed FLS: its swarm, its anchor and the primaries it anchors."""
         who = set(int(f) for f in self.plan.members(takeover.sid)) | set(takeover.anchored)

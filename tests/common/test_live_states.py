@@ -82,12 +82,12 @@ def test_detector_counts_leaves_between_deploy_and_stop_only():
     leave(1)
     leave(2)
     leave(2)  # told twice, failed once
-    assert announce(detector, lambda fid, failed: published.append((fid, failed)), said.append) == ([1, 2], [])
+    announce(detector, lambda fid, failed: published.append((fid, failed)), said.append)
     assert published == [(1, True), (2, True)] and said == ["failed: 2 FLS(s) left during the show: 1-2"]
     leave(1, ALIVE_PUT)  # its link came back
     detector.disarm()
     leave(3)  # after the stop: the normal end
-    assert announce(detector, lambda fid, failed: published.append((fid, failed)), said.append) == ([], [1])
+    announce(detector, lambda fid, failed: published.append((fid, failed)), said.append)
     assert published[2:] == [(1, False)] and said[1:] == ["back: 1 failed FLS(s) re-joined: 1"]
     assert detector.failed() == {2} and detector.ever_failed() == {1, 2}
 

@@ -129,3 +129,18 @@ def test_the_routers_access_list_lets_a_reserve_speak_for_the_roles_it_may_take(
     assert not any(k.startswith(f"{prefix}/swarm/0/") or k.startswith(f"{prefix}/swarm/2/") for k in allowed)
     anchor_host = set(host_publish_keys(plan, prefix, [13]))  # 13 anchors swarms 1 and 2: it notifies their reserves
     assert {f"{prefix}/fls/{r}/notify" for r in np.flatnonzero(plan.standby & (plan.swarm > 0))} <= anchor_host
+
+
+def test_fls_back_after_a_takeover_is_not_deployed_again_and_a_late_joiner_is(plans):
+    from orchestrator.serve import deploy_joiners
+
+    pool = StandbyPool(load_plan(plans[2]))
+    pool.fail([39], lambda: 1)
+    sent, said = [], []
+    everyone = frozenset(range(pool.plan.fls_count))
+    after = deploy_joiners(everyone, everyone - {39}, pool, sent.append, said.append)  # 39 back, its role taken
+    assert after == everyone and sent == [] and said == ["not deployed again: standbys hold the roles of 39"]
+    assert pool.replaced([39, 40]) == [39]
+    assert deploy_joiners(everyone, everyone - {40}, pool, sent.append, said.append) == everyone  # 40: late, or back
+    assert sent == ["deploy"] and len(said) == 1
+    assert deploy_joiners(everyone, everyone, pool, sent.append, said.append) == everyone and sent == ["deploy"]
