@@ -1,16 +1,19 @@
 """Simulator speed: wall time to simulate the skateboard (1412 FLSs) for 60 virtual seconds, and how it grows with
 the number of FLSs (built-in grids planned by the planner, up to ≥ 10,000 FLSs). Prints one line per run, with the
-load average (the machine is shared: compare runs made back to back).
+load average (the machine is shared: compare runs made back to back) and the process's peak resident memory so far
+(sizes run in ascending order, so it is the peak of the largest grid yet).
 
     .venv/bin/python bench/bench_simulator.py                       # everything (~6 minutes on a loaded machine)
     .venv/bin/python bench/bench_simulator.py --skip-growth --techniques isr hc rsf
     .venv/bin/python bench/bench_simulator.py --skip-skateboard --sizes 1000 3000 10000 --growth-duration 10
+    .venv/bin/python bench/bench_simulator.py --skip-skateboard --sizes 1000 10000 100000    # the 100k report
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import tempfile
 import time
 from pathlib import Path
@@ -47,7 +50,8 @@ def run(label: str, plan, core: CoreConfig, world: WorldConfig, duration: float,
     cpu = time.process_time() - cpu0
     print(f"{label:36s} fls={plan.fls_count:6d} virtual={duration:5.0f}s wall={wall:7.2f}s cpu={cpu:7.2f}s "
           f"speed={duration / wall:6.2f}x realtime events={summary.events:9d} messages={summary.messages:8d} "
-          f"moves={summary.moves:7d} load={os.getloadavg()[0]:.2f}", flush=True)
+          f"moves={summary.moves:7d} load={os.getloadavg()[0]:.2f} "
+          f"peak_rss={resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f}MiB", flush=True)
 
 
 def main() -> None:
