@@ -90,6 +90,22 @@ def spawn_recorded_show(tmp_path: Path, port: int, plan: Path, show: str, ranges
     return hub, spawn_agents(tmp_path, port, show, ranges)
 
 
+def kill_middle_agent_mid_show(procs: list[subprocess.Popen], tmp_path: Path, port: int, plan: Path, show: str,
+                               ranges: tuple[str, ...], duration_s: float,
+                               record: Path) -> tuple[subprocess.Popen, list[subprocess.Popen], int]:
+    """A recorded show (`spawn_recorded_show`, its processes added to `procs`) whose middle agent process is killed
+    with SIGKILL 2 s after every FLS launched (no goodbye: its TCP link breaks). Returns the hub, the agent processes
+    and the kill's wall-clock time (ns)."""
+    hub, agents = spawn_recorded_show(tmp_path, port, plan, show, ranges, duration_s, record)
+    procs += [hub, *agents]
+    fls = sum(len(range(int(r.split("-")[0]), int(r.split("-")[1]) + 1)) for r in ranges)
+    wait_for_text(tmp_path / "hub.log", f"launched {fls}", 30)
+    time.sleep(2.0)
+    kill_ns = time.time_ns()
+    os.killpg(agents[len(agents) // 2].pid, signal.SIGKILL)
+    return hub, agents, kill_ns
+
+
 def spawn_agents(tmp_path: Path, port: int, show: str, ranges: tuple[str, ...], *extra: str) -> list[subprocess.Popen]:
     """One agent process per id range, connected to the hub on `port`, each reporting to `<tmp>/<range>.json`."""
     return [spawn([*AGENT, "--ids", ids, "--show", show, "--connect", endpoint(port), "--report",

@@ -10,12 +10,10 @@ lit again (final HD as a whole show's), and every process ends with exit 0.
 from __future__ import annotations
 
 import json
-import os
-import signal
 import subprocess
 import time
 
-from net_helpers import HUB, REPO, finish, read_report, reaped, spawn_agents, spawn_recorded_show, wait_for_text
+from net_helpers import HUB, REPO, finish, kill_middle_agent_mid_show, read_report, reaped, spawn_agents, wait_for_text
 
 from agent.id_ranges import parse_ids
 from agent.protocol import decode
@@ -32,11 +30,7 @@ def test_restarted_agent_process_rejoins_and_its_flss_relocalize(tmp_path, port,
     hub_log = tmp_path / "hub.log"
     victim_fids = set(parse_ids(VICTIM))
     with reaped() as procs:
-        hub, agents = spawn_recorded_show(tmp_path, port, grid25, SHOW, RANGES, 24, record)
-        procs += [hub, *agents]
-        wait_for_text(hub_log, "launched 25", 30)
-        time.sleep(2.0)
-        os.killpg(agents[1].pid, signal.SIGKILL)
+        hub, agents, _ = kill_middle_agent_mid_show(procs, tmp_path, port, grid25, SHOW, RANGES, 24, record)
         wait_for_text(hub_log, f"failed: {len(victim_fids)} FLS(s)", 10)
         time.sleep(2.0)
         restart_ns = time.time_ns()

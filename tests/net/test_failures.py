@@ -9,12 +9,10 @@ surviving FLS still publishes after the kill; the hub and the surviving agents e
 from __future__ import annotations
 
 import json
-import os
-import signal
 import subprocess
 import time
 
-from net_helpers import HUB, REPO, finish, read_report, reaped, spawn_recorded_show
+from net_helpers import HUB, REPO, finish, kill_middle_agent_mid_show, read_report, reaped
 
 from agent.id_ranges import parse_ids
 from agent.protocol import decode
@@ -40,12 +38,7 @@ def test_killed_agent_process_is_reported_failed_and_survivors_go_on(tmp_path, p
     hub_log = tmp_path / "hub.log"
     victim_fids = set(parse_ids(VICTIM))
     with reaped() as procs:
-        hub, agents = spawn_recorded_show(tmp_path, port, grid25, SHOW, RANGES, 16, record)
-        procs += [hub, *agents]
-        _wait_for(hub_log, "launched 25", 30)
-        time.sleep(2.0)
-        kill_ns = time.time_ns()
-        os.killpg(agents[1].pid, signal.SIGKILL)
+        hub, agents, kill_ns = kill_middle_agent_mid_show(procs, tmp_path, port, grid25, SHOW, RANGES, 16, record)
         took = _wait_for(hub_log, f"failed: {len(victim_fids)} FLS(s) left during the show: {VICTIM}", 10)
         assert took <= DETECT_WITHIN_S, f"the hub named the failed FLSs after {took:.1f} s"
         print(f"failure named {took:.2f} s after the kill")
