@@ -116,6 +116,14 @@ def subscription_keys(show: str, assignments: list[Assignment]) -> list[str]:
     return [*out, f"{keys.show_prefix(show)}/takeover/*"]  # the hub's word that a standby takes a role (issue 11)
 
 
+def hosted_by_swarm(assignments: dict[int, Assignment]) -> dict[int, list[int]]:
+    """The hosted FLSs of each swarm (who hears a swarm's broadcasts here)."""
+    out: dict[int, list[int]] = {}
+    for fid, a in assignments.items():
+        out.setdefault(a.sid, []).append(fid)
+    return out
+
+
 class FlsNode:
     """Runs the FLSs whose assignments it was given until the hub publishes `control/stop` (or `stop()` is called).
 
@@ -149,9 +157,7 @@ class FlsNode:
         for a in self._assignments.values():
             self.kernel.host(a.fid, Body(a.fid, a.dispatcher, draws, interpolate=True), a.camera)
         self._trees = SwarmTrees()
-        self._swarm_members: dict[int, list[int]] = {}
-        for fid, a in self._assignments.items():
-            self._swarm_members.setdefault(a.sid, []).append(fid)
+        self._swarm_members = hosted_by_swarm(self._assignments)
         # [envelope hook, issue 10] the safety envelope of the FLSs hosted here (agent/envelope.py)
         self._envelope = envelope or envelope_for(self._assignments.values())
         self.kernel.move_guard = self._guard_move
@@ -375,6 +381,7 @@ class FlsNode:
         self.kernel.deliver(hosted, message)
         for fid in hosted:
             self._assignments[fid] = self.kernel.cores[fid].assignment
+        self._swarm_members = hosted_by_swarm(self._assignments)  # a reserve of another swarm may have crossed over
         if message.standby in self._assignments:
             self.kernel.camera_types[message.standby] = message.camera
         heard = set(self._subscribed)

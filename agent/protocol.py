@@ -163,7 +163,11 @@ class Takeover(Message):
     11): its target and its place in the swarm's FLS-tree (which every member's assignment holds already), and what
     only the role's own assignment says: its anchor (`anchor`, -1 if none, at `anchor_target`), the primaries anchored
     on it (`anchored`) and its camera type. Every FLS whose assignment names `failed` adopts the change
-    (agent.standby_takeover). Published by the hub (src -1) on `takeover/<failed>`."""
+    (agent.standby_takeover). Published by the hub (src -1) on `takeover/<failed>`.
+
+    When swarm `sid` has no reserve left, a reserve of another swarm crosses over: then `members`, `member_targets`,
+    `member_parents` and `swarm_anchor` give swarm `sid`'s FLS-tree as it stands with the standby in the failed FLS's
+    slot (what the standby's old assignment cannot tell it); they are empty (-1) when the standby is of `sid`."""
 
     KIND: ClassVar[str] = "takeover"
     failed: int
@@ -173,6 +177,10 @@ class Takeover(Message):
     anchor_target: Vec3 | None
     anchored: tuple[int, ...]
     camera: str
+    members: tuple[int, ...] = ()
+    member_targets: tuple[Vec3, ...] = ()
+    member_parents: tuple[int, ...] = ()
+    swarm_anchor: int = -1
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,9 @@ A `Takeover` (the hub's, orchestrator.standby) says standby s takes failed f's r
 moves: s goes to f's slot k_f (f's target, f's parent, f's children) and the dead f to s's old slot k_s (a leaf, heard
 by nobody again), so every member's tree has the very same shape and targets, only the two member ids swap. Outside
 the swarm, a primary anchored on f is anchored on s now, and f's own anchor names s among the primaries it anchors.
-Pure functions: the core (agent.core.fls `_on_takeover`) applies them and forgets what it knew of the two slots.
+A reserve of another swarm (the takeover carries the role's swarm's tree): in the role's swarm s replaces f in k_f and
+f is gone; s takes that tree for its own; in s's old swarm its slot stays, vacated, like a dead FLS's.
+Pure functions: the core (agent.core.fls `_on_takeover`) applies them and forgets what it knew of the slots.
 """
 
 from __future__ import annotations
@@ -29,7 +31,14 @@ def reassigned(a: Assignment, t: Takeover) -> Assignment | None:
         return s if fid == f else f if fid == s else fid
 
     changes: dict = {}
-    if a.sid == t.sid and f in a.members and s in a.members:
+    if crosses(t) and a.fid == s:  # from my swarm to the role's: its tree, as the takeover gives it
+        k = t.members.index(s)
+        changes.update(sid=t.sid, members=t.members, member_targets=t.member_targets, member_parents=t.member_parents,
+                       target=t.member_targets[k], parent=t.member_parents[k],
+                       children=tuple(m for m, p in zip(t.members, t.member_parents, strict=True) if p == s),
+                       anchor=t.anchor, anchor_target=t.anchor_target, anchored=t.anchored, camera=t.camera,
+                       swarm_anchor=t.swarm_anchor)
+    elif a.sid == t.sid and f in a.members and (s in a.members or crosses(t)):
         members = tuple(swap(m) for m in a.members)
         parents = tuple(s if p == f else p for p in a.member_parents)
         changes.update(members=members, member_parents=parents, parent=s if a.parent == f else a.parent,
@@ -46,6 +55,11 @@ def reassigned(a: Assignment, t: Takeover) -> Assignment | None:
     if a.swarm_anchor == f:
         changes["swarm_anchor"] = s
     return replace(a, **changes) if changes else None
+
+
+def crosses(t: Takeover) -> bool:
+    """Whether the standby comes from another swarm than the role's."""
+    return bool(t.members)
 
 
 def forget_slots(view: SwarmView, slots: tuple[int, ...]) -> None:

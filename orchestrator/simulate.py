@@ -194,6 +194,17 @@ class Simulation:
             self._log_hub(takeover, now)
             self.kernel.camera_types[takeover.standby] = self.plan.camera[self.standbys.role[takeover.standby]]
             self.kernel.schedule(at, DELIVER, self.standbys.receivers(takeover), MessageReceived(at, takeover))
+            if takeover.members:  # a reserve crossed over: it flies in the role's swarm now, and hears it
+                self._regroup((takeover.sid, self.standbys.left[takeover.standby]))
+
+    def _regroup(self, swarms: tuple[int, ...]) -> None:
+        """Who hears whose swarm broadcasts in `swarms`, after a reserve moved between them."""
+        swarm_of = self.standbys.swarm_of
+        for sid in swarms:
+            fids = [int(f) for f in np.flatnonzero(swarm_of == sid)]
+            for fid in fids:
+                self.bus.mates[fid] = tuple(f for f in fids if f != fid)
+        self.bus.mate_cores = None  # rebuilt at the next broadcast
 
     def _next_seq(self) -> int:
         self.fault_seq += 1

@@ -4,8 +4,10 @@ The plan's reserve standbys (planner.standbys) wait, dark, as leaves of their sw
 holds a role fails (an illuminating FLS, a dark relay, a primary, an anchor, or a standby that took a role before),
 the reserve of its swarm whose planned spot is nearest the role's target (ties: the lower id) takes it, announced by
 one `Takeover` (agent.protocol) to the swarm, the role's anchor and the primaries anchored on it. A failed reserve
-leaves the pool. When a swarm has no reserve left the role stays vacant (`vacant` lists them; dark relays do not
-stand in): the failed FLS's children fall back on the swarm-mates they see (rule "fallback mates"), and its swarm's
+leaves the pool. When a swarm has no reserve left, the reserve of another swarm nearest the role's target crosses
+over (the takeover then carries the role's swarm's tree, and the reserve's old swarm hears it too, to vacate its
+slot). Only with no reserve left anywhere does the role stay vacant (`vacant` lists them; dark relays do not stand
+in): the failed FLS's children fall back on the swarm-mates they see (rule "fallback mates"), and its swarm's
 primary, which never hears it again, stops placing the swarm against its anchor after the next FOLLOW. Telling the
 swarm to stop waiting for a vacant role was tried and made it worse (a cut chain's lower part then drifts while the
 primary moves the swarm: docs/REPRODUCTION.md section 6).
@@ -30,7 +32,12 @@ class StandbyPool:
         self.holder = np.arange(n)  # role -> the FLS holding it
         self.role = np.arange(n)  # FLS -> the role it holds (a reserve holds its own, empty one)
         self.reserves = {int(f) for f in np.flatnonzero(plan.standby)}
-        self.vacant: list[int] = []  # roles left without anybody (no reserve left in the swarm)
+        self.vacant: list[int] = []  # roles left without anybody (no reserve left in any swarm)
+        # What the cores have in each plan slot (a same-swarm takeover swaps two ids, agent.standby_takeover), and
+        # the swarm each FLS flies in now (a reserve may cross over).
+        self.in_slot = np.arange(n)
+        self.swarm_of = np.asarray(plan.swarm, dtype=np.int64).copy()
+        self.left: dict[int, int] = {}  # a reserve that crossed over -> the swarm it left
 
     def fail(self, fids: Iterable[int], next_seq: Callable[[], int]) -> list[Takeover]:
         """FLSs `fids` failed at the same instant: the takeovers that follow, in id order (seq from `next_seq`)."""
@@ -43,11 +50,20 @@ class StandbyPool:
                 continue  # a reserve that held nothing
             standby = self._nearest_reserve(role)
             if standby is None:
-                self.vacant.append(role)
-                continue
+                standby = self._nearest_relay(role, fids)
+                if standby is None:
+                    self.vacant.append(role)
+                    continue
+                self.vacant.append(standby)  # the relay's own dark role is left without anybody
             self.reserves.discard(standby)
-            self.holder[role], self.role[standby] = standby, role
             out.append(self._takeover(next_seq(), f, standby, role))
+            self.holder[role], self.role[standby] = standby, role
+            if self.swarm_of[standby] == self.plan.swarm[role]:
+                self.in_slot[standby] = self.in_slot[role]  # the dead one's id goes to the reserve's old slot
+            else:
+                self.left[standby] = int(self.swarm_of[standby])
+            self.in_slot[role] = standby
+            self.swarm_of[standby] = self.plan.swarm[role]
         return out
 
     def replaced(self, fids: Iterable[int]) -> list[int]:
@@ -56,29 +72,63 @@ class StandbyPool:
 
     def receivers(self, takeover: Takeover) -> tuple[int, ...]:
         """Whose assignment names the failed FLS: its swarm, its anchor and the primaries it anchors."""
-        who = set(int(f) for f in self.plan.members(takeover.sid)) | set(takeover.anchored)
+        members = self.swarm_of == takeover.sid
+        if takeover.members:  # a reserve that crossed over: its old swarm vacates its slot
+            members |= self.swarm_of == self.left[takeover.standby]
+        who = set(int(f) for f in np.flatnonzero(members)) | set(takeover.anchored)
         if takeover.anchor != NO_FLS:
             who.add(takeover.anchor)
         who.discard(takeover.failed)
         return tuple(sorted(who))
 
     def _nearest_reserve(self, role: int) -> int | None:
+        """The reserve of the role's swarm nearest its target; with none left there, the nearest of any swarm."""
         plan = self.plan
-        mine = sorted(s for s in self.reserves if plan.swarm[s] == plan.swarm[role])
+        mine = sorted(s for s in self.reserves if plan.swarm[s] == plan.swarm[role]) or sorted(self.reserves)
+        if not mine:
+            return None
+        d = np.linalg.norm(plan.positions[mine] - plan.positions[role], axis=1)
+        return mine[int(np.argmin(d))]
+
+    def _nearest_relay(self, role: int, failing: list[int]) -> int | None:
+        """With no reserve left anywhere, a dark relay stands in (an illuminating role matters more than a detour):
+        of the role's swarm if it has one, else of any swarm, the nearest to the role's target. Only one that holds
+        its own role and is neither a primary nor an anchor (their swarms would lose their place), nor failing."""
+        plan = self.plan
+        if not plan.dark[role] or plan.standby[role]:
+            relays = [int(d) for d in np.flatnonzero(plan.dark & ~plan.standby)
+                      if self.holder[d] == d and plan.parent[d] != NO_FLS and not len(plan.anchored(int(d)))
+                      and int(d) not in failing and int(d) not in self.vacant]
+        else:
+            relays = []  # a relay's role is not worth another relay's
+        mine = [d for d in relays if self.swarm_of[d] == plan.swarm[role]] or relays
         if not mine:
             return None
         d = np.linalg.norm(plan.positions[mine] - plan.positions[role], axis=1)
         return mine[int(np.argmin(d))]
 
     def _takeover(self, seq: int, failed: int, standby: int, role: int) -> Takeover:
+        """`standby` takes `role` (held by `failed`); before the bookkeeping moves it there."""
         plan = self.plan
+        sid = int(plan.swarm[role])
         anchor = int(plan.anchor[role])
+        tree: dict = {}
+        if self.swarm_of[standby] != sid:  # crossing over: the role's swarm's tree, the standby in its slot
+            slots = plan.members(sid)
+            now = self.in_slot.copy()
+            now[role] = standby
+            primary = int(slots[np.flatnonzero(plan.parent[slots] == NO_FLS)[0]])
+            tree = {"members": tuple(int(now[m]) for m in slots),
+                    "member_targets": tuple(tuple(float(x) for x in plan.positions[m]) for m in slots),
+                    "member_parents": tuple(int(now[p]) if p != NO_FLS else NO_FLS for p in plan.parent[slots]),
+                    "swarm_anchor": int(self.holder[plan.anchor[primary]]) if plan.anchor[primary] != NO_FLS
+                    else NO_FLS}
         return Takeover(
-            HUB_ID, seq, failed, standby, int(plan.swarm[role]),
+            HUB_ID, seq, failed, standby, sid,
             anchor=int(self.holder[anchor]) if anchor != NO_FLS else NO_FLS,
             anchor_target=tuple(float(x) for x in plan.positions[anchor]) if anchor != NO_FLS else None,
             anchored=tuple(int(self.holder[p]) for p in plan.anchored(role)),
-            camera=CAMERA_TYPES[int(plan.camera[role])])
+            camera=CAMERA_TYPES[int(plan.camera[role])], **tree)
 
 
 def hand_over(pool: StandbyPool, failed: list[int], publish: Callable[[Takeover], None],

@@ -49,7 +49,7 @@ from agent.rules.quiet_backoff import next_tick
 from agent.rules.retries import Retry
 from agent.rules.search import HeightSearch
 from agent.rules.seen_by_others import Sighted, Sightings, same_sightings
-from agent.standby_takeover import forget_slots, reassigned
+from agent.standby_takeover import crosses, forget_slots, reassigned
 from agent.techniques import make_technique
 from agent.tree_poses import CorrectionMemo, SwarmTrees, neighbour_correction, tree_path_correction
 from agent.vectors import Vec, close
@@ -315,22 +315,33 @@ class FlsCore:
     def _on_takeover(self, now: float, msg: Takeover) -> list[Action]:
         """Hot standbys (agent.standby_takeover): a standby takes a failed FLS's role. Whoever's assignment
         names the failed FLS adopts the change and forgets what it knew of the two swarm slots; the standby itself
-        flies the planned way from its reserve spot to its new target (once landed, if in flight), then localizes."""
+        flies the planned way from its reserve spot to its new target (once landed, if in flight), then localizes.
+        A reserve of another swarm: the role's swarm forgets the failed FLS's slot only, the reserve's old swarm
+        vacates its slot, and the reserve takes a view of its new swarm of its own."""
         changed = reassigned(self.assignment, msg)
         if changed is None:
+            if crosses(msg) and msg.sid != self.sid and msg.standby in self.tree.index:  # my swarm's reserve left
+                k = self.tree.index[msg.standby]
+                self.vacated |= {k}
+                self._forget((k,))
             return []
         before = self.tree.index
-        old_target = self.target
+        old_target, old_sid = self.target, self.sid
         self._adopt(changed)
         if msg.sid != self.sid:
             return []
-        slots = (before[msg.failed], before[msg.standby])
-        self.vacated |= {before[msg.standby]}  # where the failed FLS's id now sits
-        self.view.take_slot(self.me)
+        if old_sid != self.sid:  # I crossed over: nothing I knew of my old swarm holds here
+            self.view = SwarmView(self.tree, self.me, SwarmRows.join(self.layouts), self.fid)
+            self.latency = LatencyWatch(self.tree.size, self.view.rows.latency, self.view.row)
+            self.sightings = Sightings()
+            self.vacated = frozenset()
+            self.epoch = self.followed_epoch = 0  # its swarm's poses tell me its epoch
+        else:
+            self.view.take_slot(self.me)
+            if not crosses(msg):
+                self.vacated |= {before[msg.standby]}  # where the failed FLS's id now sits
+            self._forget((before[msg.failed],) if crosses(msg) else (before[msg.failed], before[msg.standby]))
         self.view.anchored_on(self.assignment.anchor if self.is_primary else -1)
-        forget_slots(self.view, slots)
-        for k in slots:
-            self.view.mate_seq[k] = -1
         if self.fid != msg.standby:
             self.need_fallback = True
             return []
@@ -345,6 +356,12 @@ class FlsCore:
             self.pending_follow.append(v)
             return []
         return self.move(v)
+
+    def _forget(self, slots: tuple[int, ...]) -> None:
+        """What my view held of swarm slots `slots` described FLSs that hold them no more."""
+        forget_slots(self.view, slots)
+        for k in slots:
+            self.view.mate_seq[k] = -1
 
     # ---- localization -----------------------------------------------------------------------------------------
     def _localize(self, now: float) -> list[Action]:

@@ -7,10 +7,10 @@ Default deny. Subjects are matched by their certificate's common name (mutual TL
 - `host-<NAME>`: publishes only keys that name one of its FLSs as the source (`world/<fid>`, `status/<fid>`,
   `swarm/<sid>/pose/<fid>`, the liveliness token `alive/<fid>`) and what its FLSs send to others, derived from the plan
   (a primary's `swarm/<sid>/follow`; `fls/<dest>/notify` for the primaries it anchors, its FLS-tree children and, for
-  a primary, its own anchor; with hot standbys also what the roles a reserve may take send, and notifies to the
-  reserves of the swarms it notifies); asks only for `plan/meta`, its own FLSs' `plan/fls/<fid>` and
-  `plan/swarm/<sid>` of their swarms (`agent --swarms`), so the router drops a query for another host's assignment
-  (no reply comes).
+  a primary, its own anchor; with hot standbys also what the roles a reserve may take send (any role: a reserve may
+  cross over to another swarm), and notifies to every reserve); asks only for `plan/meta`, its own FLSs'
+  `plan/fls/<fid>` and `plan/swarm/<sid>` of their swarms (`agent --swarms`), so the router drops a query for
+  another host's assignment (no reply comes).
 Ingress rules say what a subject may send into the router; egress rules what the router may hand it (samples,
 replies, liveliness tokens and the declarations that route them).
 """
@@ -18,6 +18,8 @@ replies, liveliness tokens and the declarations that route them).
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+
+import numpy as np
 
 from planner.plan import NO_FLS, Plan
 
@@ -47,12 +49,14 @@ def host_publish_keys(plan: Plan, prefix: str, fids: Sequence[int]) -> list[str]
             out.add(f"{prefix}/swarm/{sid}/follow")
             if int(plan.anchor[fid]) != NO_FLS:
                 dests.append(int(plan.anchor[fid]))
-        if plan.standby.any():  # hot standbys (issue 11): a reserve may take any role of its swarm, and notifies
-            # that went to a role go to whoever holds it
-            dests += [int(r) for d in set(dests) for r in plan.members(int(plan.swarm[d])) if plan.standby[r]]
+        if plan.standby.any():  # hot standbys (issue 11): a reserve may take any role, of its swarm or (none left
+            # there) of another, and notifies that went to a role go to whoever holds it
+            reserves = np.flatnonzero(plan.standby)
+            dests += [int(r) for r in reserves] if dests else []
             if plan.standby[fid]:
-                roles = [int(m) for m in plan.members(sid) if not plan.standby[m]]
+                roles = [int(m) for m in np.flatnonzero(~plan.standby)]
                 out |= {k for k in host_publish_keys(plan, prefix, roles) if k.endswith(("/notify", "/follow"))}
+                out |= {f"{prefix}/swarm/{other}/pose/{fid}" for other in range(plan.swarm_count)}
         out |= {f"{prefix}/fls/{d}/notify" for d in dests}
     return sorted(out)
 

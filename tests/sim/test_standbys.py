@@ -20,6 +20,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from agent.config import CoreConfig
+from agent.core import FlsCore
 from agent.protocol import Takeover, decode
 from agent.standby_takeover import reassigned
 from orchestrator.assignments import assignment_for
@@ -108,7 +110,9 @@ def test_a_takeover_swaps_two_ids_and_leaves_the_tree_shape_alone(plans):
     (anchor,) = pool.fail([13], lambda: next(seq))  # the anchor of swarm 1 (now held by s) and of swarm 2
     assert set(anchor.anchored) == {s, 81}
     rest = [f for f in plan.members(0) if not plan.standby[f] and f != 13][:3]
-    assert len(pool.fail(rest, lambda: next(seq))) == 1 and len(pool.vacant) == 2  # swarm 0 had 2 reserves
+    own, crossing, _ = pool.fail(rest, lambda: next(seq))  # swarm 0 had 2 reserves: the third comes from swarm 1 or 2
+    assert not own.members and crossing.members and crossing.sid == 0 and plan.swarm[crossing.standby] != 0
+    assert not pool.vacant
 
 
 def test_bad_standby_count_is_a_one_line_user_error(tmp_path, capsys):
@@ -126,9 +130,11 @@ def test_the_routers_access_list_lets_a_reserve_speak_for_the_roles_it_may_take(
     allowed = set(host_publish_keys(plan, prefix, [reserve]))
     assert f"{prefix}/swarm/1/follow" in allowed  # it may become swarm 1's primary
     assert f"{prefix}/fls/{plan.anchor[plan.primaries[1]]}/notify" in allowed  # ... and ask its anchor
-    assert not any(k.startswith(f"{prefix}/swarm/0/") or k.startswith(f"{prefix}/swarm/2/") for k in allowed)
-    anchor_host = set(host_publish_keys(plan, prefix, [13]))  # 13 anchors swarms 1 and 2: it notifies their reserves
-    assert {f"{prefix}/fls/{r}/notify" for r in np.flatnonzero(plan.standby & (plan.swarm > 0))} <= anchor_host
+    assert {f"{prefix}/swarm/{s}/pose/{reserve}" for s in range(3)} <= allowed  # it may cross over to swarm 0 or 2
+    assert not any(k.startswith(f"{prefix}/swarm/0/pose/") and not k.endswith(f"/{reserve}") for k in allowed)
+    anchor_host = set(host_publish_keys(plan, prefix, [13]))  # 13 anchors swarms 1 and 2: it notifies any reserve
+    assert {f"{prefix}/fls/{r}/notify" for r in np.flatnonzero(plan.standby)} <= anchor_host
+    assert not any(k.startswith(f"{prefix}/swarm/1/pose/") for k in anchor_host)  # a role speaks for itself only
 
 
 def test_fls_back_after_a_takeover_is_not_deployed_again_and_a_late_joiner_is(plans):
@@ -144,3 +150,44 @@ def test_fls_back_after_a_takeover_is_not_deployed_again_and_a_late_joiner_is(pl
     assert deploy_joiners(everyone, everyone - {40}, pool, sent.append, said.append) == everyone  # 40: late, or back
     assert sent == ["deploy"] and len(said) == 1
     assert deploy_joiners(everyone, everyone, pool, sent.append, said.append) == everyone and sent == ["deploy"]
+
+
+def test_a_reserve_of_another_swarm_crosses_over_when_the_swarm_has_none_left(plans):
+    plan = load_plan(plans[2])
+    pool = StandbyPool(plan)
+    seq = iter(range(1, 100))
+    first, second, third = pool.fail([2, 5, 8], lambda: next(seq))  # plain members of swarm 0, which has 2 reserves
+    assert {first.standby, second.standby} == {121, 122} and not first.members and not second.members
+    s, old_sid = third.standby, int(plan.swarm[third.standby])
+    assert old_sid != 0 and plan.standby[s] and third.sid == 0
+    held = [assignment_for(plan, m) for m in plan.members(0)]
+    for t in (first, second):  # the cores of swarm 0 as they stand after the first two (same-swarm swaps)
+        held = [reassigned(a, t) or a for a in held if a.fid != t.failed]
+    member = next(a for a in held if a.fid == 1)
+    assert third.members == tuple(s if m == 8 else m for m in member.members)  # the hub's tree is the cores' tree
+    assert reassigned(member, third).members == third.members
+    mine = reassigned(assignment_for(plan, s), third)
+    k = third.members.index(s)
+    assert (mine.sid, mine.target, mine.parent) == (0, plan_target(plan, 8), third.member_parents[k])
+    assert s in pool.receivers(third) and all(int(f) in pool.receivers(third) for f in plan.members(old_sid))
+    left_behind = FlsCore(assignment_for(plan, int(plan.members(old_sid)[1])), CoreConfig())
+    assert left_behind._on_takeover(0.0, third) == [] and left_behind.tree.index[s] in left_behind.vacated
+    crossing = FlsCore(assignment_for(plan, s), CoreConfig())
+    crossing._on_takeover(0.0, third)
+    assert crossing.sid == 0 and crossing.tree.members == third.members and crossing.view.size == len(third.members)
+
+
+def plan_target(plan, fid: int) -> tuple[float, float, float]:
+    return tuple(float(x) for x in plan.positions[fid])
+
+
+def test_crossing_reserves_close_the_holes_of_a_swarm_that_lost_more_than_its_reserves(plans, tmp_path):
+    failed = (2, 5, 8, 30)  # four plain members of swarm 0, which has 2 reserves
+    clean = _simulate(plans[2], tmp_path / "clean.mcap")
+    kept = _simulate(plans[2], tmp_path / "kept.mcap", "--fail-ids", f"{','.join(map(str, failed))}@{AT_S:g}")
+    bound = max(2 * clean["final"]["hd_mm"], clean["final"]["hd_mm"] + 1.0)
+    print(f"final HD {kept['final']['hd_mm']:.3f} mm, failure-free {clean['final']['hd_mm']:.3f} mm")
+    assert kept["failed"] == len(failed) and kept["replaced"] == len(failed)
+    assert kept["final"]["hd_mm"] <= bound, (kept["final"], clean["final"])
+    takeovers = [decode(m.payload) for m in read_messages(tmp_path / "kept.mcap") if "/takeover/" in m.key]
+    assert sum(bool(t.members) for t in takeovers) == 2
