@@ -38,10 +38,12 @@ class StandbyPool:
         self.in_slot = np.arange(n)
         self.swarm_of = np.asarray(plan.swarm, dtype=np.int64).copy()
         self.left: dict[int, int] = {}  # a reserve that crossed over -> the swarm it left
+        self.failed: set[int] = set()
 
     def fail(self, fids: Iterable[int], next_seq: Callable[[], int]) -> list[Takeover]:
         """FLSs `fids` failed at the same instant: the takeovers that follow, in id order (seq from `next_seq`)."""
         fids = sorted(set(int(f) for f in fids))
+        self.failed.update(fids)
         self.reserves.difference_update(fids)  # a reserve failing with others cannot replace them
         out = []
         for f in fids:
@@ -50,7 +52,7 @@ class StandbyPool:
                 continue  # a reserve that held nothing
             standby = self._nearest_reserve(role)
             if standby is None:
-                standby = self._nearest_relay(role, fids)
+                standby = self._nearest_relay(role)
                 if standby is None:
                     self.vacant.append(role)
                     continue
@@ -90,17 +92,16 @@ class StandbyPool:
         d = np.linalg.norm(plan.positions[mine] - plan.positions[role], axis=1)
         return mine[int(np.argmin(d))]
 
-    def _nearest_relay(self, role: int, failing: list[int]) -> int | None:
+    def _nearest_relay(self, role: int) -> int | None:
         """With no reserve left anywhere, a dark relay stands in (an illuminating role matters more than a detour):
         of the role's swarm if it has one, else of any swarm, the nearest to the role's target. Only one that holds
         its own role and is neither a primary nor an anchor (their swarms would lose their place), nor failing."""
         plan = self.plan
-        if not plan.dark[role] or plan.standby[role]:
-            relays = [int(d) for d in np.flatnonzero(plan.dark & ~plan.standby)
-                      if self.holder[d] == d and plan.parent[d] != NO_FLS and not len(plan.anchored(int(d)))
-                      and int(d) not in failing and int(d) not in self.vacant]
-        else:
-            relays = []  # a relay's role is not worth another relay's
+        if plan.dark[role]:
+            return None  # a relay's role is not worth another relay's
+        relays = [int(d) for d in np.flatnonzero(plan.dark & ~plan.standby)
+                  if self.role[d] == d and self.holder[d] == d and plan.parent[d] != NO_FLS
+                  and not len(plan.anchored(int(d))) and int(d) not in self.failed]
         mine = [d for d in relays if self.swarm_of[d] == plan.swarm[role]] or relays
         if not mine:
             return None

@@ -191,3 +191,23 @@ def test_crossing_reserves_close_the_holes_of_a_swarm_that_lost_more_than_its_re
     assert kept["final"]["hd_mm"] <= bound, (kept["final"], clean["final"])
     takeovers = [decode(m.payload) for m in read_messages(tmp_path / "kept.mcap") if "/takeover/" in m.key]
     assert sum(bool(t.members) for t in takeovers) == 2
+
+
+def test_with_no_reserve_left_anywhere_a_dark_relay_stands_in_for_a_lit_role(tmp_path):
+    out = tmp_path / "c2.npz"
+    chess = REPO / ".." / "shared" / "data" / "reference-plans" / "chess_408_50_spanning_2.txt"
+    made = _hub("plan", str(chess), "--group", "50", "--dark",
+                "reference", "--cameras", "reference", "--range", "0.0612", "0.0782", "--standbys", "2", "-o", str(out))
+    assert made.returncode == 0, made.stderr
+    plan = load_plan(out)
+    pool = StandbyPool(plan)
+    seq = iter(range(1, 1000))
+    lit = [int(f) for f in np.flatnonzero(~plan.dark)]
+    reserves = int(plan.standby.sum())
+    takeovers = pool.fail(lit[: reserves + 2], lambda: next(seq))  # two more lit roles fail than there are reserves
+    by_relay = [t for t in takeovers if not plan.standby[t.standby]]
+    assert len(takeovers) == reserves + 2 and len(by_relay) == 2
+    for t in by_relay:
+        assert plan.dark[t.standby] and plan.parent[t.standby] >= 0 and not len(plan.anchored(t.standby))
+        assert t.standby in pool.vacant  # the relay's own detour spot is left empty
+    assert set(pool.vacant) == {t.standby for t in by_relay}
