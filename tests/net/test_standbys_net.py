@@ -5,7 +5,9 @@ loopback; the process hosting FLS 0 (the swarm's primary) and FLS 12 is killed w
 names both failed and says which reserve took each role; the recording holds the two `Takeover` records and
 `hub metrics --json` counts 2 failed, 2 replaced, with a final HD far below the hole the two would leave (a grid
 spacing, 75 mm; measured 0.13 and 0.16 mm in two runs); each standby ends near the target of the role it took; the
-other processes end with exit 0. Takes about 20 s (a show of 18 s).
+other processes end with exit 0. Takes about 20 s (a show of 18 s). And the 121-FLS grid (3 swarms, 2 reserves each)
+with 4 members of swarm 0 killed: 2 reserves of other swarms cross over in other processes, all 4 roles are taken
+(final HD 0.44 mm in the run that set the bound, against a 70 mm hole).
 """
 
 from __future__ import annotations
@@ -70,3 +72,38 @@ def test_reserves_take_the_roles_of_a_killed_process(tmp_path, port, grid25_sb2)
         shift = np.mean([last[f] - plan.positions[f] for f in range(1, 25) if f != 12], axis=0)
         off = np.linalg.norm(last[standby] - shift - plan.positions[failed])
         assert off < 0.01, f"standby {standby} ended {off * 1e3:.1f} mm from FLS {failed}'s target"
+
+
+@pytest.fixture(scope="module")
+def grid121_sb2(tmp_path_factory):
+    path = tmp_path_factory.mktemp("plans") / "grid121sb2.npz"
+    subprocess.run([*HUB, "plan", "builtin:grid", "--size", "0.7", "--standbys", "2", "-o", str(path)], cwd=REPO,
+                   check=True, capture_output=True, timeout=120)
+    return path
+
+
+@pytest.mark.slow
+def test_reserves_of_other_swarms_cross_over_when_a_swarm_has_none_left(tmp_path, port, grid121_sb2):
+    """The 121-FLS grid (3 swarms, 2 reserves each): the killed process hosts 4 plain members of swarm 0, so 2 of its
+    roles go to its own reserves and 2 to reserves of swarms 1 and 2, which cross over in other processes."""
+    victims = (2, 5, 8, 30)
+    ranges = ("0-1,3-4,6-7,9-29,31-60", ",".join(map(str, victims)), "61-126")
+    record = tmp_path / "run.mcap"
+    hub_log = tmp_path / "hub.log"
+    with reaped() as procs:
+        hub, agents = spawn_recorded_show(tmp_path, port, grid121_sb2, SHOW, ranges, 20, record)
+        procs += [hub, *agents]
+        wait_for_text(hub_log, "launched 127", 30)
+        time.sleep(3.0)
+        os.killpg(agents[VICTIM].pid, signal.SIGKILL)
+        wait_for_text(hub_log, f"replaced: {len(victims)} failed FLS(s) by standbys", 10)
+        assert finish(hub, 60) == 0
+        assert [finish(a, 20) for i, a in enumerate(agents) if i != VICTIM] == [0, 0]
+    metrics = json.loads(subprocess.run([*HUB, "metrics", str(record), "--json"], cwd=REPO, capture_output=True,
+                                        text=True, check=True, timeout=60).stdout)
+    print("final", metrics["final"], "failed", metrics["failed"], "replaced", metrics["replaced"])
+    assert metrics["failed"] == len(victims) and metrics["replaced"] == len(victims)
+    assert metrics["final"]["hd_mm"] < 10.0, metrics["final"]  # one hole: a grid spacing, 70 mm
+    crossing = [t for t in (decode(m.payload) for m in read_messages(record) if "/takeover/" in m.key) if t.members]
+    plan = load_plan(grid121_sb2)
+    assert len(crossing) == 2 and all(plan.swarm[t.standby] != 0 and t.sid == 0 for t in crossing)
