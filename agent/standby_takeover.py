@@ -40,8 +40,8 @@ def reassigned(a: Assignment, t: Takeover) -> Assignment | None:
                        swarm_anchor=t.swarm_anchor)
     elif a.sid == t.sid and f in a.members and (s in a.members or crosses(t)):
         members = tuple(swap(m) for m in a.members)
-        parents = tuple(s if p == f else p for p in a.member_parents)
-        changes.update(members=members, member_parents=parents, parent=s if a.parent == f else a.parent,
+        parents = tuple(swap(p) for p in a.member_parents)  # (a relay standing in leaves its children to the dead)
+        changes.update(members=members, member_parents=parents, parent=swap(a.parent),
                        children=tuple(swap(c) for c in a.children))
         if a.fid == s:
             k = members.index(s)

@@ -193,13 +193,19 @@ def test_crossing_reserves_close_the_holes_of_a_swarm_that_lost_more_than_its_re
     assert sum(bool(t.members) for t in takeovers) == 2
 
 
-def test_with_no_reserve_left_anywhere_a_dark_relay_stands_in_for_a_lit_role(tmp_path):
-    out = tmp_path / "c2.npz"
+@pytest.fixture(scope="module")
+def chess408_sb2(tmp_path_factory) -> Path:
+    """The chess_408 reference plan with 2 standbys per swarm (9 swarms, 18 reserves, 11 dark relays)."""
+    out = tmp_path_factory.mktemp("chess") / "c2.npz"
     chess = REPO / ".." / "shared" / "data" / "reference-plans" / "chess_408_50_spanning_2.txt"
-    made = _hub("plan", str(chess), "--group", "50", "--dark",
-                "reference", "--cameras", "reference", "--range", "0.0612", "0.0782", "--standbys", "2", "-o", str(out))
+    made = _hub("plan", str(chess), "--group", "50", "--dark", "reference", "--cameras", "reference", "--range",
+                "0.0612", "0.0782", "--standbys", "2", "-o", str(out))
     assert made.returncode == 0, made.stderr
-    plan = load_plan(out)
+    return out
+
+
+def test_with_no_reserve_left_anywhere_a_dark_relay_stands_in_for_a_lit_role(chess408_sb2):
+    plan = load_plan(chess408_sb2)
     pool = StandbyPool(plan)
     seq = iter(range(1, 1000))
     lit = [int(f) for f in np.flatnonzero(~plan.dark)]
@@ -211,3 +217,26 @@ def test_with_no_reserve_left_anywhere_a_dark_relay_stands_in_for_a_lit_role(tmp
         assert plan.dark[t.standby] and plan.parent[t.standby] >= 0 and not len(plan.anchored(t.standby))
         assert t.standby in pool.vacant  # the relay's own detour spot is left empty
     assert set(pool.vacant) == {t.standby for t in by_relay}
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_after_every_takeover_every_core_holds_a_tree_and_the_hub_knows_it(chess408_sb2, seed):
+    """`hub simulate --fail 0.05@20` draws (seeds 0-4: more failed roles than reserves, so reserves cross over and
+    relays, which have children, stand in): every surviving FLS's adopted tree is a tree, and a crossing standby's
+    tree is its new swarm-mates' tree."""
+    from agent.tree_poses import SwarmTree
+    from orchestrator.fault_injection import fraction_failure
+
+    plan = load_plan(chess408_sb2)
+    pool = StandbyPool(plan)
+    seq = iter(range(1, 1000))
+    _, failed = fraction_failure("0.05@20", plan.fls_count, seed)
+    held = {f: assignment_for(plan, f) for f in range(plan.fls_count)}
+    for t in pool.fail(failed, lambda: next(seq)):
+        held = {f: reassigned(a, t) or a for f, a in held.items()}
+        if t.members:
+            mate = next(a for f, a in held.items() if a.sid == t.sid and f != t.standby and f not in failed)
+            assert (mate.members, mate.member_parents) == (t.members, t.member_parents)
+    for f, a in held.items():
+        if f not in failed:
+            SwarmTree(a.members, a.member_parents, np.array(a.member_targets))  # raises on a cycle
