@@ -2,11 +2,13 @@
 
 Three network namespaces (net_helpers.three_hosts: the hub's, host A's, host B's; nothing leaves them). The 121-FLS
 grid: host A (a router-mode agent) flies swarm 0, host B swarms 1-2; a recorder (`hub record`) in the hub's namespace
-records the whole show. One second after the launch, while the FLSs are still deploying and localizing, host A's link
-goes down for 10 s; 3 s into the cut the hub is stopped (SIGTERM: agents keep flying) and a new hub started, which
-waits for every FLS to join again. Claims: at the cut the lit shape was far from converged (HD over 5 mm; measured
-82 mm); at the end it is converged (final HD within 1 mm; measured 0.16 mm, converged 17.75 s into the recording) and
-stays so (a convergence time exists); every process ends with exit 0. Takes about 35 s.
+records the whole show. One second after the hub deploys, while the FLSs are still deploying and localizing, host A's
+link goes down for 10 s (one second after the hub's progress said every FLS launched was too late in session 7: the grid
+had sometimes converged by then, HD 0.31 mm at the cut); 3 s into the cut the hub is stopped (SIGTERM: agents keep
+flying) and a new hub started, which waits for every FLS to join again. Claims: at the cut the lit shape was far from
+converged (HD over 5 mm; measured 319-336 mm in three runs); at the end it is converged (final HD within 1 mm; measured
+0.27-0.38 mm, converged 13.0-13.25 s into the recording) and stays so (a convergence time exists); every process ends
+with exit 0. Takes about 40 s.
 """
 
 from __future__ import annotations
@@ -45,7 +47,7 @@ def test_hub_restart_and_a_cut_link_mid_localization_end_converged(tmp_path, lea
                          netns=ns["hub"])
         host_a, host_b = spawn_swarm_hosts(tmp_path, ns, SHOW, "0", "1-2", zenoh_config)
         procs += [recorder, host_a, host_b]
-        wait_for_text(tmp_path / "hub1.log", "launched 121", 40)
+        wait_for_text(tmp_path / "hub1.log", "deployed: 121 FLS(s)", 40)
         time.sleep(CUT_AFTER_S)
         cut_ns = time.time_ns()
         ip("-n", ns["a"], "link", "set", ns["a_link"], "down")
