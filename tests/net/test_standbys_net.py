@@ -17,6 +17,7 @@ import os
 import signal
 import subprocess
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -31,30 +32,43 @@ RANGES = ("1-11,13-18", "0,12", "19-26")
 VICTIM = 1
 
 
-@pytest.fixture(scope="module")
-def grid25_sb2(tmp_path_factory):
-    path = tmp_path_factory.mktemp("plans") / "grid25sb2.npz"
-    subprocess.run([*HUB, "plan", "builtin:grid", "--size", "0.3", "--standbys", "2", "-o", str(path)], cwd=REPO,
+def _grid_with_standbys(tmp_path_factory, size_m: str) -> Path:
+    path = tmp_path_factory.mktemp("plans") / f"grid{size_m}sb2.npz"
+    subprocess.run([*HUB, "plan", "builtin:grid", "--size", size_m, "--standbys", "2", "-o", str(path)], cwd=REPO,
                    check=True, capture_output=True, timeout=120)
     return path
 
 
-@pytest.mark.slow
-def test_reserves_take_the_roles_of_a_killed_process(tmp_path, port, grid25_sb2):
+@pytest.fixture(scope="module")
+def grid25_sb2(tmp_path_factory):
+    return _grid_with_standbys(tmp_path_factory, "0.3")
+
+
+def _kill_and_hand_over(tmp_path: Path, port: int, plan: Path, ranges: tuple[str, ...], fls: int, failing: int,
+                        duration_s: float) -> dict:
+    """A recorded show; 3 s after every FLS launched the process `ranges[VICTIM]` is killed with SIGKILL, the hub
+    hands its `failing` FLSs' roles to reserves; every other process ends with exit 0. Returns `hub metrics --json`."""
     record = tmp_path / "run.mcap"
     hub_log = tmp_path / "hub.log"
     with reaped() as procs:
-        hub, agents = spawn_recorded_show(tmp_path, port, grid25_sb2, SHOW, RANGES, 18, record)
+        hub, agents = spawn_recorded_show(tmp_path, port, plan, SHOW, ranges, duration_s, record)
         procs += [hub, *agents]
-        wait_for_text(hub_log, "launched 27", 30)
+        wait_for_text(hub_log, f"launched {fls}", 30)
         time.sleep(3.0)
         os.killpg(agents[VICTIM].pid, signal.SIGKILL)
-        wait_for_text(hub_log, "replaced: 2 failed FLS(s) by standbys", 10)
+        wait_for_text(hub_log, f"replaced: {failing} failed FLS(s) by standbys", 10)
         assert finish(hub, 60) == 0
         assert [finish(a, 20) for i, a in enumerate(agents) if i != VICTIM] == [0, 0]
     metrics = json.loads(subprocess.run([*HUB, "metrics", str(record), "--json"], cwd=REPO, capture_output=True,
                                         text=True, check=True, timeout=60).stdout)
     print("final", metrics["final"], "failed", metrics["failed"], "replaced", metrics["replaced"])
+    return metrics
+
+
+@pytest.mark.slow
+def test_reserves_take_the_roles_of_a_killed_process(tmp_path, port, grid25_sb2):
+    record = tmp_path / "run.mcap"
+    metrics = _kill_and_hand_over(tmp_path, port, grid25_sb2, RANGES, 27, 2, 18)
     assert metrics["failed"] == 2 and set(metrics["failed_fids"]) == {0, 12} and metrics["replaced"] == 2
     assert metrics["final"]["hd_mm"] < 10.0, metrics["final"]
     takeovers, last = {}, {}
@@ -76,10 +90,7 @@ def test_reserves_take_the_roles_of_a_killed_process(tmp_path, port, grid25_sb2)
 
 @pytest.fixture(scope="module")
 def grid121_sb2(tmp_path_factory):
-    path = tmp_path_factory.mktemp("plans") / "grid121sb2.npz"
-    subprocess.run([*HUB, "plan", "builtin:grid", "--size", "0.7", "--standbys", "2", "-o", str(path)], cwd=REPO,
-                   check=True, capture_output=True, timeout=120)
-    return path
+    return _grid_with_standbys(tmp_path_factory, "0.7")
 
 
 @pytest.mark.slow
@@ -88,22 +99,10 @@ def test_reserves_of_other_swarms_cross_over_when_a_swarm_has_none_left(tmp_path
     roles go to its own reserves and 2 to reserves of swarms 1 and 2, which cross over in other processes."""
     victims = (2, 5, 8, 30)
     ranges = ("0-1,3-4,6-7,9-29,31-60", ",".join(map(str, victims)), "61-126")
-    record = tmp_path / "run.mcap"
-    hub_log = tmp_path / "hub.log"
-    with reaped() as procs:
-        hub, agents = spawn_recorded_show(tmp_path, port, grid121_sb2, SHOW, ranges, 20, record)
-        procs += [hub, *agents]
-        wait_for_text(hub_log, "launched 127", 30)
-        time.sleep(3.0)
-        os.killpg(agents[VICTIM].pid, signal.SIGKILL)
-        wait_for_text(hub_log, f"replaced: {len(victims)} failed FLS(s) by standbys", 10)
-        assert finish(hub, 60) == 0
-        assert [finish(a, 20) for i, a in enumerate(agents) if i != VICTIM] == [0, 0]
-    metrics = json.loads(subprocess.run([*HUB, "metrics", str(record), "--json"], cwd=REPO, capture_output=True,
-                                        text=True, check=True, timeout=60).stdout)
-    print("final", metrics["final"], "failed", metrics["failed"], "replaced", metrics["replaced"])
+    metrics = _kill_and_hand_over(tmp_path, port, grid121_sb2, ranges, 127, len(victims), 20)
     assert metrics["failed"] == len(victims) and metrics["replaced"] == len(victims)
     assert metrics["final"]["hd_mm"] < 10.0, metrics["final"]  # one hole: a grid spacing, 70 mm
-    crossing = [t for t in (decode(m.payload) for m in read_messages(record) if "/takeover/" in m.key) if t.members]
+    crossing = [t for t in (decode(m.payload) for m in read_messages(tmp_path / "run.mcap") if "/takeover/" in m.key)
+                if t.members]
     plan = load_plan(grid121_sb2)
     assert len(crossing) == 2 and all(plan.swarm[t.standby] != 0 and t.sid == 0 for t in crossing)
