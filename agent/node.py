@@ -407,14 +407,14 @@ class FlsNode:
             self._local.append((fids, message))
 
     def truth(self, message: World, now: float) -> None:
-        """A resting body's truth. A flight's start (`moving`) is not published: the `Flight` that follows it at once
-        holds its start, and one put fewer per move is a third of all `world/` traffic (docs/BENCHMARKS.md)."""
-        if not message.moving:
-            self._put(message)
+        self._put(message)
 
-    def flight(self, fid: int, start: tuple[float, float, float], destination: tuple[float, float, float],
+    def flight(self, truth: World, start: tuple[float, float, float], destination: tuple[float, float, float],
                now: float) -> None:
-        """Other processes' cameras find the FLS along its flight from this (their `EmulatedCamera.known`)."""
+        """Other processes' cameras find the FLS along its flight from this (their `EmulatedCamera.known`). It also
+        stands for the `World` at the flight's start, which is not sent: one put fewer per move, a third of all
+        `world/` traffic (docs/BENCHMARKS.md)."""
+        fid = truth.src
         seq = self._flight_seq[fid] = self._flight_seq.get(fid, 0) + 1
         self._put(Flight(fid, seq, start, destination, time.time_ns()))
 

@@ -45,10 +45,10 @@ class InProcessBus:
             ns = round(now * NS)
             self.log.write(self.truth_keys[message.src], encode(message), ns, ns)
 
-    def flight(self, fid: int, start: tuple[float, float, float], destination: tuple[float, float, float],
+    def flight(self, truth: World, start: tuple[float, float, float], destination: tuple[float, float, float],
                now: float) -> None:
-        """Nothing to carry: the simulator's cameras read the bodies themselves (and its log keeps the moves'
-        `World` records at their start and end)."""
+        """Only the log's `World` record of the start: the simulator's cameras read the bodies themselves."""
+        self.truth(truth, now)
 
     def send(self, fid: int, message: Message, now: float) -> None:
         if self.router is not None and type(message) in self.router.kinds:

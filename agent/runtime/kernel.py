@@ -56,11 +56,13 @@ class Transport(Protocol):
         """FLS `fid` published `message` at `now` (to other FLSs, here or elsewhere, and to recorders)."""
 
     def truth(self, message: World, now: float) -> None:
-        """A body's true position (emulation only: it stands in for physics)."""
+        """A body's true position where it is (emulation only: it stands in for physics): before the show, at the end
+        of every flight, and again when asked."""
 
-    def flight(self, fid: int, start: tuple[float, float, float], destination: tuple[float, float, float],
+    def flight(self, truth: World, start: tuple[float, float, float], destination: tuple[float, float, float],
                now: float) -> None:
-        """FLS `fid`'s body starts flying from `start` to `destination` at `now` (emulation only)."""
+        """FLS `truth.src`'s body starts flying from `start` to `destination` at `now` (emulation only); `truth` is
+        its true position as it leaves, moving, for a transport that records it as such."""
 
 
 class FlightLogWriter(Protocol):
@@ -119,14 +121,16 @@ class Kernel:
         self.batch_poses = self.batch_poses and type(core) is FlsCore  # (tests host cores of their own)
         self.schedule(start_at, START, fid, None)
 
-    def announce(self, fid: int, now: float, moving: bool | None = None) -> None:
-        """Publish where FLS `fid`'s body is (before the show, and at every flight's start and end); `moving`
-        overrides the body's own flag."""
-        body = self.bodies[fid]
+    def announce(self, fid: int, now: float) -> None:
+        """Publish where FLS `fid`'s body is (before the show, at every flight's end, and again when asked); a
+        flight's start goes with the flight (`_start_move`)."""
+        self.transport.truth(self._truth(fid, now, self.bodies[fid].moving), now)
+
+    def _truth(self, fid: int, now: float, moving: bool) -> World:
+        """The next record of FLS `fid`'s true position, as it is at `now`."""
         self.truth_seq[fid] += 1
-        p = body.position_at(now)
-        flying = body.moving if moving is None else moving
-        self.transport.truth(World(fid, self.truth_seq[fid], (float(p[0]), float(p[1]), float(p[2])), flying), now)
+        x, y, z = self.bodies[fid].position_at(now)
+        return World(fid, self.truth_seq[fid], (float(x), float(y), float(z)), moving)
 
     def fail(self, fid: int) -> None:
         """FLS `fid` fails now: whatever its core asks from now on is not carried out, and it goes dark (no camera
@@ -287,8 +291,8 @@ class Kernel:
 
     def _start_move(self, fid: int, vector: np.ndarray, now: float) -> None:
         body = self.bodies[fid]
-        self.announce(fid, now, moving=True)  # from where it rests, about to fly
+        leaving = self._truth(fid, now, True)  # from where it rests, about to fly
         duration = body.start_move((float(vector[0]), float(vector[1]), float(vector[2])), now)
-        self.transport.flight(fid, body.position, body.destination, now)
+        self.transport.flight(leaving, body.position, body.destination, now)
         self.moves += 1
         self.schedule(now + duration, MOVE_DONE, fid, None)
