@@ -29,11 +29,11 @@ class StandbyPool:
     def __init__(self, plan: Plan) -> None:
         self.plan = plan
         n = plan.fls_count
-        self.holder = np.arange(n)  # role -> the FLS holding it
         self.role = np.arange(n)  # FLS -> the role it holds (a reserve holds its own, empty one)
         self.reserves = {int(f) for f in np.flatnonzero(plan.standby)}
         self.vacant: list[int] = []  # roles left without anybody (no reserve left in any swarm)
-        # What the cores have in each plan slot (a same-swarm takeover swaps two ids, agent.standby_takeover), and
+        # What the cores have in each plan slot: in a role's, the FLS holding it; in a reserve's, the reserve or,
+        # once it took a role of its swarm, the dead FLS whose id swapped with its own (agent.standby_takeover). And
         # the swarm each FLS flies in now (a reserve may cross over).
         self.in_slot = np.arange(n)
         self.swarm_of = np.asarray(plan.swarm, dtype=np.int64).copy()
@@ -59,7 +59,7 @@ class StandbyPool:
                 self.vacant.append(standby)  # the relay's own dark role is left without anybody
             self.reserves.discard(standby)
             out.append(self._takeover(next_seq(), f, standby, role))
-            self.holder[role], self.role[standby] = standby, role
+            self.role[standby] = role
             if self.swarm_of[standby] == self.plan.swarm[role]:
                 self.in_slot[standby] = self.in_slot[role]  # the dead one's id goes to the reserve's old slot
             else:
@@ -70,7 +70,7 @@ class StandbyPool:
 
     def replaced(self, fids: Iterable[int]) -> list[int]:
         """Which of `fids` lost their roles to standbys (in id order)."""
-        return sorted(int(f) for f in fids if self.holder[self.role[int(f)]] != int(f))
+        return sorted(int(f) for f in fids if self.in_slot[self.role[int(f)]] != int(f))
 
     def receivers(self, takeover: Takeover) -> tuple[int, ...]:
         """Whose assignment names the failed FLS: its swarm, its anchor and the primaries it anchors."""
@@ -100,7 +100,7 @@ class StandbyPool:
         if plan.dark[role]:
             return None  # a relay's role is not worth another relay's
         relays = [int(d) for d in np.flatnonzero(plan.dark & ~plan.standby)
-                  if self.role[d] == d and self.holder[d] == d and plan.parent[d] != NO_FLS
+                  if self.role[d] == d and self.in_slot[d] == d and plan.parent[d] != NO_FLS
                   and not len(plan.anchored(int(d))) and int(d) not in self.failed]
         mine = [d for d in relays if self.swarm_of[d] == plan.swarm[role]] or relays
         if not mine:
@@ -122,13 +122,13 @@ class StandbyPool:
             tree = {"members": tuple(int(now[m]) for m in slots),
                     "member_targets": tuple(tuple(float(x) for x in plan.positions[m]) for m in slots),
                     "member_parents": tuple(int(now[p]) if p != NO_FLS else NO_FLS for p in plan.parent[slots]),
-                    "swarm_anchor": int(self.holder[plan.anchor[primary]]) if plan.anchor[primary] != NO_FLS
+                    "swarm_anchor": int(self.in_slot[plan.anchor[primary]]) if plan.anchor[primary] != NO_FLS
                     else NO_FLS}
         return Takeover(
             HUB_ID, seq, failed, standby, sid,
-            anchor=int(self.holder[anchor]) if anchor != NO_FLS else NO_FLS,
+            anchor=int(self.in_slot[anchor]) if anchor != NO_FLS else NO_FLS,
             anchor_target=tuple(float(x) for x in plan.positions[anchor]) if anchor != NO_FLS else None,
-            anchored=tuple(int(self.holder[p]) for p in plan.anchored(role)),
+            anchored=tuple(int(self.in_slot[p]) for p in plan.anchored(role)),
             camera=CAMERA_TYPES[int(plan.camera[role])], **tree)
 
 
