@@ -122,7 +122,8 @@ class Flight(Message):
     """A body's flight as it starts (emulation only): from `start` to `destination` along the trapezoidal profile of
     agent.body, from the wall-clock instant `started_unix_ns`. A remote emulated camera finds the FLS along it at any
     instant, as a camera sees it, instead of at the last sampled truth (on one host, or hosts with synchronised
-    clocks). Published on `world/<fid>` after the flight's first `World`; the flight's last `World` ends it."""
+    clocks). Published on `world/<fid>` in place of the flight's first `World` (readers take it as a moving `World` at
+    `start`); the flight's last `World` ends it."""
 
     KIND: ClassVar[str] = "flight"
     start: Vec3

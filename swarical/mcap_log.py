@@ -7,6 +7,11 @@ The plan file rides along as the attachment `plan` and the run's manifest (plan 
 versions) as the metadata record `manifest`. Liveliness changes are messages on `<prefix>/alive/<fid>` with the
 payload `b"put"` or `b"delete"`.
 
+MCAP numbers channels with 16 bits, and a show of more than about 16,000 FLSs has more keys than that (`world/`,
+`alive/`, `notify` and a pose key per FLS). Past `KEYED_CHANNEL_FROM` channels every further key shares one channel,
+`KEYED_TOPIC`, whose message encoding `swarical-keyed` prefixes each payload with its key (2-byte little-endian
+length, then UTF-8); `read_messages` hands those back under their own keys, so readers see one layout at any size.
+
 Views derived for viewers (docs/FORMATS.md "Foxglove view") use the same writer with channels that carry a schema
 instead: Foxglove's own types in protobuf (their schemas from foxglove-sdk), our own records in JSON.
 """
@@ -40,6 +45,10 @@ PLAN_MEDIA_TYPE = "application/x-swarical-plan"
 MANIFEST = "manifest"
 JSON_ENCODING = "json"
 JSON_SCHEMA_ENCODING = "jsonschema"
+KEYED_TOPIC = "swarical/+keyed"
+KEYED_ENCODING = "swarical-keyed"
+KEYED_CHANNEL_FROM = 65_000  # below MCAP's 65,535 channel ids, leaving room for a view's schema channels
+_KEY_LENGTH = struct.Struct("<H")
 # A message record: opcode, record length, then channel id, sequence, log time, publish time and the payload.
 _MESSAGE_HEAD = struct.Struct("<BQHIQQ")
 _MESSAGE_FIELDS_LEN = 22
@@ -87,8 +96,13 @@ class McapLog:
     def write(self, key: str, payload: bytes, log_ns: int, publish_ns: int) -> None:
         channel = self._channels.get(key)
         if channel is None:
-            channel = self._writer.register_channel(topic=key, message_encoding=ENCODING, schema_id=0)
-            self._channels[key] = channel
+            if len(self._channels) < KEYED_CHANNEL_FROM:
+                channel = self._writer.register_channel(topic=key, message_encoding=ENCODING, schema_id=0)
+                self._channels[key] = channel
+            else:
+                channel = self._keyed_channel()
+                encoded = key.encode()
+                payload = _KEY_LENGTH.pack(len(encoded)) + encoded + payload
         self._sequence += 1
         if self._chunk is None:
             self._writer.add_message(channel_id=channel, log_time=log_ns, data=payload, publish_time=publish_ns,
@@ -113,6 +127,14 @@ class McapLog:
         if buffer.tell() > self._chunk_size:
             self._finish_chunk()
         self.messages += 1
+
+    def _keyed_channel(self) -> int:
+        """The channel every key past the first `KEYED_CHANNEL_FROM` shares (registered on first use)."""
+        channel = self._channels.get(KEYED_TOPIC)
+        if channel is None:
+            channel = self._writer.register_channel(topic=KEYED_TOPIC, message_encoding=KEYED_ENCODING, schema_id=0)
+            self._channels[KEYED_TOPIC] = channel
+        return channel
 
     def add_json_channel(self, topic: str, schema_name: str, schema: dict) -> None:
         """Register `topic` as a JSON channel described by a JSON schema; then `write(topic, json_bytes, ...)`."""
@@ -177,7 +199,11 @@ def read_messages(path: str | os.PathLike[str], log_time_order: bool = True) -> 
     with _open(path) as stream:
         try:
             for _schema, channel, message in make_reader(stream).iter_messages(log_time_order=log_time_order):
-                yield LoggedMessage(channel.topic, message.data, message.log_time, message.publish_time)
+                key, data = channel.topic, message.data
+                if channel.message_encoding == KEYED_ENCODING:
+                    end = _KEY_LENGTH.size + _KEY_LENGTH.unpack_from(data)[0]
+                    key, data = data[_KEY_LENGTH.size:end].decode(), data[end:]
+                yield LoggedMessage(key, data, message.log_time, message.publish_time)
         except UserError:
             raise
         except Exception as exc:

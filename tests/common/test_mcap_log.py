@@ -72,3 +72,22 @@ def test_write_puts_the_same_bytes_in_the_file_as_the_mcap_writers_add_message(t
         writer.finish()
     assert ours.read_bytes() == theirs.read_bytes()
     assert [m.payload for m in read_messages(ours)] == [p for _, p, _ in sorted(records, key=lambda r: r[2])]
+
+
+@pytest.mark.parametrize("fast_path", [True, False])
+def test_more_keys_than_mcap_has_channel_ids_read_back_under_their_own_keys(tmp_path, monkeypatch, fast_path):
+    """MCAP's channel ids are 16 bits; a 100,000-FLS show has ~300,000 keys. Past KEYED_CHANNEL_FROM (65,000; 100
+    here, so that the test is quick) they share one channel. bench/bench_simulator.py's 100k run writes the real one."""
+    from swarical import mcap_log
+
+    monkeypatch.setattr(mcap_log, "FAST_PATH", fast_path)
+    monkeypatch.setattr(mcap_log, "KEYED_CHANNEL_FROM", 100)
+    keys = [f"swarical/t/world/{i}" for i in range(250)]
+    path = tmp_path / "big.mcap"
+    with McapLog(path) as log:
+        for t, key in enumerate(keys + keys[::-1]):  # every key twice: registered ones and shared ones again
+            log.write(key, key[-3:].encode(), log_ns=t, publish_ns=t)
+    messages = list(read_messages(path))
+    assert [m.key for m in messages] == keys + keys[::-1]
+    assert all(m.payload == m.key[-3:].encode() for m in messages)
+    assert len({m.log_ns for m in messages}) == 500
