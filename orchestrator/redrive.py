@@ -7,6 +7,7 @@ with `--core NAME=VALUE`, or the code, and see where the behaviour departs)."""
 from __future__ import annotations
 
 import os
+from collections.abc import Collection
 from dataclasses import dataclass, field
 
 from agent.config import with_options
@@ -30,13 +31,15 @@ class RedriveReport:
                 "fls_differing": self.fls_differing, "first_difference": self.first_difference}
 
 
-def redrive(folder: str | os.PathLike[str], core_options: list[str] | None = None) -> RedriveReport:
-    """Re-drive every FLS of the flight logs in `folder`, each with its logged `CoreConfig` changed by
-    `core_options` (`NAME=VALUE`, as `--core`)."""
+def redrive(folder: str | os.PathLike[str], core_options: list[str] | None = None,
+            fids: Collection[int] | None = None) -> RedriveReport:
+    """Re-drive every FLS of the flight logs in `folder` (or only those in `fids`: each FLS re-drives on its own, so
+    a few are quicker to look at), each with its logged `CoreConfig` changed by `core_options` (`NAME=VALUE`, as
+    `--core`)."""
     report = RedriveReport()
     trees = SwarmTrees()
     messages: dict[bytes, object] = {}
-    for fid, flight in read_flight_logs(folder):
+    for fid, flight in read_flight_logs(folder, None if fids is None else frozenset(fids)):
         core = FlsCore(flight.assignment, with_options(flight.config, core_options or []), trees)
         report.fls += 1
         wrong = 0
@@ -67,4 +70,6 @@ def redrive(folder: str | os.PathLike[str], core_options: list[str] | None = Non
             report.per_fls[fid] = wrong
             report.differing += wrong
             report.fls_differing += 1
+    if fids is not None and report.fls == 0:
+        raise ValueError(f"{folder}: none of the FLSs asked for are in its flight logs")
     return report

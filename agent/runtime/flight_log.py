@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Iterator
+from collections.abc import Container, Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -152,8 +152,10 @@ class FlsFlight:
     steps: list[tuple[list, list]]
 
 
-def read_flight_logs(folder: str | os.PathLike[str]) -> Iterator[tuple[int, FlsFlight]]:
-    """Every FLS of every flight log in `folder` (fid, flight), in order of file and then of fid."""
+def read_flight_logs(folder: str | os.PathLike[str],
+                     fids: Container[int] | None = None) -> Iterator[tuple[int, FlsFlight]]:
+    """Every FLS of every flight log in `folder` (fid, flight), or only those in `fids`, in order of file and then of
+    fid."""
     files = sorted(Path(folder).glob("*.mcap"))
     if not files:
         raise FileNotFoundError(f"{folder}: no flight logs (*.mcap) there")
@@ -161,6 +163,8 @@ def read_flight_logs(folder: str | os.PathLike[str]) -> Iterator[tuple[int, FlsF
         flights: dict[int, FlsFlight] = {}
         for logged in read_messages(path, log_time_order=False):  # written in each FLS's order
             fid = int(logged.key.rsplit("/", 1)[1])
+            if fids is not None and fid not in fids:
+                continue
             body = msgspec.msgpack.decode(logged.payload)
             if isinstance(body, dict):
                 assignment = decode(body["assignment"])

@@ -18,6 +18,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "and compare what they answer with what the originals did")
     parser.add_argument("--core", metavar="NAME=VALUE", action="append", default=[],
                         help="with --redrive: change one option of the re-driven cores; repeatable")
+    parser.add_argument("--ids", metavar="LIST",
+                        help="with --redrive: only these FLSs, e.g. 0-49,60 (default: every FLS in the logs)")
     parser.add_argument("--json", action="store_true", help="with --redrive: print the comparison as JSON")
     parser.add_argument("-o", "--output", help="directory for the metrics and plots (default: RUN.replay/)")
     parser.add_argument("--republish", action="store_true", help="publish the recorded messages onto Zenoh instead")
@@ -36,6 +38,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.redrive is not None:
         return _redrive(args)
+    if args.ids is not None:
+        raise UserError(f"--ids {args.ids}: only with --redrive DIR")
     if args.log is None:
         raise UserError("expected a recording RUN.mcap, or --redrive DIR")
     if not args.speed > 0:
@@ -101,13 +105,15 @@ def _redrive(args: argparse.Namespace) -> int:
     import json
     import sys
 
+    from agent.id_ranges import parse_ids
     from orchestrator.redrive import redrive
     from swarical.errors import UserError
 
     if args.log is not None:
         raise UserError(f"{args.log}: --redrive takes a folder of flight logs, not a recording")
+    fids = None if args.ids is None else parse_ids(args.ids)
     try:
-        report = redrive(args.redrive, args.core)
+        report = redrive(args.redrive, args.core, fids)
     except (FileNotFoundError, ValueError) as exc:  # no flight logs there, or a bad --core option
         raise UserError(str(exc)) from None
     if args.json:

@@ -1,5 +1,5 @@
 """Flight logs and `hub replay --redrive`: a networked chess show (hub recording, 2 agent processes with
---flight-log, placed by whole swarms, 20 s) re-driven offline through fresh cores answers exactly as the flying cores
+--flight-log, placed by whole swarms, 12 s) re-driven offline through fresh cores answers exactly as the flying cores
 did, FLS by FLS and input by input; a changed core option makes the answers differ, and the report says where first."""
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ def test_a_networked_shows_flight_logs_redrive_to_the_same_answers_and_a_changed
                                                                                                chess):
     logs, recording = tmp_path / "flight", tmp_path / "run.mcap"
     with reaped() as procs:
-        hub = spawn([*HUB, "serve", str(chess), "--show", SHOW, "--listen", endpoint(port), "--duration", "20",
+        hub = spawn([*HUB, "serve", str(chess), "--show", SHOW, "--listen", endpoint(port), "--duration", "12",
                      "--record", str(recording)], tmp_path / "hub.log")
         procs.append(hub)
         wait_for_text(tmp_path / "hub.log", "joined 0", 20)
@@ -47,13 +47,16 @@ def test_a_networked_shows_flight_logs_redrive_to_the_same_answers_and_a_changed
     same = _redrive(logs)
     assert same["fls"] == 295 and same["events"] > 10_000 and same["outputs"] > 5_000
     assert same["differing"] == 0 and same["first_difference"] is None
-    changed = _redrive(logs, "--core", "tick_s=0.4")
-    assert changed["differing"] > 0 and changed["fls_differing"] > 0
+    changed = _redrive(logs, "--core", "tick_s=0.4", "--ids", "0-29,150-179")  # a few of each process: quicker
+    assert changed["fls"] == 60 and changed["differing"] > 0 and changed["fls_differing"] > 0
     first = changed["first_difference"]
-    assert 0 <= first["fls"] < 295 and any("0.4 s" in a for a in first["redriven"])
+    assert 0 <= first["fls"] < 30 and any("0.4 s" in a for a in first["redriven"])
 
 
 def test_redrive_of_a_missing_folder_is_a_one_line_error(tmp_path):
     done = subprocess.run([*HUB, "replay", "--redrive", str(tmp_path / "nothing")], cwd=REPO, capture_output=True,
                           text=True, timeout=60)
     assert done.returncode == 2 and done.stderr.count("\n") == 1 and "no flight logs" in done.stderr
+    done = subprocess.run([*HUB, "replay", str(tmp_path / "run.mcap"), "--ids", "3"], cwd=REPO, capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1 and "only with --redrive" in done.stderr

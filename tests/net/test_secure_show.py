@@ -28,7 +28,7 @@ from agent import keys
 from agent.envelope import MOVE_REFUSED, OUTSIDE, TOO_LONG, TREE_TOO_LONG, envelope_for
 from agent.id_ranges import parse_ids
 from agent.node import subscription_keys
-from agent.protocol import HUB_ID, Control, Follow, Notify, Pose, World, decode, encode
+from agent.protocol import HUB_ID, Control, Flight, Follow, Notify, Pose, World, decode, encode
 from agent.zenoh_config import ZenohFlags, open_session
 from orchestrator.assignments import assignment_for
 from orchestrator.metrics import compute_metrics
@@ -188,11 +188,17 @@ def test_secure_chess_show_converges_and_keeps_out_whoever_has_no_business(tmp_p
         stops = [r.publish_ns for r in records if isinstance(m := decode(r.payload), Control) and m.cmd == "stop"]
         assert stops and min(stops) > attack_ns + 5e9, (log, stops, attack_ns)
         assert len([r for r in records if attack_ns + 5e9 < r.publish_ns < min(stops)]) > 100, log
-        bodies = [m for m in (decode(r.payload) for r in records if r.publish_ns > attack_ns)
-                  if isinstance(m, World) and m.seq < 10**9]  # honest bodies only
-        outside = [m for m in bodies if envelope.judge_destination(np.array(m.position), (0.0, 0.0, 0.0))]
-        assert not outside, (log, outside[:3])  # a 10 m follow obeyed would have lifted swarm 1 far above the box
-        top = max(m.position[2] for m in bodies)
+        # Where every honest body was last headed (a World's position, a Flight's destination): a 10 m follow obeyed
+        # would have flown swarm 1 far above the box. Over the whole show, not only after the attack: on a quiet
+        # machine the show may have settled before it, and then no body moves again.
+        last: dict[int, tuple[float, float, float]] = {}
+        for m in (decode(r.payload) for r in records):
+            if isinstance(m, World | Flight) and m.seq < 10**9:  # honest bodies only
+                last[m.src] = m.destination if isinstance(m, Flight) else m.position
+        assert set(plan.members(sid)) <= set(last), log
+        outside = {f: p for f, p in last.items() if envelope.judge_destination(np.array(p), (0.0, 0.0, 0.0))}
+        assert not outside, (log, list(outside.items())[:3])
+        top = max(p[2] for p in last.values())
 
     plain_port = free_port()
     plain = {"hub": ["--listen", endpoint(plain_port)],

@@ -60,16 +60,17 @@ def test_reference_mode_with_the_cameras_sight_levels_off_at_the_fixed_point():
     np.testing.assert_allclose(tail, _fixed_point_hd_mm(), rtol=0, atol=0.01)
 
 
-@pytest.mark.slow  # measured 2 x 20 s here
+@pytest.mark.slow  # measured 2 x 15 s here
 def test_a_primary_seeing_its_anchor_at_the_cameras_range_keeps_seed_1_from_stranding_a_subtree():
-    """Seed 1 strands a subtree with the reference's literal 8 cm for the anchor link too (136.8 mm at 60 s); with the
-    named departure (the anchor seen within the camera's 29 cm, `--anchor-sight`, the default) it ends at 21.5 mm, on
-    the idealised bound of the reference's averaging for this seed (21.74 mm, docs/REPRODUCTION.md section 2)."""
+    """Seed 1 strands a subtree with the reference's literal 8 cm for the anchor link too (136.3 mm at 45 s, 136.8 at
+    60 s); with the named departure (the anchor seen within the camera's 29 cm, `--anchor-sight`, the default) it is at
+    21.5 mm from 36 s on (21.47 at 45 s, 21.53 at 60 s), on the idealised bound of the reference's averaging for this
+    seed (21.74 mm, docs/REPRODUCTION.md section 2). 45 virtual s instead of the table's 60, to save CI time."""
     plan = reference_plan(*SKATEBOARD)
     core = CoreConfig.reference("isr", sensor_error=True)
 
     def final_hd_mm(world: WorldConfig) -> float:
-        sim = Simulation(plan, core, world, SimConfig(duration_s=60.0, seed=1), None)
+        sim = Simulation(plan, core, world, SimConfig(duration_s=45.0, seed=1), None)
         sim.run()
         return hausdorff_chamfer(sim.positions, plan.positions)[0] * 1e3
 
