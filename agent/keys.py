@@ -11,6 +11,7 @@ from agent.protocol import (
     Message,
     Notify,
     Pose,
+    Role,
     Status,
     SwarmerMessage,
     SwarmerSids,
@@ -86,6 +87,16 @@ def takeover(show: str, fid: int) -> str:
     return f"{show_prefix(show)}/takeover/{fid}"
 
 
+def role(show: str, fid: int) -> str:
+    """The hub's `Role` record: FLS `fid`'s assignment as it stands after takeovers (docs/KEYSPACE.md)."""
+    return f"{show_prefix(show)}/role/{fid}"
+
+
+def held(show: str, fid: int | str) -> str:
+    """Queryable, answered by the agent hosting FLS `fid` with its `Role` (`*`: every FLS; a restarted hub asks)."""
+    return f"{show_prefix(show)}/held/{fid}"
+
+
 def alive(show: str, fid: int) -> str:
     return f"{show_prefix(show)}/alive/{fid}"
 
@@ -133,6 +144,8 @@ def key_for(show: str, message: Message) -> str:
         return fault(show, message.fid)
     if isinstance(message, Takeover):
         return takeover(show, message.failed)
+    if isinstance(message, Role):
+        return role(show, message.fid)
     if isinstance(message, SwarmerMessage):
         return swarmer(show, message)
     if isinstance(message, SwarmerSids):
@@ -143,7 +156,7 @@ def key_for(show: str, message: Message) -> str:
 def is_published_on(show: str, key: str, message: Message) -> bool:
     """Does `message` belong on `key` (sender, swarm, destination agree; control comes from the hub)? Receivers drop
     messages that fail this, so a forged or misrouted payload cannot pass for another FLS's."""
-    if isinstance(message, Control | Fault | Takeover) and message.src != HUB_ID:
+    if isinstance(message, Control | Fault | Takeover | Role) and message.src != HUB_ID:
         return False
     if isinstance(message, SwarmerMessage) and (message.what == "thaw") != (message.src == HUB_ID):
         return False

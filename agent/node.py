@@ -33,6 +33,7 @@ import numpy as np
 from agent import keys
 from agent.body import Body, DrawSource
 from agent.camera_emulation import EmulatedCamera
+from agent.core import FlsCore
 from agent.envelope import MOVE_REFUSED, Envelope, envelope_for
 from agent.events import Action, Event
 from agent.protocol import (
@@ -44,6 +45,7 @@ from agent.protocol import (
     Notify,
     Pose,
     ProtocolError,
+    Role,
     SwarmerMessage,
     Takeover,
     World,
@@ -113,7 +115,8 @@ def subscription_keys(show: str, assignments: list[Assignment]) -> list[str]:
         framed.update(a.members)
         framed.update(f for f in (a.anchor, a.swarm_anchor) if f >= 0)
     out += [keys.world(show, fid) for fid in sorted(framed - hosted)]
-    return [*out, f"{keys.show_prefix(show)}/takeover/*"]  # the hub's word that a standby takes a role (issue 11)
+    # the hub's word that a standby takes a role, and on an FLS's role as it stands after takeovers (issue 11)
+    return [*out, f"{keys.show_prefix(show)}/takeover/*", keys.role(show, "*")]
 
 
 def hosted_by_swarm(assignments: dict[int, Assignment]) -> dict[int, list[int]]:
@@ -168,6 +171,7 @@ class FlsNode:
         self._subscribers: list = []
         self._subscribed: list[str] = []
         self._peers = None  # the liveliness subscriber that tells when an FLS elsewhere (re-)joins
+        self._held = None  # the queryable that tells a restarted hub what each hosted FLS holds (issue 11)
         self._hosted = {str(fid) for fid in self._assignments}
         self._reannounce = False
         self._reannounced_at = -math.inf
@@ -191,6 +195,7 @@ class FlsNode:
         liveliness = self._session.liveliness()
         self._tokens = [liveliness.declare_token(keys.alive(self._show, fid)) for fid in self._assignments]
         self._peers = liveliness.declare_subscriber(keys.alive(self._show, "*"), self._on_peer)
+        self._held = self._session.declare_queryable(keys.held(self._show, "*"), self._on_held_query)
         for fid in self._assignments:
             self.kernel.announce(fid, self.now())
 
@@ -274,6 +279,9 @@ class FlsNode:
         if self._peers is not None:
             self._peers.undeclare()
             self._peers = None
+        if self._held is not None:
+            self._held.undeclare()
+            self._held = None
 
     @property
     def stopped(self) -> bool:
@@ -326,6 +334,8 @@ class FlsNode:
             self._on_control(message)
         elif isinstance(message, Takeover):
             self._on_takeover(message)
+        elif isinstance(message, Role):
+            self._on_role(message)
         else:
             fids = self._lossy(message, self._receivers(message))
             if fids:
@@ -381,9 +391,37 @@ class FlsNode:
         self.kernel.deliver(hosted, message)
         for fid in hosted:
             self._assignments[fid] = self.kernel.cores[fid].assignment
-        self._swarm_members = hosted_by_swarm(self._assignments)  # a reserve of another swarm may have crossed over
         if message.standby in self._assignments:
             self.kernel.camera_types[message.standby] = message.camera
+        self._regroup()
+
+    def _on_role(self, message: Role) -> None:
+        """[standby hook, issue 11] The hub's word on a hosted FLS's role as it stands after takeovers
+        (orchestrator.standby_roles): its core adopts it (one not deployed yet is made with it), and what it must hear
+        now is subscribed to."""
+        fid = message.fid
+        if fid not in self._assignments:
+            return
+        if self.kernel.cores[fid] is None:
+            self._assignments[fid] = message
+        else:
+            self.kernel.deliver([fid], message)
+            self._assignments[fid] = self.kernel.cores[fid].assignment
+        self.kernel.camera_types[fid] = message.camera
+        self._regroup()
+
+    def _on_held_query(self, query) -> None:
+        """Zenoh's thread: a restarted hub asks what every FLS holds (`held/*`): one `Role` per hosted FLS, as its
+        core has it (or as it will be deployed). A snapshot: a takeover landing meanwhile is the hub's own news."""
+        for fid, a in list(self._assignments.items()):
+            core = self.kernel.cores[fid]
+            role = core.role() if isinstance(core, FlsCore) else a if isinstance(a, Role) else Role.of(a, ())
+            query.reply(keys.held(self._show, fid), encode(role))
+
+    def _regroup(self) -> None:
+        """Who hears what here after a hosted FLS's assignment changed (a reserve of another swarm may have crossed
+        over): the swarms' hosted members, and the keys the new assignments need."""
+        self._swarm_members = hosted_by_swarm(self._assignments)
         heard = set(self._subscribed)
         for key in subscription_keys(self._show, list(self._assignments.values())):
             if key not in heard:

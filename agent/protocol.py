@@ -213,6 +213,32 @@ class Assignment(Message):
 
 
 @dataclass(frozen=True)
+class Role(Assignment):
+    """FLS `fid`'s assignment as it stands after takeovers (issue 11), with `vacant`: the members of its swarm whose
+    slots no longer count (a failed FLS whose role a standby took sits in the standby's old slot; a reserve that
+    crossed over left its slot), which its primary does not wait for. Two uses, one record: the hub puts it on
+    `role/<fid>` when FLS `fid` joins or comes back after takeovers (it stands down to the slot its id holds now, a
+    reserve's, and its mates learn the slot is held again), and an agent answers the queryable `held/<fid>` with it,
+    so a restarted hub learns who holds which role (orchestrator.standby `StandbyPool.learn`)."""
+
+    KIND: ClassVar[str] = "role"
+    vacant: tuple[int, ...] = ()
+
+    @classmethod
+    def of(cls, a: Assignment, vacant: tuple[int, ...]) -> Role:
+        """Assignment `a` with the vacant members of its swarm."""
+        return cls(**_assignment_fields(a), vacant=vacant)
+
+    def assignment(self) -> Assignment:
+        """The plain assignment (what a core adopts)."""
+        return Assignment(**_assignment_fields(self))
+
+
+def _assignment_fields(a: Assignment) -> dict[str, Any]:
+    return {f.name: getattr(a, f.name) for f in fields(Assignment)}
+
+
+@dataclass(frozen=True)
 class PlanMeta(Message):
     """The plan summary the hub serves on `plan/meta`."""
 
@@ -265,7 +291,7 @@ SWARMER_KINDS = ("init", "accept", "ack", "grant", "renew", "cancel", "fin", "wa
 
 MESSAGE_TYPES: dict[str, type[Message]] = {
     cls.KIND: cls for cls in (Pose, Notify, Follow, Status, World, Flight, Control, Fault, Takeover, Assignment,
-                               PlanMeta)
+                               Role, PlanMeta)
 }
 MESSAGE_TYPES.update({cls.KIND: cls for cls in (SwarmerMessage, SwarmerSids)})  # issue 9 (agent.swarmer)
 NOTIFY_SCOPES = ("inter", "internal")
@@ -398,6 +424,8 @@ def _check_semantics(message: Message) -> None:
             raise ProtocolError("assignment: members, member_targets and member_parents differ in length")
         if message.fid not in message.members:
             raise ProtocolError("assignment: fid is not among its swarm's members")
+    if isinstance(message, Role) and not set(message.vacant) <= set(message.members) - {message.fid}:
+        raise ProtocolError("role: a vacant member is not among its swarm's other members")
 
 
 _FIELD_CHECKS: dict[type[Message], tuple[tuple[str, Callable[[Any], Any]], ...]] = {

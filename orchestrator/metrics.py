@@ -14,7 +14,9 @@ target stays in P: the hole it leaves shows in HD and CD. `failed` counts the FL
 `survivors_hd_mm` is the final HD of the others to their own targets (how well the rest held its shape). Hot standbys
 (issue 11): a reserve standby lights nothing and its reserve spot is no part of P; once a `Takeover` record
 (`takeover/<fid>`) gives it a failed FLS's role it enters E (if the role lights, or dark FLSs count), so the hole
-closes as it reaches the role's target; `replaced` counts the takeovers. A failed FLS whose pose or status is
+closes as it reaches the role's target; `replaced` counts the takeovers. A `Role` record (`role/<fid>`) puts its FLS
+in the slot it names from then on: an FLS back after a standby took its role stands down to a reserve's slot and
+lights nothing there (orchestrator.standby_roles). A failed FLS whose pose or status is
 recorded later is back from then on, with or without a `Fault` saying so: a hub restarted while the FLS was cut off
 knows nothing of its failure, so it never announces its return.
 """
@@ -28,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from agent.protocol import Fault, Flight, ProtocolError, Takeover, World, decode
+from agent.protocol import Fault, Flight, ProtocolError, Role, Takeover, World, decode
 from planner.plan import Plan
 from planner.plan_file import plan_from_bytes
 from swarical.errors import UserError
@@ -45,7 +47,8 @@ class Trajectories:
     seconds from the first record, fid (k,), position (k, 3) metres, moving (k,) bool. Plus message counts by kind, how
     many payloads could not be decoded, and `end_s`, the time of the log's last message of any kind on the same clock
     (a run that went quiet still lasted until then). `faults`: (t, fid, failed) of every `Fault` record,
-    `takeovers`: (t, failed, standby) of every `Takeover`, in time order."""
+    `takeovers`: (t, failed, standby) of every `Takeover`, `roles`: (t, fid, sid, index of fid in the swarm's members)
+    of every `Role`, in time order."""
 
     t: np.ndarray
     fid: np.ndarray
@@ -56,6 +59,7 @@ class Trajectories:
     end_s: float
     faults: tuple[tuple[float, int, bool], ...] = ()
     takeovers: tuple[tuple[float, int, int], ...] = ()
+    roles: tuple[tuple[float, int, int, int], ...] = ()
 
 
 def read_trajectories(path: str, fls_count: int) -> Trajectories:
@@ -66,6 +70,7 @@ def read_trajectories(path: str, fls_count: int) -> Trajectories:
     last_ns = 0
     faults: list[tuple[int, int, bool]] = []
     takeovers: list[tuple[int, int, int]] = []
+    roles: list[tuple[int, int, int, int]] = []
     down: set[int] = set()  # failed by the Fault records so far
     for logged in read_messages(path):
         last_ns = max(last_ns, logged.publish_ns)
@@ -88,6 +93,12 @@ def read_trajectories(path: str, fls_count: int) -> Trajectories:
                 malformed += 1
                 continue
             takeovers.append((logged.publish_ns, takeover.failed, takeover.standby))
+        if kind == "role":
+            role = _hub_record(logged.payload, fls_count, Role)
+            if role is None:
+                malformed += 1
+                continue
+            roles.append((logged.publish_ns, role.fid, role.sid, role.members.index(role.fid)))
         if kind != "world":
             counts[kind] += 1
             continue
@@ -116,16 +127,18 @@ def read_trajectories(path: str, fls_count: int) -> Trajectories:
                         np.array(pos, dtype=float).reshape(-1, 3), np.array(moving, dtype=bool), dict(counts),
                         malformed, 0.0 if start is None else max(0.0, (last_ns - start) / 1e9),
                         tuple(sorted(((ns - (start or 0)) / 1e9, fid, failed) for ns, fid, failed in faults)),
-                        tuple(sorted(((ns - (start or 0)) / 1e9, f, s) for ns, f, s in takeovers)))
+                        tuple(sorted(((ns - (start or 0)) / 1e9, f, s) for ns, f, s in takeovers)),
+                        tuple(sorted(((ns - (start or 0)) / 1e9, f, sid, i) for ns, f, sid, i in roles)))
 
 
-def _hub_record(payload: bytes, fls_count: int, kind: type[Fault] | type[Takeover]) -> Fault | Takeover | None:
-    """The `Fault` or `Takeover` record in `payload`, or None if it is not a valid one of this show's FLSs."""
+def _hub_record(payload: bytes, fls_count: int,
+               kind: type[Fault] | type[Takeover] | type[Role]) -> Fault | Takeover | Role | None:
+    """The `Fault`, `Takeover` or `Role` record in `payload`, or None if it is not a valid one of this show's FLSs."""
     try:
         message = decode(payload)
     except ProtocolError:
         return None
-    fid = getattr(message, "fid" if kind is Fault else "failed", -1)
+    fid = getattr(message, "failed" if kind is Takeover else "fid", -1)
     return message if isinstance(message, kind) and 0 <= fid < fls_count else None
 
 
@@ -253,7 +266,7 @@ def measure_run(plan: Plan, tr: Trajectories, interval_s: float = DEFAULT_INTERV
     role = np.arange(n)  # the plan id whose target each FLS holds (a standby takes over a failed FLS's)
     lights = keep & ~plan.standby  # a reserve standby lights nothing, nor is its spot part of the shape
     shape = keep & ~plan.standby
-    k = kf = kt = 0
+    k = kf = kt = kr = 0
     for j, ts in enumerate(samples):
         while kf < len(tr.faults) and tr.faults[kf][0] <= ts + 1e-12:
             _, f, down = tr.faults[kf]
@@ -264,6 +277,13 @@ def measure_run(plan: Plan, tr: Trajectories, interval_s: float = DEFAULT_INTERV
             role[s] = role[f]
             lights[s] = keep[role[f]]
             kt += 1
+        while kr < len(tr.roles) and tr.roles[kr][0] <= ts + 1e-12:
+            _, f, sid, i = tr.roles[kr]
+            slots = plan.members(sid) if sid < plan.swarm_count else ()
+            if i < len(slots):  # (a record of another plan's swarm puts nobody anywhere)
+                role[f] = slots[i]
+                lights[f] = keep[role[f]] and not plan.standby[role[f]]
+            kr += 1
         while k < tr.t.size and tr.t[k] <= ts + 1e-12:
             f = tr.fid[k]
             p = tr.position[k]

@@ -22,10 +22,11 @@ from pathlib import Path
 
 from agent import keys
 from agent.id_ranges import format_ids
-from agent.protocol import Assignment, PlanMeta, Vec3
+from agent.protocol import Assignment, PlanMeta, ProtocolError, Role, Vec3, decode
 from agent.show_config import ShowConfig
 from agent.swarmer.config import SWARMER, config_for
 from agent.zenoh_config import ZenohFlags, open_session
+from orchestrator.assignments import ORIGIN
 from orchestrator.dispatch import ShowControl
 from orchestrator.dissemination import Dissemination
 from orchestrator.failures import FailureDetector, announce
@@ -33,11 +34,13 @@ from orchestrator.live import LiveView, ProgressPrinter
 from orchestrator.presence import Presence
 from orchestrator.recorder import Recorder
 from orchestrator.standby import StandbyPool, hand_over
+from orchestrator.standby_roles import holds_plan_role, holds_slot, learn, role_of, stand_down
 from orchestrator.swarmer_thaw import ThawService
 from orchestrator.tap import Tap
-from planner.plan import Plan
+from planner.plan import NO_FLS, Plan
 
 LEAVE_TIMEOUT_S = 10.0
+HELD_TIMEOUT_S = 2.0  # how long a starting hub waits for the agents to say what their FLSs hold
 
 
 @dataclass(frozen=True)
@@ -72,20 +75,47 @@ class ShowResult:
 
 
 def deploy_joiners(alive: frozenset[int], deployed_to: frozenset[int], standbys: StandbyPool | None,
-                   send: Callable[[str], None], say: Callable[[str], None]) -> frozenset[int]:
+                   send: Callable[[str], None], publish: Callable[[Role], None], next_seq: Callable[[], int],
+                   say: Callable[[str], None], dispatchers: tuple[Vec3, ...] = ORIGIN) -> frozenset[int]:
     """FLSs that joined since the deploy (late, or back in a restarted agent process) missed it: deploy again (a
-    process already deployed ignores a repeated deploy). Not when a standby holds the role of one of them: its
-    process would fly it to that role too (the hub cannot yet tell it to stand down, docs/REPRODUCTION.md section 6).
-    Returns the FLSs deployed to, as far as the hub knows."""
+    process already deployed ignores a repeated deploy). With standbys, first a `Role` to each whose role a standby
+    took (it stands down to a reserve's slot) or whose tree changed meanwhile (orchestrator.standby_roles), so no
+    role is flown twice. Returns the FLSs deployed to, as far as the hub knows."""
     fresh = alive - deployed_to
     if not fresh:
         return alive
-    taken = standbys.replaced(fresh) if standbys is not None else []
-    if taken:
-        say(f"not deployed again: standbys hold the roles of {format_ids(taken)}")
-    else:
-        send("deploy")
+    if standbys is not None:
+        stand_down(standbys, fresh, alive, publish, next_seq, say, dispatchers)
+    send("deploy")
     return alive
+
+
+def learn_roles(session, show: str, pool: StandbyPool, here: frozenset[int], control: ShowControl,
+                say: Callable[[str], None], dispatchers: tuple[Vec3, ...]) -> None:
+    """A hub (restarted, maybe) asks the agents what every FLS holds (`held/*`, orchestrator.standby_roles `learn`),
+    so that it neither hands a role to a standby that holds one already nor deploys a returning FLS to a role a
+    standby holds; each FLS whose role is not the plan's hears its `Role` again, so this hub's recording knows it
+    too (a core that holds it already changes nothing). Replies that are not a `Role` on their FLS's key are counted
+    and dropped."""
+    records, dropped = [], 0
+    for reply in session.get(keys.held(show, "*"), timeout=HELD_TIMEOUT_S):
+        try:
+            record = decode(reply.ok.payload.to_bytes()) if reply.ok is not None else None
+        except ProtocolError:
+            record = None
+        if isinstance(record, Role) and str(reply.ok.key_expr) == keys.held(show, record.fid):
+            records.append(record)
+        else:
+            dropped += 1
+    dropped += learn(pool, records, here)
+    moved = sorted(r.fid for r in records if not holds_plan_role(pool, r.fid, dispatchers))
+    for fid in moved:
+        control.put(role_of(pool, fid, dispatchers, control.next_seq()))
+    taken = [f"{f}->{int(pool.role[f])}" for f in range(pool.plan.fls_count)
+             if pool.role[f] not in (f, NO_FLS) and holds_slot(pool, f)]
+    say(f"learned: {len(records)} FLS(s) said what they hold" + (f", {dropped} unusable answer(s) dropped"
+                                                                  if dropped else "")
+        + (f"; slots held by others than the plan's: {', '.join(taken)}" if taken else ""))
 
 
 def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
@@ -160,6 +190,8 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
         if missing and not stop.is_set():
             printer.say(f"join timeout after {settings.join_timeout_s:g} s: {len(alive)} of {expect} FLSs joined; "
                         f"missing {format_ids(missing)}")
+        if standbys is not None and not stop.is_set():
+            learn_roles(session, settings.show, standbys, presence.alive(), control, printer.say, settings.dispatchers)
         if not stop.is_set():
             detector.arm()
             control.send("deploy")
@@ -174,7 +206,8 @@ def serve(settings: ShowSettings, stop: threading.Event) -> ShowResult:
                 down = announce(detector, control.fault, printer.say)
                 if standbys is not None and down:  # [standby hook, issue 11]
                     hand_over(standbys, down, control.put, control.next_seq, printer.say)
-                deployed_to = deploy_joiners(presence.alive(), deployed_to, standbys, control.send, printer.say)
+                deployed_to = deploy_joiners(presence.alive(), deployed_to, standbys, control.send, control.put,
+                                             control.next_seq, printer.say, settings.dispatchers)
                 printer.maybe_print(live, len(presence.alive()))
             detector.disarm()
             if thaw is not None:

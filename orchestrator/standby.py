@@ -29,7 +29,9 @@ class StandbyPool:
     def __init__(self, plan: Plan) -> None:
         self.plan = plan
         n = plan.fls_count
-        self.role = np.arange(n)  # FLS -> the role it holds (a reserve holds its own, empty one)
+        # FLS -> the plan slot it holds (a reserve holds its own, empty one; NO_FLS: a failed FLS whose role a standby
+        # took, until it comes back to the slot its id holds now, orchestrator.standby_roles)
+        self.role = np.arange(n)
         self.reserves = {int(f) for f in np.flatnonzero(plan.standby)}
         self.vacant: list[int] = []  # roles left without anybody (no reserve left in any swarm)
         # What the cores have in each plan slot: in a role's, the FLS holding it; in a reserve's, the reserve or,
@@ -48,8 +50,8 @@ class StandbyPool:
         out = []
         for f in fids:
             role = int(self.role[f])
-            if self.plan.standby[role]:
-                continue  # a reserve that held nothing
+            if role == NO_FLS or self.plan.standby[role]:
+                continue  # a reserve that held nothing (or an FLS that came back to no slot)
             standby = self._nearest_reserve(role)
             if standby is None:
                 standby = self._nearest_relay(role)
@@ -59,18 +61,14 @@ class StandbyPool:
                 self.vacant.append(standby)  # the relay's own dark role is left without anybody
             self.reserves.discard(standby)
             out.append(self._takeover(next_seq(), f, standby, role))
-            self.role[standby] = role
             if self.swarm_of[standby] == self.plan.swarm[role]:
-                self.in_slot[standby] = self.in_slot[role]  # the dead one's id goes to the reserve's old slot
+                self.in_slot[self.role[standby]] = f  # the dead one's id goes to the reserve's old slot
             else:
                 self.left[standby] = int(self.swarm_of[standby])
+            self.role[standby], self.role[f] = role, NO_FLS
             self.in_slot[role] = standby
             self.swarm_of[standby] = self.plan.swarm[role]
         return out
-
-    def replaced(self, fids: Iterable[int]) -> list[int]:
-        """Which of `fids` lost their roles to standbys (in id order)."""
-        return sorted(int(f) for f in fids if self.in_slot[self.role[int(f)]] != int(f))
 
     def receivers(self, takeover: Takeover) -> tuple[int, ...]:
         """Whose assignment names the failed FLS: its swarm, its anchor and the primaries it anchors."""
@@ -86,10 +84,10 @@ class StandbyPool:
     def _nearest_reserve(self, role: int) -> int | None:
         """The reserve of the role's swarm nearest its target; with none left there, the nearest of any swarm."""
         plan = self.plan
-        mine = sorted(s for s in self.reserves if plan.swarm[s] == plan.swarm[role]) or sorted(self.reserves)
+        mine = sorted(s for s in self.reserves if self.swarm_of[s] == plan.swarm[role]) or sorted(self.reserves)
         if not mine:
             return None
-        d = np.linalg.norm(plan.positions[mine] - plan.positions[role], axis=1)
+        d = np.linalg.norm(plan.positions[self.role[mine]] - plan.positions[role], axis=1)  # (a reserve's spot)
         return mine[int(np.argmin(d))]
 
     def _nearest_relay(self, role: int) -> int | None:

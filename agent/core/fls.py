@@ -15,6 +15,7 @@ notifies whom; `CoreConfig` (agent.config) holds every option, reference-mode de
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -37,7 +38,7 @@ from agent.events import (
     StartTimer,
     TimerFired,
 )
-from agent.protocol import Assignment, Follow, Message, Notify, Pose, Status, Takeover
+from agent.protocol import Assignment, Follow, Message, Notify, Pose, Role, Status, Takeover
 from agent.rules.blind_members import swarm_settled
 from agent.rules.dead_band import DeadBand
 from agent.rules.derived_edge import derived_parent_edge
@@ -69,7 +70,9 @@ class FlsCore:
     """
 
     def __init__(self, assignment: Assignment, config: CoreConfig, trees: SwarmTrees | None = None) -> None:
-        a = assignment
+        """`assignment` may be a `Role` (an FLS that joined after takeovers): its vacant slots do not count."""
+        vacant = assignment.vacant if isinstance(assignment, Role) else ()
+        a = assignment.assignment() if isinstance(assignment, Role) else assignment
         self.config = config
         self.technique = make_technique(config.technique)
         self.trees = trees if trees is not None else SwarmTrees()
@@ -133,7 +136,7 @@ class FlsCore:
         self.pose_retry = Retry(RETRY_POSE, config.retries, config.retry_s)
         self.follow_retry = Retry(RETRY_FOLLOW, config.retries, config.retry_s)
         self.followed_epoch = 0  # the epoch of the last FOLLOW I flew (a pose may tell me of a newer epoch first)
-        self.vacated: frozenset[int] = frozenset()  # swarm slots of failed FLSs whose roles standbys took
+        self.vacated = self._slots(vacant)  # swarm slots of failed FLSs whose roles standbys took
 
     def _adopt(self, a: Assignment) -> None:
         """Take assignment `a`: at the start, and when a standby takes a failed FLS's role (`_on_takeover`)."""
@@ -182,6 +185,8 @@ class FlsCore:
             return []
         if kind is Takeover:
             return self._on_takeover(now, msg)
+        if kind is Role:
+            return self._on_role(msg)
         if kind is Notify and msg.dest == self.fid:
             if msg.scope == "internal":
                 return self.technique.on_internal_notify(self, now, msg.src)
@@ -331,11 +336,7 @@ class FlsCore:
         if msg.sid != self.sid:
             return []
         if old_sid != self.sid:  # I crossed over: nothing I knew of my old swarm holds here
-            self.view = SwarmView(self.tree, self.me, SwarmRows.join(self.layouts), self.fid)
-            self.latency = LatencyWatch(self.tree.size, self.view.rows.latency, self.view.row)
-            self.sightings = Sightings()
-            self.vacated = frozenset()
-            self.epoch = self.followed_epoch = 0  # its swarm's poses tell me its epoch
+            self._new_swarm()
         else:
             self.view.take_slot(self.me)
             if not crosses(msg):
@@ -345,8 +346,54 @@ class FlsCore:
         if self.fid != msg.standby:
             self.need_fallback = True
             return []
+        return self._fly_to_new_target(old_target)
+
+    def _on_role(self, msg: Role) -> list[Action]:
+        """The hub's word on my assignment as it stands after takeovers (orchestrator.standby_roles): I came back
+        after a standby took my role and stand down to the slot my id holds now (a reserve's: I fly there and
+        localize as reserves do), or a mate came back and its slot counts again, or I joined after takeovers. The
+        slots whose holders changed are forgotten, as a takeover's are."""
+        if msg.fid != self.fid:
+            return []
+        new = replace(msg.assignment(), seq=self.assignment.seq)
+        old, old_target = self.assignment, self.target
+        if new != old:
+            old_members = self.tree.members
+            self._adopt(new)
+            if new.sid != old.sid or len(new.members) != len(old_members):
+                self._new_swarm()
+            else:
+                self.view.take_slot(self.me)
+                self._forget(tuple(k for k, (f, g) in enumerate(zip(old_members, new.members, strict=True))
+                                   if f != g or k == self.me))
+            self.view.anchored_on(new.anchor if self.is_primary else -1)
+            self.need_fallback = True
+        self.vacated = self._slots(msg.vacant)
+        if np.array_equal(self.target, old_target):
+            return []
+        return self._fly_to_new_target(old_target)
+
+    def role(self) -> Role:
+        """My assignment as it stands and my swarm's vacant members (what a restarted hub asks every FLS)."""
+        members = self.tree.members
+        return Role.of(self.assignment, tuple(members[k] for k in sorted(self.vacated)))
+
+    def _slots(self, fids: tuple[int, ...]) -> frozenset[int]:
+        return frozenset(self.tree.index[f] for f in fids)
+
+    def _new_swarm(self) -> None:
+        """I crossed over to another swarm (or another slot of it): nothing I knew of my old one holds here."""
+        self.view = SwarmView(self.tree, self.me, SwarmRows.join(self.layouts), self.fid)
+        self.latency = LatencyWatch(self.tree.size, self.view.rows.latency, self.view.row)
+        self.sightings = Sightings()
+        self.vacated = frozenset()
+        self.epoch = self.followed_epoch = 0  # its swarm's poses tell me its epoch
+
+    def _fly_to_new_target(self, old_target: np.ndarray) -> list[Action]:
+        """A standby (or an FLS standing down) flies the planned way from its old target to its new one (once
+        landed, if in flight), then localizes; one not deployed yet deploys to its new target."""
         if self.phase is Phase.IDLE:
-            return []  # not deployed yet: it deploys to its new target
+            return []
         self.settled = False
         self.last_pose = None
         self.last_pose_flags = None

@@ -15,6 +15,7 @@ import json
 import subprocess
 import sys
 import zipfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +23,7 @@ import pytest
 
 from agent.config import CoreConfig
 from agent.core import FlsCore
+from agent.events import MessageReceived, Move, MoveFinished, Started
 from agent.protocol import Takeover, decode
 from agent.standby_takeover import reassigned
 from orchestrator.assignments import assignment_for
@@ -137,19 +139,46 @@ def test_the_routers_access_list_lets_a_reserve_speak_for_the_roles_it_may_take(
     assert not any(k.startswith(f"{prefix}/swarm/1/pose/") for k in anchor_host)  # a role speaks for itself only
 
 
-def test_fls_back_after_a_takeover_is_not_deployed_again_and_a_late_joiner_is(plans):
+def test_an_fls_back_after_a_takeover_stands_down_to_a_reserve_and_its_process_is_deployed(plans):
+    """Gap 1 of REPRODUCTION.md section 6: FLS 39 (swarm 1's primary) fails, reserve s takes its role, 39 comes back
+    (a restarted agent process, or a repaired link). The hub tells it (a `Role`) to hold s's old slot, a reserve's, and
+    deploys; its core flies there from the role's target; it is the next failed role's standby; a late joiner of an
+    untouched swarm is deployed with no `Role`."""
     from orchestrator.serve import deploy_joiners
+    from orchestrator.standby_roles import role_of
 
-    pool = StandbyPool(load_plan(plans[2]))
-    pool.fail([39], lambda: 1)
-    sent, said = [], []
-    everyone = frozenset(range(pool.plan.fls_count))
-    after = deploy_joiners(everyone, everyone - {39}, pool, sent.append, said.append)  # 39 back, its role taken
-    assert after == everyone and sent == [] and said == ["not deployed again: standbys hold the roles of 39"]
-    assert pool.replaced([39, 40]) == [39]
-    assert deploy_joiners(everyone, everyone - {40}, pool, sent.append, said.append) == everyone  # 40: late, or back
-    assert sent == ["deploy"] and len(said) == 1
-    assert deploy_joiners(everyone, everyone, pool, sent.append, said.append) == everyone and sent == ["deploy"]
+    plan = load_plan(plans[2])
+    pool = StandbyPool(plan)
+    seq = iter(range(1, 1000))
+    (t,) = pool.fail([39], lambda: next(seq))
+    s = t.standby
+    sent, told, said = [], [], []
+    everyone = frozenset(range(plan.fls_count))
+    after = deploy_joiners(everyone, everyone - {39}, pool, sent.append, told.append, lambda: next(seq), said.append)
+    assert after == everyone and sent == ["deploy"] and said == [
+        f"stood down: 1 FLS(s) back after standbys took their roles hold these slots now: 39->{s}"]
+    mine = next(r for r in told if r.fid == 39)
+    assert (mine.target, mine.children, mine.anchor, mine.anchored, mine.vacant) == (
+        plan_target(plan, s), (), -1, (), ())
+    assert mine.parent == plan.parent[s] and mine.members[list(plan.members(1)).index(s)] == 39
+    assert {r.fid for r in told} == {int(f) for f in plan.members(1)}  # its mates: its slot counts again
+    assert all(r.vacant == () for r in told) and 39 in pool.reserves
+    core = FlsCore(assignment_for(plan, 39), CoreConfig())  # the repaired link: still flying the primary's role
+    core.handle(Started(0.0))
+    core.handle(MoveFinished(5.0))
+    moves = [a for a in core.handle(MessageReceived(6.0, mine)) if isinstance(a, Move)]
+    assert len(moves) == 1 and np.allclose(moves[0].vector, plan.positions[s] - plan.positions[39])
+    assert not core.is_primary and core.role() == replace(mine, seq=0)
+    rest = [int(f) for f in np.flatnonzero(plan.standby & (plan.swarm == 1)) if f != s]
+    member = min((int(f) for f in plan.members(1) if not plan.standby[f] and f not in (39, s)),
+                 key=lambda f: np.linalg.norm(plan.positions[f] - plan.positions[s]))
+    assert pool.fail(rest, lambda: next(seq)) == []  # swarm 1's other reserve fails: it held nothing
+    (again,) = pool.fail([member], lambda: next(seq))
+    assert again.standby == 39 and role_of(pool, 39).target == plan_target(plan, member)
+    late = int(plan.members(0)[3])
+    sent.clear(), told.clear()
+    deploy_joiners(everyone, everyone - {late}, pool, sent.append, told.append, lambda: next(seq), said.append)
+    assert sent == ["deploy"] and told == []
 
 
 def test_a_reserve_of_another_swarm_crosses_over_when_the_swarm_has_none_left(plans):
@@ -226,6 +255,7 @@ def test_after_every_takeover_every_core_holds_a_tree_and_the_hub_knows_it(chess
     tree is its new swarm-mates' tree."""
     from agent.tree_poses import SwarmTree
     from orchestrator.fault_injection import fraction_failure
+    from orchestrator.standby_roles import learn, role_of
 
     plan = load_plan(chess408_sb2)
     pool = StandbyPool(plan)
@@ -237,6 +267,16 @@ def test_after_every_takeover_every_core_holds_a_tree_and_the_hub_knows_it(chess
         if t.members:
             mate = next(a for f, a in held.items() if a.sid == t.sid and f != t.standby and f not in failed)
             assert (mate.members, mate.member_parents) == (t.members, t.member_parents)
-    for f, a in held.items():
-        if f not in failed:
-            SwarmTree(a.members, a.member_parents, np.array(a.member_targets))  # raises on a cycle
+    alive = [f for f in held if f not in failed]
+    for f in alive:
+        a = held[f]
+        SwarmTree(a.members, a.member_parents, np.array(a.member_targets))  # raises on a cycle
+        assert role_of(pool, f).assignment() == a, f  # the hub's record of it is the core's assignment
+    # Gap 2: a restarted hub learns the same from the agents' answers, and hands the next failures over alike
+    learned = StandbyPool(plan)
+    assert learn(learned, [role_of(pool, f) for f in alive], alive) == 0
+    assert all(role_of(learned, f) == role_of(pool, f) for f in alive)
+    assert learned.reserves == pool.reserves
+    survivors = [f for f in alive if plan.standby[f] or not plan.dark[f]][:6]
+    seq_a, seq_b = iter(range(1000, 2000)), iter(range(1000, 2000))
+    assert learned.fail(survivors, lambda: next(seq_b)) == pool.fail(survivors, lambda: next(seq_a))
