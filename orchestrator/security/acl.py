@@ -10,7 +10,7 @@ Default deny. Subjects are matched by their certificate's common name (mutual TL
   a primary, its own anchor; with hot standbys also what the roles a reserve may take send (any role: a reserve may
   cross over to another swarm), and notifies to every reserve); asks only for `plan/meta`, its own FLSs'
   `plan/fls/<fid>` and `plan/swarm/<sid>` of their swarms (`agent --swarms`), so the router drops a query for
-  another host's assignment (no reply comes).
+  another host's assignment (no reply comes); answers the hub's `held/*` for its own FLSs only (`held/<fid>`).
 Ingress rules say what a subject may send into the router; egress rules what the router may hand it (samples,
 replies, liveliness tokens and the declarations that route them).
 """
@@ -99,6 +99,10 @@ def access_control(plan: Plan, show: str, hosts: Mapping[str, Sequence[int]]) ->
             _rule(f"{cn} publishes as its FLSs", ["ingress"], ["put"], host_publish_keys(plan, prefix, fids)),
             _rule(f"{cn} announces its FLSs", ["ingress"], ["liveliness_token"],
                   [f"{prefix}/alive/{fid}" for fid in fids]),
+            # a restarted hub asks every host what its FLSs hold (issue 11, orchestrator.standby_roles)
+            _rule(f"{cn} offers what its FLSs hold", ["ingress"], ["declare_queryable"], [f"{prefix}/held/*"]),
+            _rule(f"{cn} is asked what its FLSs hold", ["egress"], ["query"], [f"{prefix}/held/*"]),
+            _rule(f"{cn} says what its FLSs hold", ["ingress"], ["reply"], [f"{prefix}/held/{fid}" for fid in fids]),
         ]
         rules += host_rules
         subjects.append({"id": cn, "cert_common_names": [cn]})

@@ -21,9 +21,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from net_helpers import HUB, REPO, finish, reaped, spawn_recorded_show, wait_for_text
+from net_helpers import HUB, REPO, endpoint, finish, reaped, spawn, spawn_agents, spawn_recorded_show, wait_for_text
 
-from agent.protocol import Takeover, World, decode
+from agent.protocol import World, decode
+from orchestrator.metrics import hausdorff_chamfer
 from planner.plan_file import load_plan
 from swarical.mcap_log import read_messages
 
@@ -65,27 +66,71 @@ def _kill_and_hand_over(tmp_path: Path, port: int, plan: Path, ranges: tuple[str
     return metrics
 
 
+def _last_worlds(*records: Path) -> dict[int, np.ndarray]:
+    """Where each FLS's body was last recorded resting or leaving (later recordings win)."""
+    last = {}
+    for record in records:
+        for m in read_messages(record):
+            if "/world/" in m.key and isinstance(message := decode(m.payload), World):
+                last[message.src] = np.array(message.position)
+    return last
+
+
 @pytest.mark.slow
-def test_reserves_take_the_roles_of_a_killed_process(tmp_path, port, grid25_sb2):
-    record = tmp_path / "run.mcap"
-    metrics = _kill_and_hand_over(tmp_path, port, grid25_sb2, RANGES, 27, 2, 18)
+def test_reserves_take_the_roles_of_a_killed_process_and_it_comes_back_as_reserves_under_a_new_hub(
+        tmp_path, port, grid25_sb2):
+    """Standbys 25 and 26 take the roles of 0 and 12 (killed); then the hub is restarted, learns from the agents who
+    holds which role, and the killed process, started again, is deployed: 0 and 12 stand down to the reserves' slots
+    (REPRODUCTION.md section 6, both gaps of its old "Limits")."""
+    record, after = tmp_path / "run.mcap", tmp_path / "after.mcap"
+    hub_log, hub2_log = tmp_path / "hub.log", tmp_path / "hub2.log"
+    with reaped() as procs:
+        hub, agents = spawn_recorded_show(tmp_path, port, grid25_sb2, SHOW, RANGES, 60, record)
+        procs += [hub, *agents]
+        wait_for_text(hub_log, "launched 27", 30)
+        time.sleep(3.0)
+        os.killpg(agents[VICTIM].pid, signal.SIGKILL)
+        wait_for_text(hub_log, "replaced: 2 failed FLS(s) by standbys", 10)
+        time.sleep(1.0)
+        hub.send_signal(signal.SIGTERM)
+        assert finish(hub, 15) == 0
+        hub2 = spawn([*HUB, "serve", str(grid25_sb2), "--show", SHOW, "--listen", endpoint(port), "--duration", "10",
+                      "--expect", "25", "--join-timeout", "20", "--progress", "0.5", "--record", str(after)], hub2_log)
+        procs.append(hub2)
+        wait_for_text(hub2_log, "deployed:", 20)
+        (again,) = spawn_agents(tmp_path, port, SHOW, (RANGES[VICTIM],))
+        procs.append(again)
+        wait_for_text(hub2_log, "stood down: 2 FLS(s)", 15)
+        assert finish(hub2, 60) == 0
+        assert [finish(a, 20) for i, a in enumerate(agents) if i != VICTIM] == [0, 0] and finish(again, 20) == 0
+    metrics = json.loads(subprocess.run([*HUB, "metrics", str(record), "--json"], cwd=REPO, capture_output=True,
+                                        text=True, check=True, timeout=60).stdout)
     assert metrics["failed"] == 2 and set(metrics["failed_fids"]) == {0, 12} and metrics["replaced"] == 2
-    assert metrics["final"]["hd_mm"] < 10.0, metrics["final"]
-    takeovers, last = {}, {}
-    for m in read_messages(record):
-        if "/takeover/" not in m.key and "/world/" not in m.key:
-            continue
-        message = decode(m.payload)
-        if isinstance(message, Takeover):
-            takeovers[message.failed] = message.standby
-        elif isinstance(message, World):
-            last[message.src] = np.array(message.position)
+    takeovers = {t.failed: t.standby for t in (decode(m.payload) for m in read_messages(record)
+                                               if "/takeover/" in m.key)}
     assert set(takeovers) == {0, 12} and set(takeovers.values()) == {25, 26}
+    text = hub2_log.read_text()
+    assert "learned: 25 FLS(s) said what they hold" in text and all(f"{s}->{f}" in text for f, s in takeovers.items())
+    assert all(f"{f}->{s}" in text for f, s in takeovers.items()), text[-3000:]
+    roles = {}
+    for m in read_messages(after):
+        if "/role/" in m.key:
+            roles[decode(m.payload).fid] = decode(m.payload)
     plan = load_plan(grid25_sb2)
+    assert all(roles[f].target == tuple(plan.positions[s]) for f, s in takeovers.items())  # reserves' spots
+    last = _last_worlds(record, after)
+    shift = np.mean([last[f] - plan.positions[f] for f in range(1, 25) if f != 12], axis=0)
     for failed, standby in takeovers.items():  # the whole swarm may have shifted a little: compare to the others
-        shift = np.mean([last[f] - plan.positions[f] for f in range(1, 25) if f != 12], axis=0)
         off = np.linalg.norm(last[standby] - shift - plan.positions[failed])
         assert off < 0.01, f"standby {standby} ended {off * 1e3:.1f} mm from FLS {failed}'s target"
+        off = np.linalg.norm(last[failed] - shift - plan.positions[standby])
+        assert off < 0.01, f"FLS {failed}, back, ended {off * 1e3:.1f} mm from the reserve spot of {standby}"
+    # The lit shape at the end, from the bodies' last truth (`hub metrics` on a recording begun mid-show counts only
+    # FLSs that flew in it): the 25 roles, held by 1-11, 13-24 and the two standbys, and nobody else lit
+    lit = [f for f in range(27) if f not in takeovers]
+    hd_mm = hausdorff_chamfer(np.array([last[f] for f in lit]), plan.positions[:25])[0] * 1e3
+    print("final", metrics["final"], f"lit shape after the restarts: HD {hd_mm:.3f} mm")
+    assert hd_mm < 10.0  # a hole, or an FLS flying a role twice, is a grid spacing: 75 mm
 
 
 @pytest.fixture(scope="module")
