@@ -1,13 +1,16 @@
-"""Hot standbys over real Zenoh (issue 11): an agent process dies, the hub hands its FLSs' roles to reserves.
+"""Hot standbys over real Zenoh (issue 11): an agent process dies, the hub hands its FLSs' roles to reserves, and
+when the process comes back its FLSs stand down to reserves' slots.
 
 A 5 x 5 grid with 2 standbys (`hub plan --standbys 2`: 27 FLSs, one swarm) flown by the hub and three agent processes on
 loopback; the process hosting FLS 0 (the swarm's primary) and FLS 12 is killed with SIGKILL mid-show. Claims: the hub
 names both failed and says which reserve took each role; the recording holds the two `Takeover` records and
-`hub metrics --json` counts 2 failed, 2 replaced, with a final HD far below the hole the two would leave (a grid
-spacing, 75 mm; measured 0.13 and 0.16 mm in two runs); each standby ends near the target of the role it took; the
-other processes end with exit 0. Takes about 20 s (a show of 18 s). And the 121-FLS grid (3 swarms, 2 reserves each)
-with 4 members of swarm 0 killed: 2 reserves of other swarms cross over in other processes, all 4 roles are taken
-(final HD 0.44 mm in the run that set the bound, against a 70 mm hole).
+`hub metrics --json` counts 2 failed, 2 replaced; each standby ends near the target of the role it took. Then the hub
+is restarted: it learns from the agents that 25 and 26 hold the roles of 0 and 12; the killed process is started
+again and deployed, 0 and 12 stand down to the reserves' slots (`Role` records) and end there, and the lit shape is
+whole (HD 0.07-0.09 mm in three runs, against a 75 mm hole or a role flown twice). About 19 s. And the 121-FLS grid
+(3 swarms, 2 reserves each) with the process of 4 members of swarm 0 frozen past its lease: 2 reserves of other swarms
+cross over in other processes, all 4 roles are taken; the process goes on, as across a repaired link, and its 4 FLSs
+stand down, 2 to reserves' slots of their swarm, 2 to the slots the crossing reserves left.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ import numpy as np
 import pytest
 from net_helpers import HUB, REPO, endpoint, finish, reaped, spawn, spawn_agents, spawn_recorded_show, wait_for_text
 
-from agent.protocol import World, decode
+from agent.protocol import Role, Takeover, World, decode
 from orchestrator.metrics import hausdorff_chamfer
 from planner.plan_file import load_plan
 from swarical.mcap_log import read_messages
@@ -43,27 +46,6 @@ def _grid_with_standbys(tmp_path_factory, size_m: str) -> Path:
 @pytest.fixture(scope="module")
 def grid25_sb2(tmp_path_factory):
     return _grid_with_standbys(tmp_path_factory, "0.3")
-
-
-def _kill_and_hand_over(tmp_path: Path, port: int, plan: Path, ranges: tuple[str, ...], fls: int, failing: int,
-                        duration_s: float) -> dict:
-    """A recorded show; 3 s after every FLS launched the process `ranges[VICTIM]` is killed with SIGKILL, the hub
-    hands its `failing` FLSs' roles to reserves; every other process ends with exit 0. Returns `hub metrics --json`."""
-    record = tmp_path / "run.mcap"
-    hub_log = tmp_path / "hub.log"
-    with reaped() as procs:
-        hub, agents = spawn_recorded_show(tmp_path, port, plan, SHOW, ranges, duration_s, record)
-        procs += [hub, *agents]
-        wait_for_text(hub_log, f"launched {fls}", 30)
-        time.sleep(3.0)
-        os.killpg(agents[VICTIM].pid, signal.SIGKILL)
-        wait_for_text(hub_log, f"replaced: {failing} failed FLS(s) by standbys", 10)
-        assert finish(hub, 60) == 0
-        assert [finish(a, 20) for i, a in enumerate(agents) if i != VICTIM] == [0, 0]
-    metrics = json.loads(subprocess.run([*HUB, "metrics", str(record), "--json"], cwd=REPO, capture_output=True,
-                                        text=True, check=True, timeout=60).stdout)
-    print("final", metrics["final"], "failed", metrics["failed"], "replaced", metrics["replaced"])
-    return metrics
 
 
 def _last_worlds(*records: Path) -> dict[int, np.ndarray]:
@@ -139,15 +121,40 @@ def grid121_sb2(tmp_path_factory):
 
 
 @pytest.mark.slow
-def test_reserves_of_other_swarms_cross_over_when_a_swarm_has_none_left(tmp_path, port, grid121_sb2):
-    """The 121-FLS grid (3 swarms, 2 reserves each): the killed process hosts 4 plain members of swarm 0, so 2 of its
-    roles go to its own reserves and 2 to reserves of swarms 1 and 2, which cross over in other processes."""
+def test_reserves_of_other_swarms_cross_over_and_the_flss_back_across_a_repaired_link_stand_down(
+        tmp_path, port, grid121_sb2):
+    """The 121-FLS grid (3 swarms, 2 reserves each): the process hosting 4 plain members of swarm 0 is frozen
+    (SIGSTOP) past its 2 s lease, as a cut link: 2 of its roles go to its own reserves and 2 to reserves of swarms 1
+    and 2, which cross over in other processes. Then it goes on (SIGCONT, the link repaired) with its cores still
+    flying the 4 roles: the hub tells them to stand down, 2 to their swarm's reserve slots, 2 to the slots the
+    crossing reserves left in swarms 1 and 2, so no role is flown twice."""
     victims = (2, 5, 8, 30)
     ranges = ("0-1,3-4,6-7,9-29,31-60", ",".join(map(str, victims)), "61-126")
-    metrics = _kill_and_hand_over(tmp_path, port, grid121_sb2, ranges, 127, len(victims), 20)
-    assert metrics["failed"] == len(victims) and metrics["replaced"] == len(victims)
-    assert metrics["final"]["hd_mm"] < 10.0, metrics["final"]  # one hole: a grid spacing, 70 mm
-    crossing = [t for t in (decode(m.payload) for m in read_messages(tmp_path / "run.mcap") if "/takeover/" in m.key)
-                if t.members]
+    record, hub_log = tmp_path / "run.mcap", tmp_path / "hub.log"
+    with reaped() as procs:
+        hub, agents = spawn_recorded_show(tmp_path, port, grid121_sb2, SHOW, ranges, 20, record)
+        procs += [hub, *agents]
+        wait_for_text(hub_log, "launched 127", 30)
+        time.sleep(3.0)
+        os.killpg(agents[VICTIM].pid, signal.SIGSTOP)
+        wait_for_text(hub_log, f"replaced: {len(victims)} failed FLS(s) by standbys", 10)
+        os.killpg(agents[VICTIM].pid, signal.SIGCONT)
+        wait_for_text(hub_log, f"stood down: {len(victims)} FLS(s)", 15)
+        assert finish(hub, 60) == 0
+        assert [finish(a, 20) for a in agents] == [0, 0, 0]
+    metrics = json.loads(subprocess.run([*HUB, "metrics", str(record), "--json"], cwd=REPO, capture_output=True,
+                                        text=True, check=True, timeout=60).stdout)
+    print("final", metrics["final"], "failed", metrics["failed"], "replaced", metrics["replaced"])
+    assert metrics["failed"] == 0 and metrics["replaced"] == len(victims)  # all back, none lighting its old role
+    assert metrics["final"]["hd_mm"] < 10.0, metrics["final"]  # one hole or one role flown twice: 70 mm
+    messages = [decode(m.payload) for m in read_messages(record) if "/takeover/" in m.key or "/role/" in m.key]
+    takeovers = {t.failed: t for t in messages if isinstance(t, Takeover)}
     plan = load_plan(grid121_sb2)
+    crossing = [t for t in takeovers.values() if t.members]
     assert len(crossing) == 2 and all(plan.swarm[t.standby] != 0 and t.sid == 0 for t in crossing)
+    roles = {r.fid: r for r in messages if isinstance(r, Role)}
+    for f, t in takeovers.items():  # each stands down to the slot its standby left
+        assert roles[f].target == tuple(plan.positions[t.standby]) and roles[f].sid == plan.swarm[t.standby], f
+    last = _last_worlds(record)
+    for f, t in takeovers.items():
+        assert np.linalg.norm(last[f] - plan.positions[t.standby]) < 0.02, f
