@@ -48,6 +48,20 @@ def grid25_sb2(tmp_path_factory):
     return _grid_with_standbys(tmp_path_factory, "0.3")
 
 
+def _hit_victim_mid_show(procs: list, tmp_path: Path, port: int, plan: Path, ranges: tuple[str, ...], fls: int,
+                         duration_s: float, sig: int, failing: int) -> tuple[subprocess.Popen, list[subprocess.Popen]]:
+    """A recorded show (`<tmp>/run.mcap`); 3 s after every FLS launched the process `ranges[VICTIM]` gets `sig`
+    (SIGKILL: it dies; SIGSTOP: it freezes past its lease, as behind a cut link); returns once the hub handed its
+    `failing` FLSs' roles to reserves."""
+    hub, agents = spawn_recorded_show(tmp_path, port, plan, SHOW, ranges, duration_s, tmp_path / "run.mcap")
+    procs += [hub, *agents]
+    wait_for_text(tmp_path / "hub.log", f"launched {fls}", 30)
+    time.sleep(3.0)
+    os.killpg(agents[VICTIM].pid, sig)
+    wait_for_text(tmp_path / "hub.log", f"replaced: {failing} failed FLS(s) by standbys", 10)
+    return hub, agents
+
+
 def _last_worlds(*records: Path) -> dict[int, np.ndarray]:
     """Where each FLS's body was last recorded resting or leaving (later recordings win)."""
     last = {}
@@ -65,14 +79,9 @@ def test_reserves_take_the_roles_of_a_killed_process_and_it_comes_back_as_reserv
     holds which role, and the killed process, started again, is deployed: 0 and 12 stand down to the reserves' slots
     (REPRODUCTION.md section 6, both gaps of its old "Limits")."""
     record, after = tmp_path / "run.mcap", tmp_path / "after.mcap"
-    hub_log, hub2_log = tmp_path / "hub.log", tmp_path / "hub2.log"
+    hub2_log = tmp_path / "hub2.log"
     with reaped() as procs:
-        hub, agents = spawn_recorded_show(tmp_path, port, grid25_sb2, SHOW, RANGES, 60, record)
-        procs += [hub, *agents]
-        wait_for_text(hub_log, "launched 27", 30)
-        time.sleep(3.0)
-        os.killpg(agents[VICTIM].pid, signal.SIGKILL)
-        wait_for_text(hub_log, "replaced: 2 failed FLS(s) by standbys", 10)
+        hub, agents = _hit_victim_mid_show(procs, tmp_path, port, grid25_sb2, RANGES, 27, 60, signal.SIGKILL, 2)
         time.sleep(1.0)
         hub.send_signal(signal.SIGTERM)
         assert finish(hub, 15) == 0
@@ -132,12 +141,8 @@ def test_reserves_of_other_swarms_cross_over_and_the_flss_back_across_a_repaired
     ranges = ("0-1,3-4,6-7,9-29,31-60", ",".join(map(str, victims)), "61-126")
     record, hub_log = tmp_path / "run.mcap", tmp_path / "hub.log"
     with reaped() as procs:
-        hub, agents = spawn_recorded_show(tmp_path, port, grid121_sb2, SHOW, ranges, 20, record)
-        procs += [hub, *agents]
-        wait_for_text(hub_log, "launched 127", 30)
-        time.sleep(3.0)
-        os.killpg(agents[VICTIM].pid, signal.SIGSTOP)
-        wait_for_text(hub_log, f"replaced: {len(victims)} failed FLS(s) by standbys", 10)
+        hub, agents = _hit_victim_mid_show(procs, tmp_path, port, grid121_sb2, ranges, 127, 20, signal.SIGSTOP,
+                                           len(victims))
         os.killpg(agents[VICTIM].pid, signal.SIGCONT)
         wait_for_text(hub_log, f"stood down: {len(victims)} FLS(s)", 15)
         assert finish(hub, 60) == 0
