@@ -18,6 +18,7 @@ from agent.protocol import (
     PlanMeta,
     Pose,
     ProtocolError,
+    Role,
     Status,
     World,
     decode,
@@ -38,12 +39,19 @@ SAMPLES = [
                anchor_target=None, anchored=(9,), camera="side", members=(3, 4, 5, 6),
                member_targets=((0, 0, 0), (0.1, 0.2, 0.3), (0.2, 0.2, 0.3), (0.1, 0.3, 0.3)),
                member_parents=(-1, 3, 4, 4), dispatcher=(0.0, 0.0, 0.0), dispatch_index=4),
+    Role(src=-1, seq=7, fid=4, sid=1, target=(0.1, 0.2, 0.3), dark=False, parent=3, children=(), anchor=-1,
+         anchor_target=None, anchored=(), camera="side", members=(3, 4, 5), member_targets=((0, 0, 0), (0.1, 0.2, 0.3),
+         (0.2, 0.2, 0.3)), member_parents=(-1, 3, 4), dispatcher=(0.0, 0.0, 0.0), dispatch_index=4, vacant=(5,)),
 ]
 
 
 @pytest.mark.parametrize("message", SAMPLES, ids=lambda m: m.KIND)
 def test_every_message_kind_round_trips_through_msgpack(message):
     assert decode(encode(message)) == message
+
+
+def _body(message) -> dict:
+    return {"v": SCHEMA_VERSION, "k": message.KIND, **{f.name: getattr(message, f.name) for f in fields(message)}}
 
 
 @pytest.mark.parametrize(
@@ -61,6 +69,8 @@ def test_every_message_kind_round_trips_through_msgpack(message):
         ({"v": SCHEMA_VERSION, "k": "status", "src": True, "seq": 1, "state": "x", "correction_m": 0.0, "moves": 0,
           "distance_m": 0.0}, "status.src"),
         ([1, 2, 3], "not a map"),
+        ({**_body(SAMPLES[-1]), "vacant": [4]}, "role: a vacant member"),  # itself, or not of its swarm
+        ({**_body(SAMPLES[-1]), "vacant": [9]}, "role: a vacant member"),
     ],
 )
 def test_malformed_payloads_are_rejected_with_a_reason(body, reason):
@@ -118,7 +128,7 @@ def _fuzzed_messages(count: int) -> list:
 @pytest.mark.parametrize("message", SAMPLES + _fuzzed_messages(25), ids=lambda m: m.KIND)
 def test_the_bytes_on_the_wire_are_what_msgpack_packs(message):
     """msgspec writes the wire format; it must stay byte for byte what msgpack-python packs, for every kind."""
-    body = {"v": SCHEMA_VERSION, "k": message.KIND, **{f.name: getattr(message, f.name) for f in fields(message)}}
+    body = _body(message)
     assert encode(message) == msgpack.packb(body, use_bin_type=True)
     assert decode(msgpack.packb(body, use_bin_type=True)) == decode(encode(message)) == message
 

@@ -274,7 +274,9 @@ def test_after_every_takeover_every_core_holds_a_tree_and_the_hub_knows_it(chess
         assert role_of(pool, f).assignment() == a, f  # the hub's record of it is the core's assignment
     # Gap 2: a restarted hub learns the same from the agents' answers, and hands the next failures over alike
     learned = StandbyPool(plan)
-    assert learn(learned, [role_of(pool, f) for f in alive], alive) == 0
+    records = [role_of(pool, f) for f in alive]
+    elsewhere = replace(records[0], member_targets=tuple((0.0, 0.0, 0.0) for _ in records[0].members))
+    assert learn(learned, [*records, elsewhere], alive) == 1  # (a record of another plan's swarm is dropped)
     assert all(role_of(learned, f) == role_of(pool, f) for f in alive)
     assert learned.reserves == pool.reserves
     survivors = [f for f in alive if plan.standby[f] or not plan.dark[f]][:6]
