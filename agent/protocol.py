@@ -19,7 +19,7 @@ from typing import Any, ClassVar
 import msgspec
 
 SCHEMA_VERSION = 4  # 2: Pose says whether its sender is astray and carries sightings of astray mates; 3: Pose `at`;
-# 4: Pose `resent`. A new kind (Takeover, Role: issue 11) needs none: an older receiver counts it as unknown and drops it
+# 4: Pose `resent`. A new kind (Takeover, Role: issue 11) needs none: an older receiver counts it unknown and drops it
 HUB_ID = -1
 
 Vec3 = tuple[float, float, float]

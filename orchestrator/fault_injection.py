@@ -4,6 +4,7 @@
 `FAIL_STREAM` of the show's seed, fail 20 virtual seconds in; `--fail-ids 3,10-12@20` names them. The chosen ids go
 into the run's manifest (`sim_config.failures`), so a run says whom it failed. A failed FLS stops acting and goes dark
 (agent.runtime.kernel `fail`); the simulator logs a `Fault` record for it (reason "injected") on `fault/<fid>`.
+`--back-ids 3@30` brings failed FLSs back, as a restarted agent process would (a `Fault` with reason "rejoined").
 """
 
 from __future__ import annotations
@@ -46,14 +47,15 @@ def fraction_failure(text: str, fls_count: int, seed: int) -> Failure:
     return t, tuple(sorted(int(f) for f in rng.choice(fls_count, size=count, replace=False)))
 
 
-def ids_failure(text: str, fls_count: int) -> Failure:
-    """`LIST@T` (ids and ranges, e.g. 3,10-12@20) -> (T, the ids)."""
-    what, t = _split("--fail-ids", text)
+def ids_failure(text: str, fls_count: int, flag: str = "--fail-ids") -> Failure:
+    """`LIST@T` (ids and ranges, e.g. 3,10-12@20) -> (T, the ids); `flag` names the option in errors (`--back-ids`
+    says the same of FLSs that come back)."""
+    what, t = _split(flag, text)
     try:
         fids = tuple(sorted(set(parse_ids(what))))
     except (UserError, ValueError):
-        raise UserError(f"--fail-ids {text!r}: {what!r} is not a list of ids and ranges") from None
+        raise UserError(f"{flag} {text!r}: {what!r} is not a list of ids and ranges") from None
     bad = [f for f in fids if not 0 <= f < fls_count]
     if bad:
-        raise UserError(f"--fail-ids {text!r}: FLS {bad[0]} is not in the plan (ids 0-{fls_count - 1})")
+        raise UserError(f"{flag} {text!r}: FLS {bad[0]} is not in the plan (ids 0-{fls_count - 1})")
     return t, fids

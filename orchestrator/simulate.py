@@ -11,7 +11,8 @@ agents draw it. Every message is encoded with the protocol codec and logged on i
 (`swarical.mcap_log`), together with the bodies' `World` truth at the start and end of every move, so metrics read
 simulated and recorded runs alike. Same inputs and seed, same file contents. Injected failures
 (orchestrator.fault_injection) happen between the entries due at their time and the later ones, each logged as a
-`Fault` record; with reserve standbys in the plan the hub's takeovers (orchestrator.standby) follow at once.
+`Fault` record; with reserve standbys in the plan the hub's takeovers (orchestrator.standby) follow at once. FLSs
+that come back (`--back-ids`) are re-hosted as by a restarted agent process, told their slot by the hub's `Role`.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from agent.camera_emulation import camera_for
 from agent.config import CoreConfig, WorldConfig
 from agent.core import FlsCore
 from agent.events import MessageReceived
-from agent.protocol import HUB_ID, Fault, Takeover, Vec3, encode
+from agent.protocol import HUB_ID, Fault, Role, Takeover, Vec3, encode
 from agent.runtime.bus import NS, InProcessBus, MessageLog
 from agent.runtime.flight_log import FlightLog
 from agent.runtime.kernel import DELIVER, Kernel, VirtualClock
@@ -38,6 +39,7 @@ from agent.swarmer.runner import SwarmerShow, swarmer_cores
 from agent.tree_poses import SwarmTrees
 from orchestrator.assignments import ORIGIN, assignment_for
 from orchestrator.standby import StandbyPool
+from orchestrator.standby_roles import stand_down
 from planner.plan import Plan
 from swarical import __version__
 
@@ -59,6 +61,7 @@ class SimConfig:
     hosts: int = 1
     placement: str = "swarms"
     failures: tuple[tuple[float, tuple[int, ...]], ...] = ()  # (virtual time, FLS ids that fail then)
+    returns: tuple[tuple[float, tuple[int, ...]], ...] = ()  # (virtual time, failed FLS ids that come back then)
 
     def __post_init__(self) -> None:
         if not (self.duration_s > 0 and math.isfinite(self.duration_s)):
@@ -115,11 +118,11 @@ class Simulation:
         self.clock = VirtualClock()
         camera = camera_for(world, lens or plan.sensor.camera, sim.seed)
         self.kernel = Kernel(n, self.clock, camera, flight_log=flight_log)
-        draws = make_draws(world.dr_rng, sim.seed, n)
+        self.draws, self.core_config, self.world = make_draws(world.dr_rng, sim.seed, n), core, world
         cameras = plan.camera.astype(np.int8)
         for fid, a in enumerate(self.assignments):
-            self.kernel.host(fid, Body(fid, a.dispatcher, draws, world.dr_angle_deg), cameras[fid])
-        trees = SwarmTrees()
+            self.kernel.host(fid, Body(fid, a.dispatcher, self.draws, world.dr_angle_deg), cameras[fid])
+        trees = self.trees = SwarmTrees()
         swarmer = config_for(world) if core.technique == SWARMER else None  # issue 9: its own core, same kernel
         self.cores = (swarmer_cores(self.assignments, swarmer, sim.seed) if swarmer is not None
                       else [FlsCore(a, core, trees) for a in self.assignments])
@@ -159,10 +162,11 @@ class Simulation:
         kernel = self.kernel
         self.start()
         end = self.sim.duration_s
-        for t, fids in sorted(self.sim.failures):
+        changes = [(t, 0, fids) for t, fids in self.sim.failures] + [(t, 1, fids) for t, fids in self.sim.returns]
+        for t, back, fids in sorted(changes):
             if t < end:
                 self.advance(t, progress)
-                self._fail(t, fids)
+                (self._back if back else self._fail)(t, fids)
         self.advance(end, progress)
         if progress is not None:
             progress(end)
@@ -197,6 +201,35 @@ class Simulation:
             if takeover.members:  # a reserve crossed over: it flies in the role's swarm now, and hears it
                 self._regroup((takeover.sid, self.standbys.left[takeover.standby]))
 
+    def _back(self, now: float, fids: tuple[int, ...]) -> None:
+        """Failed FLSs `fids` come back at `now`, as in a restarted agent process: a new body at the dispatcher and a
+        new core, deployed at once, and the log says so. With standbys in the plan the hub's `Role` records follow
+        (orchestrator.standby_roles): one whose role a standby took stands down to the slot its id holds now (a
+        reserve's; its new core is made with it), and its swarm-mates hear theirs after the latency."""
+        back = tuple(f for f in fids if f in self.kernel.failed)
+        roles: dict[int, Role] = {}
+        if self.standbys is not None:
+            alive = frozenset(range(self.plan.fls_count)) - (self.kernel.failed - set(back))
+            before = {f: int(self.standbys.swarm_of[f]) for f in back}
+            stand_down(self.standbys, back, alive, lambda r: roles.__setitem__(r.fid, r), self._next_seq,
+                       lambda _: None, self.sim.dispatchers)
+            self._regroup(tuple(sorted({*before.values(), *(int(self.standbys.swarm_of[f]) for f in back)})))
+        self.bus.mate_cores = None  # (the new cores)
+        for f in back:
+            self._log_hub(Fault(HUB_ID, self._next_seq(), f, False, "rejoined"), now)
+            slot = int(self.standbys.role[f]) if self.standbys is not None else f
+            a = roles.pop(f, self.assignments[f])
+            if isinstance(a, Role):
+                self._log_hub(a, now)
+            self.kernel.rehost(f, Body(f, a.dispatcher, self.draws, self.world.dr_angle_deg), self.plan.camera[slot])
+            self.cores[f] = FlsCore(a, self.core_config, self.trees)
+            self.kernel.add_core(f, self.cores[f], now)
+            self.kernel.announce(f, now)
+        at = now + self.sim.latency_s
+        for role in roles.values():  # the mates'
+            self._log_hub(role, now)
+            self.kernel.schedule(at, DELIVER, [role.fid], MessageReceived(at, role))
+
     def _regroup(self, swarms: tuple[int, ...]) -> None:
         """Who hears whose swarm broadcasts in `swarms`, after a reserve moved between them."""
         swarm_of = self.standbys.swarm_of
@@ -210,7 +243,7 @@ class Simulation:
         self.fault_seq += 1
         return self.fault_seq
 
-    def _log_hub(self, message: Fault | Takeover, now: float) -> None:
+    def _log_hub(self, message: Fault | Takeover | Role, now: float) -> None:
         if self.log is not None:
             ns = round(now * NS)
             self.log.write(keys.key_for(self.sim.show, message), encode(message), ns, ns)

@@ -137,6 +137,15 @@ class Kernel:
         sees it). Its body stays where it is."""
         self.failed.add(fid)
 
+    def rehost(self, fid: int, body: Body, camera_type: object) -> None:
+        """[fault hook, issue 11] Failed FLS `fid` is back, as in a restarted agent process: a new body, no core until
+        `add_core`, and nothing its old core had pending (its timers, a flight's end, its start) happens."""
+        self.failed.discard(fid)
+        self.cores[fid] = None
+        self.heap[:] = [e for e in self.heap if not (e[2] in (TIMER, MOVE_DONE, START) and e[3] == fid)]
+        heapq.heapify(self.heap)
+        self.host(fid, body, camera_type)
+
     # ---- the heap -----------------------------------------------------------------------------------------------
     def schedule(self, t: float, kind: int, who, what) -> None:
         self.counter += 1

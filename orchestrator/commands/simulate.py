@@ -17,6 +17,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fail", metavar="FRACTION@T",
                         help="this fraction of the FLSs (seeded choice) fails at virtual time T, e.g. 0.05@20")
     parser.add_argument("--fail-ids", metavar="LIST@T", help="these FLSs fail at virtual time T, e.g. 3,10-12@20")
+    parser.add_argument("--back-ids", metavar="LIST@T",
+                        help="these failed FLSs come back at virtual time T, as in a restarted agent process (with "
+                        "standbys, one whose role a standby took stands down to a reserve's slot), e.g. 3@30")
     parser.add_argument("--latency", metavar="S", type=float, default=0.001,
                         help="one-way message latency, seconds (default 0.001); with --hosts, between processes only")
     parser.add_argument("--hosts", metavar="N", type=int, default=1,
@@ -56,10 +59,11 @@ def run(args: argparse.Namespace) -> int:
         failures.append(fraction_failure(args.fail, plan.fls_count, config.seed))
     if args.fail_ids is not None:
         failures.append(ids_failure(args.fail_ids, plan.fls_count))
+    returns = (ids_failure(args.back_ids, plan.fls_count, "--back-ids"),) if args.back_ids is not None else ()
     try:
         sim = SimConfig(duration_s=args.duration, seed=args.seed, latency_s=args.latency, loss=args.loss,
                         show=args.show, hosts=args.hosts, placement=args.placement,
-                        failures=tuple(failures))
+                        failures=tuple(failures), returns=returns)
     except ValueError as exc:
         raise UserError(str(exc)) from None
     core, world = config.core_config(), config.world()

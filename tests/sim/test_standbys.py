@@ -24,7 +24,7 @@ import pytest
 from agent.config import CoreConfig
 from agent.core import FlsCore
 from agent.events import MessageReceived, Move, MoveFinished, Started
-from agent.protocol import Takeover, decode
+from agent.protocol import Role, Takeover, decode
 from agent.standby_takeover import reassigned
 from orchestrator.assignments import assignment_for
 from orchestrator.cli import main as hub_main
@@ -179,6 +179,25 @@ def test_an_fls_back_after_a_takeover_stands_down_to_a_reserve_and_its_process_i
     sent.clear(), told.clear()
     deploy_joiners(everyone, everyone - {late}, pool, sent.append, told.append, lambda: next(seq), said.append)
     assert sent == ["deploy"] and told == []
+
+
+def test_in_the_simulator_an_fls_back_after_a_takeover_flies_to_a_reserve_spot_and_the_shape_stays_whole(plans,
+                                                                                                      tmp_path):
+    """`hub simulate --fail-ids 39@4 --back-ids 39@6`: 39 comes back as in a restarted agent process, from the
+    dispatcher, told by the hub's `Role` to hold the slot of the reserve that took its role."""
+    clean = _simulate(plans[2], tmp_path / "clean.mcap", "--duration", "14")
+    back = _simulate(plans[2], tmp_path / "back.mcap", "--duration", "14", "--fail-ids", "39@4", "--back-ids", "39@6")
+    bound = max(2 * clean["final"]["hd_mm"], clean["final"]["hd_mm"] + 1.0)
+    print(f"final HD {back['final']['hd_mm']:.3f} mm, failure-free {clean['final']['hd_mm']:.3f} mm")
+    assert back["failed"] == 0 and back["replaced"] == 1 and back["final"]["hd_mm"] <= bound, back["final"]
+    plan = load_plan(plans[2])
+    logged = [decode(m.payload) for m in read_messages(tmp_path / "back.mcap")
+              if "/takeover/" in m.key or "/role/" in m.key or m.key.endswith("/world/39")]
+    (t,) = [m for m in logged if isinstance(m, Takeover)]
+    roles = [m for m in logged if isinstance(m, Role)]
+    assert roles[0].fid == 39 and roles[0].target == plan_target(plan, t.standby)
+    assert {r.fid for r in roles} == {int(f) for f in plan.members(1)}
+    assert np.linalg.norm(np.array(logged[-1].position) - plan.positions[t.standby]) < 0.01
 
 
 def test_a_reserve_of_another_swarm_crosses_over_when_the_swarm_has_none_left(plans):
