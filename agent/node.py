@@ -56,13 +56,14 @@ from agent.receive_loss import DROPPED as LOSS_DROPPED
 from agent.receive_loss import ReceiveLoss
 from agent.runtime.kernel import FlightLogWriter, Kernel
 from agent.swarmer.network import SwarmerPlug
-from agent.tree_poses import SwarmTrees
+from agent.tree_poses import SwarmTree, SwarmTrees
 from agent.wire import publish_time_attachment
 
 IDLE_POLL_S = 0.05
 REANNOUNCE_S = 1.0  # a node re-announces its resting bodies at most this often when FLSs elsewhere (re-)join
 _WAKE = ("", b"")  # put by `stop()` to wake a loop blocked on the inbox
 DRAIN_BATCH = 1000  # samples (or due timers) handled before the hub's commands get their turn again
+INVALID_ROLE = "invalid role"  # a `Role` whose tree is no tree
 LATENESS_SAMPLES = 100_000  # the most recent timer firings kept for the lateness figures
 
 
@@ -402,11 +403,14 @@ class FlsNode:
         fid = message.fid
         if fid not in self._assignments:
             return
-        if self.kernel.cores[fid] is None:
-            self._assignments[fid] = message
-        else:
+        try:  # well-formed, but a tree no core can fly by (a cycle, no primary): counted and dropped
+            SwarmTree(message.members, message.member_parents, np.array(message.member_targets))
+        except (ValueError, IndexError):
+            self.counts.dropped[INVALID_ROLE] += 1
+            return
+        self._assignments[fid] = message
+        if self.kernel.cores[fid] is not None:
             self.kernel.deliver([fid], message)
-            self._assignments[fid] = self.kernel.cores[fid].assignment
         self.kernel.camera_types[fid] = message.camera
         self._regroup()
 

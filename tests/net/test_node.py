@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import threading
 import time
+from dataclasses import replace
 
 import numpy as np
 from net_helpers import endpoint, free_port
@@ -23,7 +24,7 @@ from agent.events import (
     TimerFired,
 )
 from agent.node import FlsNode
-from agent.protocol import HUB_ID, Assignment, Control, Flight, Pose, World, decode, encode
+from agent.protocol import HUB_ID, Assignment, Control, Flight, Pose, Role, World, decode, encode
 from agent.zenoh_config import ZenohFlags, open_session
 from sensing.error_models import ExactSensor
 
@@ -93,7 +94,13 @@ def test_node_flies_in_real_time_routes_by_swarm_and_stops_on_the_hubs_command()
             # dropped; on keys it has no reason to hear (its own FLS's truth, another swarm): never received
             hub.put(key, b"\x93garbage")
         hub.put(keys.swarm_pose(SHOW, 0, 2), encode(Pose(src=1, seq=1, sid=0, parent=0, rel=None, epoch=0)))
+        # the hub's word on FLS 2's role (issue 11), garbage on FLS 1's, and a role for FLS 1 whose tree is a cycle
+        hub.put(keys.role(SHOW, 2), encode(Role.of(_assignment(2), (1,))))
+        hub.put(keys.role(SHOW, 1), b"\x93garbage")
+        hub.put(keys.role(SHOW, 1), encode(replace(Role.of(_assignment(1), ()), member_parents=(1, 0, 0))))
         time.sleep(2.5)
+        held = {m.fid: m for m in (decode(r.ok.payload.to_bytes()) for r in hub.get(keys.held(SHOW, "*"), timeout=2.0)
+                                   if r.ok is not None)}
         hub.put(keys.control(SHOW, "stop"), encode(Control(src=HUB_ID, seq=2, cmd="stop", technique="isr",
                                                            rate_hz=10.0)))
         runner.join(timeout=5)
@@ -104,7 +111,9 @@ def test_node_flies_in_real_time_routes_by_swarm_and_stops_on_the_hubs_command()
         node.close()
         session.close()
         hub.close()
-    assert node.counts.dropped["undecodable"] == 3
+    assert node.counts.dropped["undecodable"] == 4 and node.counts.dropped["invalid role"] == 1
+    assert HUB_ID in cores[2].heard  # its core got the Role
+    assert held == {0: Role.of(_assignment(0), ()), 1: Role.of(_assignment(1), ()), 2: Role.of(_assignment(2), (1,))}
     assert node.counts.dropped["key mismatch"] == 1  # a pose from FLS 1 on FLS 2's key
     sent_by_node = [(k, decode(p), t) for k, p, t in seen if _from_node(k, p)]
     truths = [(m, t) for k, m, t in sent_by_node if k == keys.world(SHOW, 1)]
