@@ -193,10 +193,11 @@ class FlsNode:
         self._subscribed = (self._swarmer.subscriptions(self._show) if self._swarmer is not None
                             else subscription_keys(self._show, list(self._assignments.values())))
         self._subscribers = [self._session.declare_subscriber(key, self._on_sample) for key in self._subscribed]
+        # (before the tokens: a hub that sees them may ask at once what the FLSs hold, and send them their Role)
+        self._held = self._session.declare_queryable(keys.held(self._show, "*"), self._on_held_query)
         liveliness = self._session.liveliness()
         self._tokens = [liveliness.declare_token(keys.alive(self._show, fid)) for fid in self._assignments]
         self._peers = liveliness.declare_subscriber(keys.alive(self._show, "*"), self._on_peer)
-        self._held = self._session.declare_queryable(keys.held(self._show, "*"), self._on_held_query)
         for fid in self._assignments:
             self.kernel.announce(fid, self.now())
 
