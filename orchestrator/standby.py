@@ -6,9 +6,12 @@ the reserve of its swarm whose planned spot is nearest the role's target (ties: 
 one `Takeover` (agent.protocol) to the swarm, the role's anchor and the primaries anchored on it. A failed reserve
 leaves the pool. When a swarm has no reserve left, the reserve of another swarm nearest the role's target crosses
 over (the takeover then carries the role's swarm's tree, and the reserve's old swarm hears it too, to vacate its
-slot). Only with no reserve left anywhere does the role stay vacant (`vacant` lists them; dark relays do not stand
-in): the failed FLS's children fall back on the swarm-mates they see (rule "fallback mates"), and its swarm's
-primary, which never hears it again, stops placing the swarm against its anchor after the next FOLLOW. Telling the
+slot). With no reserve left anywhere a dark relay stands in for an illuminating role (its own detour spot is then
+left vacant); only with neither does the role stay vacant (`vacant` lists them): the failed FLS's children fall back
+on the swarm-mates they see (rule "fallback mates"), and its swarm's primary, which never hears it again, stops
+placing the swarm against its anchor after the next FOLLOW. A failed FLS whose role was taken holds no slot
+(`role` NO_FLS) until it comes back to the one its id holds now; that, a starting hub learning the pool from the
+agents, and every FLS's assignment as it stands are orchestrator.standby_roles. Telling the
 swarm to stop waiting for a vacant role was tried and made it worse (a cut chain's lower part then drifts while the
 primary moves the swarm: docs/REPRODUCTION.md section 6).
 """
