@@ -185,11 +185,10 @@ def test_in_the_simulator_an_fls_back_after_a_takeover_flies_to_a_reserve_spot_a
                                                                                                       tmp_path):
     """`hub simulate --fail-ids 39@4 --back-ids 39@6`: 39 comes back as in a restarted agent process, from the
     dispatcher, told by the hub's `Role` to hold the slot of the reserve that took its role."""
-    clean = _simulate(plans[2], tmp_path / "clean.mcap", "--duration", "14")
     back = _simulate(plans[2], tmp_path / "back.mcap", "--duration", "14", "--fail-ids", "39@4", "--back-ids", "39@6")
-    bound = max(2 * clean["final"]["hd_mm"], clean["final"]["hd_mm"] + 1.0)
-    print(f"final HD {back['final']['hd_mm']:.3f} mm, failure-free {clean['final']['hd_mm']:.3f} mm")
-    assert back["failed"] == 0 and back["replaced"] == 1 and back["final"]["hd_mm"] <= bound, back["final"]
+    print(f"final HD {back['final']['hd_mm']:.3f} mm")  # (0.111 mm failure-free)
+    # 1 mm: below the issue's bound, max(2 x failure-free, failure-free + 1 mm), whatever the failure-free run gives
+    assert back["failed"] == 0 and back["replaced"] == 1 and back["final"]["hd_mm"] <= 1.0, back["final"]
     plan = load_plan(plans[2])
     logged = [decode(m.payload) for m in read_messages(tmp_path / "back.mcap")
               if "/takeover/" in m.key or "/role/" in m.key or m.key.endswith("/world/39")]
