@@ -112,7 +112,9 @@ def test_node_flies_in_real_time_routes_by_swarm_and_stops_on_the_hubs_command()
         session.close()
         hub.close()
     assert node.counts.dropped["undecodable"] == 4 and node.counts.dropped["invalid role"] == 1
-    assert HUB_ID in cores[2].heard  # its core got the Role
+    # its core got the Role, or (the Role came on another key than the deploy, so through another Zenoh thread, and
+    # may be handled first) was made with it
+    assert HUB_ID in cores[2].heard or isinstance(cores[2].a, Role)
     assert held == {0: Role.of(_assignment(0), ()), 1: Role.of(_assignment(1), ()), 2: Role.of(_assignment(2), (1,))}
     assert node.counts.dropped["key mismatch"] == 1  # a pose from FLS 1 on FLS 2's key
     sent_by_node = [(k, decode(p), t) for k, p, t in seen if _from_node(k, p)]
