@@ -30,7 +30,7 @@ services:
     depends_on:
       - router
       - recorder
-    command: ["hub", "serve", "builtin:grid", "--show", "demo", "--mode", "client", "--connect", "tcp/router:7447", "--wait", "60", "--duration", "${SHOW_DURATION_S:-45}", "--expect", "225", "--join-timeout", "120"]
+    command: ["hub", "serve", "builtin:grid", "--show", "demo", "--mode", "client", "--connect", "tcp/router:7447", "--wait", "60", "--duration", "45", "--expect", "225", "--join-timeout", "120"]
 
   recorder:
     image: swarical

@@ -92,7 +92,7 @@ tar -C "$WORK/rootfs" -c . | "$DOCKER" import --change 'ENV PIP_CERT=/etc/ssl/ce
     - local/bookworm-python >/dev/null
 rm -rf "$WORK/rootfs"
 
-export SWARICAL_BASE=local/bookworm-python SWARICAL_BUILD_NETWORK=host SWARICAL_PUBLISH=127.0.0.1 SHOW_DURATION_S=20
+export SWARICAL_BASE=local/bookworm-python SWARICAL_BUILD_NETWORK=host SWARICAL_PUBLISH=127.0.0.1
 COMPOSE=(docker-compose -p "$PROJECT" -f "$REPO/deploy/compose.yaml")
 say "docker-compose build (base $SWARICAL_BASE)"
 "${COMPOSE[@]}" build >"$WORK/build.log" 2>&1 || { tail -30 "$WORK/build.log" >&2; fail "docker-compose build"; }
