@@ -136,7 +136,6 @@ def slot_in_plan(plan: Plan, record: Role) -> int | None:
     return int(slots[record.members.index(record.fid)])
 
 
-
 def stand_down(pool: StandbyPool, joined: Iterable[int], alive: frozenset[int], publish: Callable[[Role], None],
                next_seq: Callable[[], int], say: Callable[[str], None], dispatchers: Sequence[Vec3] = ORIGIN) -> None:
     """FLSs `joined` joined after the deploy (late, or back): each holds the slot `come_back` gives it. A `Role`
