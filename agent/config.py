@@ -15,6 +15,7 @@ TECHNIQUES = ("hc", "isr", "rsf", "swarmer")  # swarmer: its own core (agent.swa
 INTRA_RULES = ("tree_path", "visible_neighbours")
 CONVERGENCE_TESTS = ("length", "count")
 SENSORS = ("none", "reference", "model")
+NOISY_SENSORS = ("model",)  # a camera whose every frame differs: a settled FLS's measured pose wanders within the noise
 
 REFERENCE_LENGTH_THRESHOLD_M = 1e-8  # the reference's 1e-6 cm, used without sensor error
 REFERENCE_VISIBILITY_M = 0.08  # SWEET_RANGE[1]: the reference sees a swarm-mate iff its true distance is ≤ 8 cm
@@ -56,7 +57,10 @@ class CoreConfig:
     inter_deadband_m          the same for a primary whose swarm was placed against its anchor once, for the swarm's
                               correction against the anchor
     deadband_moves            at most this many confirmed in-band moves until a correction leaves the band again
-    pose_change_m             re-broadcast one's pose only when it changed this much (or heartbeat_s passed)
+    pose_change_m             re-broadcast one's pose only when it changed this much (or heartbeat_s passed); with a
+                              noisy camera `for_sensor` widens it to settled_deadband_m (rule "quiet poses": every
+                              pose makes all swarm-mates re-localize, and a settled FLS's pose otherwise keeps
+                              changing by more than 0.1 mm from frame to frame, noise that nobody acts on)
     fallback_mates            paper mode: an FLS that cannot relate itself to its whole swarm through its parent
                               looks for up to this many other swarm-mates (nearest in the ground truth first)
     ping_invisible_anchor     reference ISR: a waiting primary that cannot see its anchor NOTIFYs it
@@ -158,6 +162,13 @@ class CoreConfig:
             raise ValueError("tick_s must be > 0, debounce_s ≥ 0, hc_inter_rounds and converge_moves ≥ 1")
         if self.average_frames < 1 or self.settle_sigmas < 0 or not 0.0 < self.inter_min_related <= 1.0:
             raise ValueError("average_frames must be ≥ 1, settle_sigmas ≥ 0 and inter_min_related in (0, 1]")
+
+    @classmethod
+    def for_sensor(cls, sensor: str, technique: str = "isr") -> CoreConfig:
+        """Our rules for `technique` with cameras of `sensor` (agent.config.SENSORS): rule "quiet poses" where the
+        camera is noisy (docs/BENCHMARKS.md "The model sensor's pose storm", docs/REPRODUCTION.md section 4)."""
+        config = cls(technique=technique)
+        return replace(config, pose_change_m=config.settled_deadband_m) if sensor in NOISY_SENSORS else config
 
     @classmethod
     def reference(cls, technique: str, sensor_error: bool) -> CoreConfig:

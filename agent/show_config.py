@@ -71,7 +71,7 @@ class ShowConfig:
     def core_config(self) -> CoreConfig:
         """The options every FLS core of this show runs with."""
         base = (CoreConfig.reference(self.technique, sensor_error=self.sensor != "none") if self.reference_mode
-                else CoreConfig(technique=self.technique))
+                else CoreConfig.for_sensor(self.sensor, self.technique))
         return with_options(base, list(self.core))
 
     def world(self) -> WorldConfig:

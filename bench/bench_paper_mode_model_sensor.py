@@ -53,7 +53,7 @@ def main() -> None:
     for name, changes in ABLATIONS.items():
         if args.only and name not in args.only:
             continue
-        core = replace(CoreConfig(technique=args.technique), **changes)
+        core = replace(CoreConfig.for_sensor("model", args.technique), **changes)
         print(json.dumps({"rules": name, "technique": args.technique, "seed": args.seed,
                           "duration_s": args.duration, **run(plan, core, args.duration, args.seed)}), flush=True)
 

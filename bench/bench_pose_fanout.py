@@ -19,7 +19,8 @@ from orchestrator.simulate import SimConfig, Simulation
 
 
 def timed(plan, sensor: str, duration: float, batched: bool) -> tuple[float, int]:
-    sim = Simulation(plan, CoreConfig(), WorldConfig(sensor=sensor), SimConfig(duration_s=duration), None)
+    sim = Simulation(plan, CoreConfig.for_sensor(sensor), WorldConfig(sensor=sensor), SimConfig(duration_s=duration),
+                     None)
     sim.kernel.batch_poses = batched
     t0 = time.process_time()
     summary = sim.run()

@@ -16,6 +16,7 @@ import os
 import resource
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from agent.config import CoreConfig, WorldConfig
@@ -73,7 +74,11 @@ def main() -> None:
         run("skateboard isr reference +mcap", plan, CoreConfig.reference("isr", True),
             WorldConfig.reference("reference"), args.duration, True)
         if args.model_duration > 0:
-            run("skateboard isr default model +mcap", plan, CoreConfig(), WorldConfig(sensor="model"),
+            model = CoreConfig.for_sensor("model")
+            run("skateboard isr default model +mcap", plan, model, WorldConfig(sensor="model"),
+                args.model_duration, True)
+            run("skateboard isr model, every 0.1 mm pose (before rule quiet poses) +mcap", plan,
+                replace(model, pose_change_m=CoreConfig().pose_change_m), WorldConfig(sensor="model"),
                 args.model_duration, True)
     if not args.skip_growth:
         for n in args.sizes:

@@ -124,8 +124,10 @@ def depth_along_axis(camera_types, vectors: np.ndarray) -> np.ndarray:
 
 
 def _one_code(camera_types) -> int | None:
-    """The code of a single camera type given as a string (the emulated camera's case, once per frame: the
-    per-row selection is then not needed), else None."""
-    if isinstance(camera_types, str) and camera_types in CAMERA_TYPES:
-        return CAMERA_TYPES.index(camera_types)
-    return None  # several, a code, or a bad name (which `camera_codes` names in its error)
+    """The code of a single camera type given as a string or an integer code (the emulated camera's case, once per
+    frame: the per-row selection is then not needed; the simulator passes the plan's int8 codes), else None."""
+    if isinstance(camera_types, str):
+        return CAMERA_TYPES.index(camera_types) if camera_types in CAMERA_TYPES else None
+    if isinstance(camera_types, int | np.integer) and 0 <= camera_types < len(CAMERA_TYPES):
+        return int(camera_types)
+    return None  # several, or a bad name or code (which `camera_codes` names in its error)

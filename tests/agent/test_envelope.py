@@ -96,8 +96,8 @@ def test_an_honest_simulated_show_sends_nothing_its_envelope_drops(tmp_path):
         assert env.judge_destination(np.array(a.dispatcher), (0.0, 0.0, 0.0)) is None
     run = tmp_path / "sim.mcap"
     with McapLog(run) as log:
-        Simulation(plan, CoreConfig(technique="isr"), WorldConfig(sensor="model"), SimConfig(duration_s=15.0, seed=0),
-                   log).run()
+        Simulation(plan, CoreConfig.for_sensor("model"), WorldConfig(sensor="model"),
+                   SimConfig(duration_s=15.0, seed=0), log).run()
     judged = Counter()
     for record in read_messages(run):
         if "/alive/" in record.key:

@@ -1,5 +1,6 @@
 """The rules that let paper mode settle with a noisy camera whose field of view cuts FLS-tree edges (issue 3):
-descendants are fallbacks too, blind members do not block, average before moving, settle within the noise."""
+descendants are fallbacks too, blind members do not block, average before moving, settle within the noise, quiet
+poses."""
 
 from dataclasses import replace
 
@@ -8,9 +9,20 @@ from tiny_plans import two_swarm_plan
 
 from agent.config import CoreConfig
 from agent.core import UNKNOWN_CORRECTION, FlsCore
-from agent.events import MeasuredBatch, MessageReceived, Move, MoveFinished, Publish, Started, StartTimer, TimerFired
+from agent.events import (
+    MeasureBatch,
+    MeasuredBatch,
+    MessageReceived,
+    Move,
+    MoveFinished,
+    Publish,
+    Started,
+    StartTimer,
+    TimerFired,
+)
 from agent.protocol import Notify, Pose
 from agent.rules import RULES
+from agent.show_config import ShowConfig
 from orchestrator.assignments import assignment_for
 
 
@@ -86,3 +98,34 @@ def test_a_member_does_not_move_by_a_mean_correction_within_its_frames_noise():
     assert not any(isinstance(a, Move) for a in out)
     pose = next(a.message for a in out if isinstance(a, Publish) and isinstance(a.message, Pose))
     assert pose.correction_m == 0.0  # settled: nothing beyond the noise to report
+
+
+def _poses_of_a_wobbling_edge(config: CoreConfig) -> list[tuple[float, float, float]]:
+    """FLS 2 measures its parent 7 cm off, then 0.3 mm farther, then 7 cm again, ... (a noisy camera's frames of a
+    settled swarm): the poses it broadcasts."""
+    core = FlsCore(assignment_for(two_swarm_plan(4), 2), config)
+    core.handle(Started(0.0))
+    core.handle(MoveFinished(1.0))
+    sent = []
+    for k, x in enumerate((-0.07, -0.0703) * 4):
+        t = 1.1 + 0.6 * k
+        for fid, parent, rel in ((1, 0, (-0.07, 0.0, 0.0)), (0, -1, None), (3, 2, (-0.07, 0.0, 0.0))):
+            core.handle(MessageReceived(t, Pose(fid, k + 1, 0, parent, rel, 0, 0.0)))
+        batch = core.handle(TimerFired(t + 0.1, "debounce"))[-1]
+        assert isinstance(batch, MeasureBatch) and batch.targets[0] == 1
+        vectors = np.full((len(batch.targets), 3), np.nan)
+        vectors[0] = (x, 0.0, 0.0)
+        out = core.handle(MeasuredBatch(t + 0.1, batch.targets, vectors))
+        assert not any(isinstance(a, Move) for a in out)  # within the dead band, never confirmed
+        sent += [a.message.rel for a in out if isinstance(a, Publish) and isinstance(a.message, Pose)]
+    return sent
+
+
+def test_with_a_noisy_camera_a_pose_that_wobbles_within_the_dead_band_is_not_news():
+    assert len(_poses_of_a_wobbling_edge(CoreConfig())) == 8  # exact camera's rule: every 0.1 mm is news
+    assert len(_poses_of_a_wobbling_edge(CoreConfig.for_sensor("model"))) == 1
+    assert ShowConfig(sensor="model").core_config() == CoreConfig.for_sensor("model")
+    assert ShowConfig(sensor="model").core_config().pose_change_m == CoreConfig().settled_deadband_m
+    assert ShowConfig(sensor="none").core_config() == ShowConfig(sensor="reference").core_config() == CoreConfig()
+    assert ShowConfig(sensor="model", core=("pose_change_m=1e-4",)).core_config() == CoreConfig()  # --core wins
+    assert ShowConfig(sensor="model", reference_mode=True).core_config().pose_change_m == 0.0  # the reference's

@@ -31,10 +31,13 @@ def test_a_simulations_flight_log_redrives_exactly_and_a_changed_option_shows_wh
     assert changed["differing"] > 0 and changed["first_difference"]["fls"] in flights
 
 
-def test_redrive_names_a_bad_core_option(tiny_plan_file, tmp_path, capsys):
+def test_redrive_names_a_bad_core_option_and_fls_ids_absent_from_the_logs(tiny_plan_file, tmp_path, capsys):
     logs = tmp_path / "flight"
     assert main(["simulate", str(tiny_plan_file), "-o", str(tmp_path / "r.mcap"), "--duration", "2", "--quiet",
                  "--flight-log", str(logs)]) == 0
     capsys.readouterr()
     assert main(["replay", "--redrive", str(logs), "--core", "no_such=1"]) == 2
     assert "no_such" in capsys.readouterr().err
+    assert main(["replay", "--redrive", str(logs), "--ids", "900-902"]) == 2
+    error = capsys.readouterr().err
+    assert "none of the FLSs asked for are in its flight logs" in error and str(logs) in error

@@ -14,6 +14,7 @@ from orchestrator.simulate import SimConfig, Simulation
 from planner.pipeline import PlanRequest, plan_from_input
 
 DURATION_S = 20.0
+MODEL = CoreConfig.for_sensor("model")
 
 
 def _our_plan(name: str, scale: float):
@@ -33,7 +34,7 @@ def _run(plan, core: CoreConfig, duration_s: float = DURATION_S) -> tuple[float,
 
 def test_the_model_sensor_chess_swarm_reaches_the_sensors_own_hd_and_goes_quiet():
     plan = _our_plan("chess_408", 1.36)
-    hd_m, moves_per_fls_s = _run(plan, CoreConfig())
+    hd_m, moves_per_fls_s = _run(plan, MODEL)
     # The sensor's mean range error at 7 cm (0.37 %) alone implies ~2.9 mm (the paper's shrink model).
     assert hd_m < 1.5 * estimated_hd_m(plan.positions, 0.37)
     assert moves_per_fls_s < 0.5  # without the dead band: ~10 (bench/bench_paper_mode_model_sensor.py)
@@ -41,10 +42,10 @@ def test_the_model_sensor_chess_swarm_reaches_the_sensors_own_hd_and_goes_quiet(
 
 def test_on_the_skateboard_the_field_of_view_rules_make_the_difference():
     plan = _our_plan("skateboard_1372", 3.4)
-    hd_m, _ = _run(plan, CoreConfig(), duration_s=16.0)  # HD 75 mm at 14 s, 5.52 at 15 s, 5.47 mm from 16 to 20 s
+    hd_m, _ = _run(plan, MODEL, duration_s=16.0)  # HD 75 mm at 14 s, 5.52 at 15 s, 5.47 mm from 16 to 20 s
     # The ablated run is shorter: an FLS that sees nobody keeps its deployment error however long the show lasts
     # (measured: 245 mm at 3 s, 234.9-235.0 mm from 4 to 8 s).
-    without_m, _ = _run(plan, replace(CoreConfig(), sight_astray_mates=False, derive_edges=False, search_step_m=0.0),
+    without_m, _ = _run(plan, replace(MODEL, sight_astray_mates=False, derive_edges=False, search_step_m=0.0),
                         duration_s=6.0)
     assert hd_m < 1.5 * estimated_hd_m(plan.positions, 0.37)
     assert without_m > 10 * hd_m  # FLSs that see nobody keep their deployment error (tens of centimetres)

@@ -22,6 +22,6 @@ def _hd_mm(core: CoreConfig) -> float:
 
 
 def test_rsf_members_blind_to_their_parents_no_longer_stall_their_subtrees():
-    rsf = CoreConfig(technique="rsf", rsf_blind_by_tree=True)
-    assert _hd_mm(rsf) < 3 * max(_hd_mm(CoreConfig(technique="isr")), 1.0)
+    rsf = replace(CoreConfig.for_sensor("model", "rsf"), rsf_blind_by_tree=True)
+    assert _hd_mm(rsf) < 3 * max(_hd_mm(CoreConfig.for_sensor("model")), 1.0)
     assert _hd_mm(replace(rsf, rsf_blind_by_tree=False)) > 50.0  # the paper's RSF: subtrees stay where they landed
