@@ -8,14 +8,15 @@ from __future__ import annotations
 
 import heapq
 import os
+from collections import deque
 from collections.abc import Collection
 from dataclasses import dataclass, field
 
-from agent.config import with_options
+from agent.config import CoreConfig, with_options
 from agent.core import FlsCore
 from agent.events import Event, MessageReceived
 from agent.protocol import Pose
-from agent.runtime.flight_log import FlsFlight, decode_event, describe_action, encode_action, read_flight_logs
+from agent.runtime.flight_log import FlsFlight, decode_event, describe_action, encode_action, read_flight_records
 from agent.tree_poses import SwarmTrees
 
 
@@ -39,78 +40,103 @@ def redrive(folder: str | os.PathLike[str], core_options: list[str] | None = Non
     """Re-drive every FLS of the flight logs in `folder` (or only those in `fids`), each with its logged `CoreConfig`
     changed by `core_options` (`NAME=VALUE`, as `--core`).
 
-    The FLSs' inputs are fed in time order, and a pose that several swarm-mates received at the same instant goes to
+    The FLSs' inputs are fed in time order as the logs stream in (`read_flight_records`: memory holds the cores and
+    one instant's inputs, not the logs), and a pose that several swarm-mates received at the same instant goes to
     those of them still answering as logged in one batch (`FlsCore.deliver_pose`, as the runtimes deliver it; a pose
     handed to one receiver at a time costs ~9× more, docs/BENCHMARKS.md). Cores are independent, so the answers are
-    those of feeding each FLS alone; the first difference is the earliest in time (then by fid)."""
-    report = RedriveReport()
-    trees = SwarmTrees()
-    messages: dict[bytes, object] = {}
-    flights = dict(read_flight_logs(folder, None if fids is None else frozenset(fids)))
-    if fids is not None and not flights:
+    those of feeding each FLS alone; the first difference is the earliest in time (then by fid). An FLS logged again
+    by a restarted process starts a fresh core at its new header."""
+    options = core_options or []
+    with_options(CoreConfig(), options)  # a bad option is named before any log is read
+    run = _Redrive(options)
+    instant: dict[int, deque[tuple[list, list]]] = {}
+    now: float | None = None
+    for fid, item in read_flight_records(folder, None if fids is None else frozenset(fids)):
+        if isinstance(item, FlsFlight):
+            run.host(fid, item)
+            continue
+        if item[0][1] != now:
+            run.feed(now, instant)
+            now, instant = item[0][1], {}
+        instant.setdefault(fid, deque()).append(item)
+    run.feed(now, instant)
+    if fids is not None and not run.report.fls:
         raise ValueError(f"{folder}: none of the FLSs asked for are in its flight logs")
-    cores = {fid: FlsCore(f.assignment, with_options(f.config, core_options or []), trees)
-             for fid, f in flights.items()}
-    position = dict.fromkeys(flights, 0)  # each FLS's next input
-    wrong = dict.fromkeys(flights, 0)
-    report.fls = len(flights)
-    due = [(f.steps[0][0][1], fid) for fid, f in flights.items() if f.steps]
-    heapq.heapify(due)
-    while due:
-        now, fid = heapq.heappop(due)
-        event = decode_event(flights[fid].steps[position[fid]][0], messages)
-        group = [fid]
-        if isinstance(event, MessageReceived) and isinstance(event.message, Pose) and wrong[fid] == 0:
-            group += _same_pose(due, now, event.message, flights, position, wrong, messages)
-        answers = _answer([cores[f] for f in group], event)
-        for f, (got, failure) in zip(group, answers, strict=True):
-            index = position[f]
-            logged = flights[f].steps[index][1]
-            report.events += 1
-            report.outputs += len(logged)
-            position[f] += 1
-            if got != logged or failure is not None:
-                wrong[f] += 1
-                first = report.first_difference
-                if first is None or (now, f) < (first["time_s"], first["fls"]):
-                    report.first_difference = {
-                        "fls": f, "input": index, "time_s": now, "event": type(event).__name__,
-                        "logged": [describe_action(a) for a in logged],
-                        "redriven": [describe_action(a) for a in got] if failure is None else [f"raised {failure}"]}
-                if failure is not None:  # the rest of this FLS's inputs no longer fit the re-driven core
-                    rest = flights[f].steps[position[f]:]
-                    report.events += len(rest)
-                    report.outputs += sum(len(actions) for _e, actions in rest)
-                    wrong[f] += len(rest)
-                    position[f] = len(flights[f].steps)
-            steps = flights[f].steps
-            if position[f] < len(steps):
-                heapq.heappush(due, (steps[position[f]][0][1], f))
-    for fid, count in wrong.items():
-        if count:
-            report.per_fls[fid] = count
-            report.differing += count
-            report.fls_differing += 1
-    return report
+    return run.finish()
 
 
-def _same_pose(due: list[tuple[float, int]], now: float, pose: Pose, flights: dict[int, FlsFlight],
-               position: dict[int, int], wrong: dict[int, int], messages: dict[bytes, object]) -> list[int]:
-    """Take from `due` the FLSs whose next input is `pose` received at `now` too, and that still answer as logged
-    (the originals handled it, so these cores will too: a departed core goes alone, and may raise alone)."""
-    mates: list[int] = []
-    others: list[tuple[float, int]] = []
-    while due and due[0][0] == now:
-        item = heapq.heappop(due)
-        f = item[1]
-        step = flights[f].steps[position[f]][0]
-        if wrong[f] == 0 and step[0] == "message" and messages.get(step[2]) is pose:
-            mates.append(f)
-        else:
-            others.append(item)
-    for item in others:
-        heapq.heappush(due, item)
-    return mates
+class _Redrive:
+    """The fresh cores and what they answered so far."""
+
+    def __init__(self, options: list[str]) -> None:
+        self.options, self.trees, self.report = options, SwarmTrees(), RedriveReport()
+        self.cores: dict[int, FlsCore] = {}
+        self.position: dict[int, int] = {}  # each FLS's next input
+        self.wrong: dict[int, int] = {}
+        self.raised: set[int] = set()  # re-driven cores that raised: their later inputs no longer fit them
+
+    def host(self, fid: int, header: FlsFlight) -> None:
+        if fid not in self.cores:
+            self.report.fls += 1
+            self.position[fid], self.wrong[fid] = 0, 0
+        self.cores[fid] = FlsCore(header.assignment, with_options(header.config, self.options), self.trees)
+        self.raised.discard(fid)
+
+    def feed(self, now: float | None, instant: dict[int, deque[tuple[list, list]]]) -> None:
+        """Every input of the instant `now` (per FLS, in its order), by fid, a pose's receivers in one batch."""
+        messages: dict[bytes, object] = {}  # the instant's decoded messages: a broadcast is logged once per receiver
+        due = sorted(instant)
+        while due:
+            fid = heapq.heappop(due)
+            step = instant[fid].popleft()
+            group, steps = [fid], [step]
+            if fid in self.raised:
+                self._count(fid, step[1], differs=True)
+            else:
+                event = decode_event(step[0], messages)
+                if isinstance(event, MessageReceived) and isinstance(event.message, Pose) and self.wrong[fid] == 0:
+                    mates = [f for f in due if self.wrong[f] == 0 and f not in self.raised
+                             and instant[f][0][0][0] == "message" and instant[f][0][0][2] == step[0][2]]
+                    for f in mates:
+                        due.remove(f)
+                        steps.append(instant[f].popleft())
+                    group += mates
+                    heapq.heapify(due)
+                answers = _answer([self.cores[f] for f in group], event)
+                for f, (_event, logged), (got, failure) in zip(group, steps, answers, strict=True):
+                    if got != logged or failure is not None:
+                        self._first_difference(f, now, event, logged, got, failure)
+                    self._count(f, logged, differs=got != logged or failure is not None)
+                    if failure is not None:
+                        self.raised.add(f)
+            for f in group:
+                if instant[f]:
+                    heapq.heappush(due, f)
+
+    def _count(self, fid: int, logged: list, differs: bool) -> None:
+        report = self.report
+        report.events += 1
+        report.outputs += len(logged)
+        self.position[fid] += 1
+        self.wrong[fid] += differs
+
+    def _first_difference(self, fid: int, now: float, event: Event, logged: list, got: list,
+                          failure: str | None) -> None:
+        first = self.report.first_difference
+        if first is None or (now, fid) < (first["time_s"], first["fls"]):
+            self.report.first_difference = {
+                "fls": fid, "input": self.position[fid], "time_s": now, "event": type(event).__name__,
+                "logged": [describe_action(a) for a in logged],
+                "redriven": [describe_action(a) for a in got] if failure is None else [f"raised {failure}"]}
+
+    def finish(self) -> RedriveReport:
+        report = self.report
+        for fid, count in self.wrong.items():
+            if count:
+                report.per_fls[fid] = count
+                report.differing += count
+                report.fls_differing += 1
+        return report
 
 
 def _answer(cores: list[FlsCore], event: Event) -> list[tuple[list, str | None]]:

@@ -29,7 +29,7 @@ from typing import BinaryIO
 
 from mcap._chunk_builder import ChunkBuilder
 from mcap.opcode import Opcode
-from mcap.reader import make_reader
+from mcap.reader import NonSeekingReader, make_reader
 from mcap.records import MessageIndex, Statistics
 from mcap.writer import CompressionType, Writer
 
@@ -195,10 +195,12 @@ def _open(path: str | os.PathLike[str]) -> BinaryIO:
 
 def read_messages(path: str | os.PathLike[str], log_time_order: bool = True) -> Iterator[LoggedMessage]:
     """Every message of a swarical MCAP file, in log-time order (or, much faster for large files, in the order they
-    were written)."""
+    were written: read straight through, one chunk in memory at a time; mcap's seeking reader would first decompress
+    every chunk of the file when not asked for log-time order)."""
     with _open(path) as stream:
         try:
-            for _schema, channel, message in make_reader(stream).iter_messages(log_time_order=log_time_order):
+            reader = make_reader(stream) if log_time_order else NonSeekingReader(stream)
+            for _schema, channel, message in reader.iter_messages(log_time_order=log_time_order):
                 key, data = channel.topic, message.data
                 if channel.message_encoding == KEYED_ENCODING:
                     end = _KEY_LENGTH.size + _KEY_LENGTH.unpack_from(data)[0]

@@ -9,6 +9,7 @@ the inputs to fresh cores and compares what they answer with what was logged (or
 
 from __future__ import annotations
 
+import heapq
 import json
 import os
 from collections.abc import Container, Iterator
@@ -155,21 +156,44 @@ class FlsFlight:
 def read_flight_logs(folder: str | os.PathLike[str],
                      fids: Container[int] | None = None) -> Iterator[tuple[int, FlsFlight]]:
     """Every FLS of every flight log in `folder` (fid, flight), or only those in `fids`, in order of file and then of
-    fid."""
+    fid (all of a file's in memory at once: `read_flight_records` streams)."""
+    for path in _flight_log_files(folder):
+        flights: dict[int, FlsFlight] = {}
+        for _ns, fid, item in _records(path, fids):
+            if isinstance(item, FlsFlight):
+                flights[fid] = item
+            else:
+                flights[fid].steps.append(item)
+        yield from sorted(flights.items())
+
+
+def read_flight_records(folder: str | os.PathLike[str],
+                        fids: Container[int] | None = None) -> Iterator[tuple[int, FlsFlight | tuple[list, list]]]:
+    """Every record of every flight log in `folder` (or only of the FLSs in `fids`), the files merged by time, each
+    file read as it was written: (fid, header) with no steps for an FLS's header, then (fid, (event, actions)) for
+    each of its inputs. Each file is in time order (its kernel logs inputs as it handles them), so the merge is too;
+    memory holds one chunk per file, not the logs."""
+    streams = [_records(path, fids) for path in _flight_log_files(folder)]
+    for _ns, fid, item in heapq.merge(*streams, key=lambda record: record[0]):
+        yield fid, item
+
+
+def _flight_log_files(folder: str | os.PathLike[str]) -> list[Path]:
     files = sorted(Path(folder).glob("*.mcap"))
     if not files:
         raise FileNotFoundError(f"{folder}: no flight logs (*.mcap) there")
-    for path in files:
-        flights: dict[int, FlsFlight] = {}
-        for logged in read_messages(path, log_time_order=False):  # written in each FLS's order
-            fid = int(logged.key.rsplit("/", 1)[1])
-            if fids is not None and fid not in fids:
-                continue
-            body = msgspec.msgpack.decode(logged.payload)
-            if isinstance(body, dict):
-                assignment = decode(body["assignment"])
-                config = CoreConfig(**json.loads(body["core_config"]))
-                flights[fid] = FlsFlight(assignment, config, [])
-            else:
-                flights[fid].steps.append((body[0], body[1]))
-        yield from sorted(flights.items())
+    return files
+
+
+def _records(path: Path, fids: Container[int] | None) -> Iterator[tuple[int, int, FlsFlight | tuple[list, list]]]:
+    """(log time ns, fid, header or (event, actions)) of one flight log, in the order written."""
+    for logged in read_messages(path, log_time_order=False):
+        fid = int(logged.key.rsplit("/", 1)[1])
+        if fids is not None and fid not in fids:
+            continue
+        body = msgspec.msgpack.decode(logged.payload)
+        if isinstance(body, dict):
+            header = FlsFlight(decode(body["assignment"]), CoreConfig(**json.loads(body["core_config"])), [])
+            yield logged.log_ns, fid, header
+        else:
+            yield logged.log_ns, fid, (body[0], body[1])

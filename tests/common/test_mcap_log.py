@@ -31,8 +31,9 @@ def test_a_run_that_fails_leaves_no_partial_file(tmp_path):
 def test_reading_a_file_that_is_not_mcap_names_it(tmp_path):
     path = tmp_path / "bogus.mcap"
     path.write_bytes(b"not an mcap file at all")
-    with pytest.raises(UserError, match=r"bogus\.mcap"):
-        list(read_messages(path))
+    for in_log_time_order in (True, False):
+        with pytest.raises(UserError, match=r"bogus\.mcap"):
+            list(read_messages(path, log_time_order=in_log_time_order))
     with pytest.raises(UserError, match="no such MCAP file"):
         list(read_messages(tmp_path / "missing.mcap"))
 

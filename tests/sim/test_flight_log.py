@@ -4,8 +4,12 @@ the same answers, while a changed core option does not."""
 import json
 
 from golden_runs import stream_digest
+from sim_helpers import two_swarm_plan
 
-from agent.runtime.flight_log import read_flight_logs
+from agent.config import CoreConfig
+from agent.events import TimerFired
+from agent.runtime.flight_log import FlightLog, read_flight_logs, read_flight_records
+from orchestrator.assignments import assignment_for
 from orchestrator.cli import main
 
 
@@ -41,3 +45,24 @@ def test_redrive_names_a_bad_core_option_and_fls_ids_absent_from_the_logs(tiny_p
     assert main(["replay", "--redrive", str(logs), "--ids", "900-902"]) == 2
     error = capsys.readouterr().err
     assert "none of the FLSs asked for are in its flight logs" in error and str(logs) in error
+
+
+def test_flight_records_of_several_processes_stream_merged_in_time_each_flss_in_its_order(tmp_path):
+    """`read_flight_records` (what the redrive streams): the headers first, then every input in time order across
+    the files, each file's in the order it was written, and only the FLSs asked for."""
+    plan = two_swarm_plan(8)
+    config = CoreConfig()
+    logs = {"a": (0, [0.1, 0.3, 0.3, 0.5]), "b": (9, [0.2, 0.3, 0.4])}
+    for name, (fid, times) in logs.items():
+        log = FlightLog(tmp_path / f"{name}.mcap")
+        log.header(assignment_for(plan, fid), config)
+        for k, t in enumerate(times):
+            log.record(fid, TimerFired(t, f"tick {k}"), [])
+        log.close()
+    records = list(read_flight_records(tmp_path))
+    assert [(fid, type(item).__name__) for fid, item in records[:2]] == [(0, "FlsFlight"), (9, "FlsFlight")]
+    assert records[0][1].assignment == assignment_for(plan, 0) and records[0][1].config == config
+    steps = [(fid, item[0][1], item[0][2]) for fid, item in records[2:]]
+    assert steps == [(0, 0.1, "tick 0"), (9, 0.2, "tick 0"), (0, 0.3, "tick 1"), (0, 0.3, "tick 2"),
+                     (9, 0.3, "tick 1"), (9, 0.4, "tick 2"), (0, 0.5, "tick 3")]
+    assert [fid for fid, _ in read_flight_records(tmp_path, {9})] == [9] * 4
