@@ -1,9 +1,10 @@
-"""Simulator speed: wall time to simulate the skateboard (1412 FLSs) for 60 virtual seconds, and how it grows with
-the number of FLSs (built-in grids planned by the planner, up to ≥ 10,000 FLSs). Prints one line per run, with the
-load average (the machine is shared: compare runs made back to back) and the process's peak resident memory so far
-(sizes run in ascending order, so it is the peak of the largest grid yet).
+"""Simulator speed: wall time to simulate the skateboard (1412 FLSs) for 60 virtual seconds, our plan of the raw
+skateboard with the model sensor for 30 (with and without rule "quiet poses"), and how it grows with the number of
+FLSs (built-in grids planned by the planner, up to ≥ 10,000 FLSs). Prints one line per run, with the load average
+(the machine is shared: compare runs made back to back) and the process's peak resident memory so far (sizes run in
+ascending order, so it is the peak of the largest grid yet).
 
-    .venv/bin/python bench/bench_simulator.py                       # everything (~6 minutes on a loaded machine)
+    .venv/bin/python bench/bench_simulator.py                       # everything (~15 minutes on a loaded machine)
     .venv/bin/python bench/bench_simulator.py --skip-growth --techniques isr hc rsf
     .venv/bin/python bench/bench_simulator.py --skip-skateboard --sizes 1000 3000 10000 --growth-duration 10
     .venv/bin/python bench/bench_simulator.py --skip-skateboard --sizes 1000 10000 100000    # the 100k report
@@ -24,12 +25,20 @@ from orchestrator.simulate import SimConfig, Simulation
 from planner.pipeline import PlanRequest, plan_from_input
 from swarical.mcap_log import McapLog
 
-DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "reference-plans"
+DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
 
 
 def skateboard():
-    return plan_from_input(PlanRequest(input=str(DATA / "skateboard_1372_50_spanning_2.txt"), scale=0.034,
-                                       tmin_m=0.0612, tmax_m=0.0782, dark="reference", cameras="reference")).plan
+    return plan_from_input(PlanRequest(input=str(DATA / "reference-plans" / "skateboard_1372_50_spanning_2.txt"),
+                                       scale=0.034, tmin_m=0.0612, tmax_m=0.0782, dark="reference",
+                                       cameras="reference")).plan
+
+
+def raw_skateboard():
+    """Our line-of-sight plan of the raw skateboard cloud (`hub plan skateboard_1372.xyz --axes zxy --scale 3.4
+    --group 50`, 1412 FLSs): the model sensor's plan (on the reference plan children cannot see their parents)."""
+    return plan_from_input(PlanRequest(input=str(DATA / "pointclouds" / "skateboard_1372.xyz"), axes="zxy",
+                                       scale=3.4, group=50)).plan
 
 
 def grid(target_fls: int):
@@ -58,8 +67,12 @@ def run(label: str, plan, core: CoreConfig, world: WorldConfig, duration: float,
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=60.0, help="skateboard runs, virtual s (default 60)")
-    parser.add_argument("--model-duration", type=float, default=20.0,
-                        help="skateboard with the model sensor, virtual s (default 20; 0: skip)")
+    parser.add_argument("--model-duration", type=float, default=30.0,
+                        help="our plan of the raw skateboard with the model sensor, virtual s (default 30, the "
+                             "issue's 2x target; 0: skip)")
+    parser.add_argument("--skip-before", action="store_true",
+                        help="skip the model-sensor run with the old 0.1 mm pose rule (the baseline of rule quiet "
+                             "poses)")
     parser.add_argument("--techniques", nargs="+", choices=("isr", "hc", "rsf"), default=["isr"])
     parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 3000, 10000])
     parser.add_argument("--growth-duration", type=float, default=10.0, help="grid runs, virtual s (default 10)")
@@ -74,12 +87,12 @@ def main() -> None:
         run("skateboard isr reference +mcap", plan, CoreConfig.reference("isr", True),
             WorldConfig.reference("reference"), args.duration, True)
         if args.model_duration > 0:
-            model = CoreConfig.for_sensor("model")
-            run("skateboard isr default model +mcap", plan, model, WorldConfig(sensor="model"),
-                args.model_duration, True)
-            run("skateboard isr model, every 0.1 mm pose (before rule quiet poses) +mcap", plan,
-                replace(model, pose_change_m=CoreConfig().pose_change_m), WorldConfig(sensor="model"),
-                args.model_duration, True)
+            raw, model = raw_skateboard(), CoreConfig.for_sensor("model")
+            run("raw skateboard isr model +mcap", raw, model, WorldConfig(sensor="model"), args.model_duration, True)
+            if not args.skip_before:
+                run("raw skateboard isr model, 0.1 mm poses +mcap", raw,
+                    replace(model, pose_change_m=CoreConfig().pose_change_m), WorldConfig(sensor="model"),
+                    args.model_duration, True)
     if not args.skip_growth:
         for n in args.sizes:
             g = grid(n)
