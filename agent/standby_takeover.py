@@ -19,6 +19,7 @@ from agent.protocol import Assignment, Takeover
 
 if TYPE_CHECKING:  # agent.core imports this module
     from agent.core.swarm_view import SwarmView
+    from agent.tree_poses import SwarmTree
 
 
 def reassigned(a: Assignment, t: Takeover) -> Assignment | None:
@@ -60,6 +61,16 @@ def reassigned(a: Assignment, t: Takeover) -> Assignment | None:
 def crosses(t: Takeover) -> bool:
     """Whether the standby comes from another swarm than the role's."""
     return bool(t.members)
+
+
+def cut_off(tree: SwarmTree, vacated: frozenset[int]) -> int:
+    """How many slots of `tree` its primary cannot relate itself to through the tree: the vacated ones (a failed FLS
+    relates none) and every slot below one. A dark relay standing in for a lit role leaves its children under the dead
+    id in its old slot, so their edges up are never known again; were they counted, the primary would never find its
+    swarm whole and would stop placing it against its anchor for the rest of the show (docs/REPRODUCTION.md)."""
+    if not vacated:
+        return 0
+    return int(tree.ancestor[:, sorted(vacated)].any(axis=1).sum())
 
 
 def forget_slots(view: SwarmView, slots: tuple[int, ...]) -> None:

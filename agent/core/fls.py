@@ -50,7 +50,7 @@ from agent.rules.quiet_backoff import next_tick
 from agent.rules.retries import Retry
 from agent.rules.search import HeightSearch
 from agent.rules.seen_by_others import Sighted, Sightings, same_sightings
-from agent.standby_takeover import crosses, forget_slots, reassigned
+from agent.standby_takeover import crosses, cut_off, forget_slots, reassigned
 from agent.techniques import make_technique
 from agent.tree_poses import CorrectionMemo, SwarmTrees, neighbour_correction, tree_path_correction
 from agent.vectors import Vec, close
@@ -524,7 +524,7 @@ class FlsCore:
         # Astray: nothing I see relates me to my primary, so I (and whoever relates to me) cannot tell where the swarm
         # is (a primary: I relate myself to nobody, my children cannot see me and I see none of them).
         self.astray = related <= 1 if self.is_primary else not with_root
-        whole = related >= c.inter_min_related * (self.tree.size - len(self.vacated))  # (a failed FLS relates none)
+        whole = related >= c.inter_min_related * (self.tree.size - cut_off(self.tree, self.vacated))
         noise = 0.0
         if v is not None and self.averager.active:
             averaged = self.averager.add(v)
