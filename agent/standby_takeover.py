@@ -5,7 +5,9 @@ moves: s goes to f's slot k_f (f's target, f's parent, f's children) and the dea
 by nobody again), so every member's tree has the very same shape and targets, only the two member ids swap. Outside
 the swarm, a primary anchored on f is anchored on s now, and f's own anchor names s among the primaries it anchors.
 A reserve of another swarm (the takeover carries the role's swarm's tree): in the role's swarm s replaces f in k_f and
-f is gone; s takes that tree for its own; in s's old swarm its slot stays, vacated, like a dead FLS's.
+f is gone; s takes that tree for its own; in s's old swarm its slot stays, vacated, like a dead FLS's. A dark relay
+that stands in (no reserve left) leaves its children under the dead id in its old slot: they localize through the
+mates they see (rule "fallback mates"), and their primary does not wait to relate itself to them (`cut_off`).
 Pure functions: the core (agent.core.fls `_on_takeover`) applies them and forgets what it knew of the slots.
 """
 

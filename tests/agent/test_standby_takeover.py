@@ -35,7 +35,7 @@ def test_a_primary_whose_relay_stood_in_below_it_still_places_its_swarm_against_
     assert batches(out)[-1:] == [(3,)]  # its anchor: the swarm is whole but for what it cannot relate itself to
 
 
-def test_a_member_cut_off_by_a_vacated_slot_is_waited_for_no_more_than_the_slot_itself():
+def test_a_vacated_leaf_cuts_off_itself_alone():
     primary, _ = landed(PLAN, 4, CoreConfig())
     primary.handle(MessageReceived(1.05, _relay_takes_7()))
     assert cut_off(primary.tree, frozenset()) == 0
