@@ -5,7 +5,9 @@ moves: s goes to f's slot k_f (f's target, f's parent, f's children) and the dea
 by nobody again), so every member's tree has the very same shape and targets, only the two member ids swap. Outside
 the swarm, a primary anchored on f is anchored on s now, and f's own anchor names s among the primaries it anchors.
 A reserve of another swarm (the takeover carries the role's swarm's tree): in the role's swarm s replaces f in k_f and
-f is gone; s takes that tree for its own; in s's old swarm its slot stays, vacated, like a dead FLS's.
+f is gone; s takes that tree for its own; in s's old swarm its slot stays, vacated, like a dead FLS's. A dark relay
+that stands in (no reserve left) leaves its children under the dead id in its old slot: they localize through the
+mates they see (rule "fallback mates"), and their primary does not wait to relate itself to them (`cut_off`).
 Pure functions: the core (agent.core.fls `_on_takeover`) applies them and forgets what it knew of the slots.
 """
 
@@ -19,6 +21,7 @@ from agent.protocol import Assignment, Takeover
 
 if TYPE_CHECKING:  # agent.core imports this module
     from agent.core.swarm_view import SwarmView
+    from agent.tree_poses import SwarmTree
 
 
 def reassigned(a: Assignment, t: Takeover) -> Assignment | None:
@@ -60,6 +63,16 @@ def reassigned(a: Assignment, t: Takeover) -> Assignment | None:
 def crosses(t: Takeover) -> bool:
     """Whether the standby comes from another swarm than the role's."""
     return bool(t.members)
+
+
+def cut_off(tree: SwarmTree, vacated: frozenset[int]) -> int:
+    """How many slots of `tree` its primary cannot relate itself to through the tree: the vacated ones (a failed FLS
+    relates none) and every slot below one. A dark relay standing in for a lit role leaves its children under the dead
+    id in its old slot, so their edges up are never known again; were they counted, the primary would never find its
+    swarm whole and would stop placing it against its anchor for the rest of the show (docs/REPRODUCTION.md)."""
+    if not vacated:
+        return 0
+    return int(tree.ancestor[:, sorted(vacated)].any(axis=1).sum())
 
 
 def forget_slots(view: SwarmView, slots: tuple[int, ...]) -> None:
