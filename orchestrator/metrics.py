@@ -10,15 +10,17 @@ deployed so far; dark FLSs count unless `include_dark` is False.
 
 The shape as it is lit: a failed FLS (the hub's `Fault` records on `fault/<fid>`, orchestrator.failures; the
 simulator's injected failures) lights nothing, so it leaves E from the instant it failed until it comes back, while its
-target stays in P: the hole it leaves shows in HD and CD. `failed` counts the FLSs failed at the end of the run, and
-`survivors_hd_mm` is the final HD of the others to their own targets (how well the rest held its shape). Hot standbys
-(issue 11): a reserve standby lights nothing and its reserve spot is no part of P; once a `Takeover` record
-(`takeover/<fid>`) gives it a failed FLS's role it enters E (if the role lights, or dark FLSs count), so the hole
-closes as it reaches the role's target; `replaced` counts the takeovers. A `Role` record (`role/<fid>`) puts its FLS
-in the slot it names from then on: an FLS back after a standby took its role stands down to a reserve's slot and
-lights nothing there (orchestrator.standby_roles). A failed FLS whose pose or status is
-recorded later is back from then on, with or without a `Fault` saying so: a hub restarted while the FLS was cut off
-knows nothing of its failure, so it never announces its return.
+target stays in P: the hole it leaves shows in HD and CD. A dark spot lights nothing either, so it is in P only while
+an FLS that has not failed holds it: an empty one (its relay failed, or stood in for a lit role) is no hole in the lit
+shape. Without failures every dark spot is held, and P is the reference's. `failed` counts the FLSs failed at the end
+of the run, and `survivors_hd_mm` is the final HD of the others to their own targets (how well the rest held its
+shape). Hot standbys (issue 11): a reserve standby lights nothing and its reserve spot is no part of P; once a
+`Takeover` record (`takeover/<fid>`) gives it a failed FLS's role it enters E (if the role lights, or dark FLSs count),
+so the hole closes as it reaches the role's target; `replaced` counts the takeovers. A `Role` record (`role/<fid>`)
+puts its FLS in the slot it names from then on: an FLS back after a standby took its role stands down to a reserve's
+slot and lights nothing there (orchestrator.standby_roles). A failed FLS whose pose or status is recorded later is
+back from then on, with or without a `Fault` saying so: a hub restarted while the FLS was cut off knows nothing of its
+failure, so it never announces its return.
 """
 
 from __future__ import annotations
@@ -298,8 +300,10 @@ def measure_run(plan: Plan, tr: Trajectories, interval_s: float = DEFAULT_INTERV
                     position[f] = p
             k += 1
         e_mask = landed & lights & ~failed
+        held = np.zeros(n, dtype=bool)
+        held[role[~failed]] = True  # the slots an FLS that has not failed holds
         if e_mask.sum() > 1:
-            hd[j], cd2[j], cd[j] = hausdorff_chamfer(position[e_mask], truth[deployed & shape])
+            hd[j], cd2[j], cd[j] = hausdorff_chamfer(position[e_mask], truth[deployed & shape & (held | ~plan.dark)])
         both = landed[children] & landed[plan.parent[children]]
         if both.any():
             gap = np.linalg.norm(position[children[both]] - position[plan.parent[children[both]]], axis=1)

@@ -1,6 +1,10 @@
 """`hub metrics` samples the whole run, including the quiet time after the last move."""
 
-from agent.protocol import Status, World, encode
+from dataclasses import replace
+
+import numpy as np
+
+from agent.protocol import HUB_ID, Fault, Status, Takeover, World, encode
 from orchestrator.metrics import compute_metrics
 from planner.pipeline import PlanRequest, plan_from_input
 from planner.plan_file import plan_to_bytes
@@ -23,3 +27,46 @@ def test_series_runs_to_the_last_message_even_when_nobody_moved_at_the_end(tmp_p
     assert out["series"]["t_s"][-1] == 5.0
     assert out["final"]["hd_mm"] == 0.0
     assert out["series"]["hd_mm"][-1] == 0.0
+
+
+def test_an_empty_dark_spot_is_no_hole_in_the_lit_shape_but_an_empty_lit_one_is(tmp_path):
+    """A dark relay that stood in for a failed lit FLS leaves its own spot empty: the lit shape is whole, so the HD
+    is 0 (the relay's spot stopped counting when nobody held it). A failed lit FLS that nobody replaced is a hole."""
+    plan = plan_from_input(PlanRequest(input="builtin:grid", size_m=0.2, group=5)).plan
+    relay, lit, unreplaced = plan.fls_count - 1, 0, 12
+    plan = replace(plan, dark=np.arange(plan.fls_count) == relay)
+    s = 1_000_000_000
+
+    def world(log, fid, position, t_ns, moving):
+        payload = encode(World(src=fid, seq=t_ns // s * 2 + moving, position=tuple(map(float, position)),
+                               moving=moving))
+        log.write(f"swarical/q/world/{fid}", payload, t_ns, t_ns)
+
+    def hub(log, key, message, t_ns):
+        log.write(f"swarical/q/{key}", encode(message), t_ns, t_ns)
+
+    def run(name: str, failures: tuple[int, ...]) -> float:
+        path = tmp_path / f"{name}.mcap"
+        with McapLog(path) as log:
+            log.attach_plan(plan_to_bytes(plan))
+            for fid, target in enumerate(plan.positions):
+                world(log, fid, target, 0, True)
+                world(log, fid, target, s, False)  # deployed exactly onto its target at 1 s
+            for fid in failures:
+                down = Fault(src=HUB_ID, seq=10 + fid, fid=fid, failed=True, reason="injected")
+                hub(log, f"fault/{fid}", down, 2 * s)
+            if lit in failures:  # the relay takes the lit role and flies there
+                hub(log, f"takeover/{lit}", Takeover(src=HUB_ID, seq=99, failed=lit, standby=relay, sid=0, anchor=-1,
+                                                     anchor_target=None, anchored=(), camera="top"), 2 * s)
+                world(log, relay, plan.positions[relay], 3 * s, True)
+                world(log, relay, plan.positions[lit], 4 * s, False)
+        out = compute_metrics(str(path), interval_s=0.5)[0].as_json()
+        assert out["failed"] == len(failures)
+        return out["final"]["hd_mm"]
+
+    assert run("whole", ()) == 0.0
+    assert run("relay_stands_in", (lit,)) < 1e-9  # its detour spot is empty, the lit shape is whole
+    assert run("relay_fails", (relay,)) < 1e-9  # a dark FLS lights nothing: nothing of the lit shape is missing
+    spacing_mm = 1e3 * min(np.linalg.norm(plan.positions[unreplaced] - p) for k, p in enumerate(plan.positions)
+                           if k != unreplaced)
+    assert run("lit_fails", (unreplaced,)) > 0.5 * spacing_mm  # its target is uncovered: a hole
