@@ -44,57 +44,57 @@ def redrive(folder: str | os.PathLike[str], core_options: list[str] | None = Non
     one instant's inputs, not the logs), and a pose that several swarm-mates received at the same instant goes to
     those of them still answering as logged in one batch (`FlsCore.deliver_pose`, as the runtimes deliver it; a pose
     handed to one receiver at a time costs ~9× more, docs/BENCHMARKS.md). Cores are independent, so the answers are
-    those of feeding each FLS alone; the first difference is the earliest in time (then by fid). An FLS logged again
-    by a restarted process starts a fresh core at its new header."""
+    those of feeding each FLS alone; the first difference is the earliest in time (then by fid). An FLS that two
+    processes hosted one after the other (a flight log each) is re-driven as two cores, one per flight."""
     options = core_options or []
     with_options(CoreConfig(), options)  # a bad option is named before any log is read
     run = _Redrive(options)
-    instant: dict[int, deque[tuple[list, list]]] = {}
+    instant: dict[FlightKey, deque[tuple[list, list]]] = {}
     now: float | None = None
-    for fid, item in read_flight_records(folder, None if fids is None else frozenset(fids)):
+    for fid, source, item in read_flight_records(folder, None if fids is None else frozenset(fids)):
         if isinstance(item, FlsFlight):
-            run.host(fid, item)
+            run.host((fid, source), item)
             continue
         if item[0][1] != now:
             run.feed(now, instant)
             now, instant = item[0][1], {}
-        instant.setdefault(fid, deque()).append(item)
+        instant.setdefault((fid, source), deque()).append(item)
     run.feed(now, instant)
-    if fids is not None and not run.report.fls:
+    if fids is not None and not run.cores:
         raise ValueError(f"{folder}: none of the FLSs asked for are in its flight logs")
     return run.finish()
 
 
+FlightKey = tuple[int, int]  # (fid, flight log file): an FLS's flight as one process hosted it
+
+
 class _Redrive:
-    """The fresh cores and what they answered so far."""
+    """The fresh cores, one per flight, and what they answered so far."""
 
     def __init__(self, options: list[str]) -> None:
         self.options, self.trees, self.report = options, SwarmTrees(), RedriveReport()
-        self.cores: dict[int, FlsCore] = {}
-        self.position: dict[int, int] = {}  # each FLS's next input
-        self.wrong: dict[int, int] = {}
-        self.raised: set[int] = set()  # re-driven cores that raised: their later inputs no longer fit them
+        self.cores: dict[FlightKey, FlsCore] = {}
+        self.position: dict[FlightKey, int] = {}  # each flight's next input
+        self.wrong: dict[FlightKey, int] = {}
+        self.raised: set[FlightKey] = set()  # re-driven cores that raised: their later inputs no longer fit them
 
-    def host(self, fid: int, header: FlsFlight) -> None:
-        if fid not in self.cores:
-            self.report.fls += 1
-            self.position[fid], self.wrong[fid] = 0, 0
-        self.cores[fid] = FlsCore(header.assignment, with_options(header.config, self.options), self.trees)
-        self.raised.discard(fid)
+    def host(self, flight: FlightKey, header: FlsFlight) -> None:
+        self.cores[flight] = FlsCore(header.assignment, with_options(header.config, self.options), self.trees)
+        self.position[flight], self.wrong[flight] = 0, 0
 
-    def feed(self, now: float | None, instant: dict[int, deque[tuple[list, list]]]) -> None:
-        """Every input of the instant `now` (per FLS, in its order), by fid, a pose's receivers in one batch."""
+    def feed(self, now: float | None, instant: dict[FlightKey, deque[tuple[list, list]]]) -> None:
+        """Every input of the instant `now` (per flight, in its order), by fid, a pose's receivers in one batch."""
         messages: dict[bytes, object] = {}  # the instant's decoded messages: a broadcast is logged once per receiver
         due = sorted(instant)
         while due:
-            fid = heapq.heappop(due)
-            step = instant[fid].popleft()
-            group, steps = [fid], [step]
-            if fid in self.raised:
-                self._count(fid, step[1], differs=True)
+            flight = heapq.heappop(due)
+            step = instant[flight].popleft()
+            group, steps = [flight], [step]
+            if flight in self.raised:
+                self._count(flight, step[1], differs=True)
             else:
                 event = decode_event(step[0], messages)
-                if isinstance(event, MessageReceived) and isinstance(event.message, Pose) and self.wrong[fid] == 0:
+                if isinstance(event, MessageReceived) and isinstance(event.message, Pose) and self.wrong[flight] == 0:
                     mates = [f for f in due if self.wrong[f] == 0 and f not in self.raised
                              and instant[f][0][0][0] == "message" and instant[f][0][0][2] == step[0][2]]
                     for f in mates:
@@ -113,29 +113,30 @@ class _Redrive:
                 if instant[f]:
                     heapq.heappush(due, f)
 
-    def _count(self, fid: int, logged: list, differs: bool) -> None:
+    def _count(self, flight: FlightKey, logged: list, differs: bool) -> None:
         report = self.report
         report.events += 1
         report.outputs += len(logged)
-        self.position[fid] += 1
-        self.wrong[fid] += differs
+        self.position[flight] += 1
+        self.wrong[flight] += differs
 
-    def _first_difference(self, fid: int, now: float, event: Event, logged: list, got: list,
+    def _first_difference(self, flight: FlightKey, now: float, event: Event, logged: list, got: list,
                           failure: str | None) -> None:
-        first = self.report.first_difference
+        first, fid = self.report.first_difference, flight[0]
         if first is None or (now, fid) < (first["time_s"], first["fls"]):
             self.report.first_difference = {
-                "fls": fid, "input": self.position[fid], "time_s": now, "event": type(event).__name__,
+                "fls": fid, "input": self.position[flight], "time_s": now, "event": type(event).__name__,
                 "logged": [describe_action(a) for a in logged],
                 "redriven": [describe_action(a) for a in got] if failure is None else [f"raised {failure}"]}
 
     def finish(self) -> RedriveReport:
         report = self.report
-        for fid, count in self.wrong.items():
+        report.fls = len({fid for fid, _source in self.cores})
+        for (fid, _source), count in self.wrong.items():
             if count:
-                report.per_fls[fid] = count
+                report.per_fls[fid] = report.per_fls.get(fid, 0) + count
                 report.differing += count
-                report.fls_differing += 1
+        report.fls_differing = len(report.per_fls)
         return report
 
 

@@ -159,7 +159,7 @@ def read_flight_logs(folder: str | os.PathLike[str],
     fid (all of a file's in memory at once: `read_flight_records` streams)."""
     for path in _flight_log_files(folder):
         flights: dict[int, FlsFlight] = {}
-        for _ns, fid, item in _records(path, fids):
+        for _ns, fid, _source, item in _records(path, fids):
             if isinstance(item, FlsFlight):
                 flights[fid] = item
             else:
@@ -167,15 +167,16 @@ def read_flight_logs(folder: str | os.PathLike[str],
         yield from sorted(flights.items())
 
 
-def read_flight_records(folder: str | os.PathLike[str],
-                        fids: Container[int] | None = None) -> Iterator[tuple[int, FlsFlight | tuple[list, list]]]:
+def read_flight_records(folder: str | os.PathLike[str], fids: Container[int] | None = None
+                        ) -> Iterator[tuple[int, int, FlsFlight | tuple[list, list]]]:
     """Every record of every flight log in `folder` (or only of the FLSs in `fids`), the files merged by time, each
-    file read as it was written: (fid, header) with no steps for an FLS's header, then (fid, (event, actions)) for
-    each of its inputs. Each file is in time order (its kernel logs inputs as it handles them), so the merge is too;
-    memory holds one chunk per file, not the logs."""
-    streams = [_records(path, fids) for path in _flight_log_files(folder)]
-    for _ns, fid, item in heapq.merge(*streams, key=lambda record: record[0]):
-        yield fid, item
+    file read as it was written: (fid, file, header) with no steps for an FLS's header, then (fid, file, (event,
+    actions)) for each of its inputs, `file` the log's index in name order (an FLS that two processes hosted, one
+    after the other, has a flight in each). Each file is in time order (its kernel logs inputs as it handles them),
+    so the merge is too; memory holds one chunk per file, not the logs."""
+    streams = [_records(path, fids, k) for k, path in enumerate(_flight_log_files(folder))]
+    for _ns, fid, k, item in heapq.merge(*streams, key=lambda record: record[0]):
+        yield fid, k, item
 
 
 def _flight_log_files(folder: str | os.PathLike[str]) -> list[Path]:
@@ -185,8 +186,9 @@ def _flight_log_files(folder: str | os.PathLike[str]) -> list[Path]:
     return files
 
 
-def _records(path: Path, fids: Container[int] | None) -> Iterator[tuple[int, int, FlsFlight | tuple[list, list]]]:
-    """(log time ns, fid, header or (event, actions)) of one flight log, in the order written."""
+def _records(path: Path, fids: Container[int] | None,
+             source: int = 0) -> Iterator[tuple[int, int, int, FlsFlight | tuple[list, list]]]:
+    """(log time ns, fid, `source`, header or (event, actions)) of one flight log, in the order written."""
     for logged in read_messages(path, log_time_order=False):
         fid = int(logged.key.rsplit("/", 1)[1])
         if fids is not None and fid not in fids:
@@ -194,6 +196,6 @@ def _records(path: Path, fids: Container[int] | None) -> Iterator[tuple[int, int
         body = msgspec.msgpack.decode(logged.payload)
         if isinstance(body, dict):
             header = FlsFlight(decode(body["assignment"]), CoreConfig(**json.loads(body["core_config"])), [])
-            yield logged.log_ns, fid, header
+            yield logged.log_ns, fid, source, header
         else:
-            yield logged.log_ns, fid, (body[0], body[1])
+            yield logged.log_ns, fid, source, (body[0], body[1])

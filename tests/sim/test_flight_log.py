@@ -60,9 +60,9 @@ def test_flight_records_of_several_processes_stream_merged_in_time_each_flss_in_
             log.record(fid, TimerFired(t, f"tick {k}"), [])
         log.close()
     records = list(read_flight_records(tmp_path))
-    assert [(fid, type(item).__name__) for fid, item in records[:2]] == [(0, "FlsFlight"), (9, "FlsFlight")]
-    assert records[0][1].assignment == assignment_for(plan, 0) and records[0][1].config == config
-    steps = [(fid, item[0][1], item[0][2]) for fid, item in records[2:]]
-    assert steps == [(0, 0.1, "tick 0"), (9, 0.2, "tick 0"), (0, 0.3, "tick 1"), (0, 0.3, "tick 2"),
-                     (9, 0.3, "tick 1"), (9, 0.4, "tick 2"), (0, 0.5, "tick 3")]
-    assert [fid for fid, _ in read_flight_records(tmp_path, {9})] == [9] * 4
+    assert [(fid, k, type(item).__name__) for fid, k, item in records[:2]] == [(0, 0, "FlsFlight"), (9, 1, "FlsFlight")]
+    assert records[0][2].assignment == assignment_for(plan, 0) and records[0][2].config == config
+    steps = [(fid, k, item[0][1], item[0][2]) for fid, k, item in records[2:]]
+    assert steps == [(0, 0, 0.1, "tick 0"), (9, 1, 0.2, "tick 0"), (0, 0, 0.3, "tick 1"), (0, 0, 0.3, "tick 2"),
+                     (9, 1, 0.3, "tick 1"), (9, 1, 0.4, "tick 2"), (0, 0, 0.5, "tick 3")]
+    assert [fid for fid, _k, _item in read_flight_records(tmp_path, {9})] == [9] * 4
