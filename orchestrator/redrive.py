@@ -16,7 +16,7 @@ from agent.config import CoreConfig, with_options
 from agent.core import FlsCore
 from agent.events import Event, MessageReceived
 from agent.protocol import Pose
-from agent.runtime.flight_log import FlsFlight, decode_event, describe_action, encode_action, read_flight_records
+from agent.runtime.flight_log import FlightHeader, decode_event, describe_action, encode_action, read_flight_records
 from agent.tree_poses import SwarmTrees
 
 
@@ -52,7 +52,7 @@ def redrive(folder: str | os.PathLike[str], core_options: list[str] | None = Non
     instant: dict[FlightKey, deque[tuple[list, list]]] = {}
     now: float | None = None
     for fid, source, item in read_flight_records(folder, None if fids is None else frozenset(fids)):
-        if isinstance(item, FlsFlight):
+        if isinstance(item, FlightHeader):
             run.host((fid, source), item)
             continue
         if item[0][1] != now:
@@ -78,7 +78,7 @@ class _Redrive:
         self.wrong: dict[FlightKey, int] = {}
         self.raised: set[FlightKey] = set()  # re-driven cores that raised: their later inputs no longer fit them
 
-    def host(self, flight: FlightKey, header: FlsFlight) -> None:
+    def host(self, flight: FlightKey, header: FlightHeader) -> None:
         self.cores[flight] = FlsCore(header.assignment, with_options(header.config, self.options), self.trees)
         self.position[flight], self.wrong[flight] = 0, 0
 
@@ -104,9 +104,10 @@ class _Redrive:
                     heapq.heapify(due)
                 answers = _answer([self.cores[f] for f in group], event)
                 for f, (_event, logged), (got, failure) in zip(group, steps, answers, strict=True):
-                    if got != logged or failure is not None:
+                    differs = got != logged or failure is not None
+                    if differs:
                         self._first_difference(f, now, event, logged, got, failure)
-                    self._count(f, logged, differs=got != logged or failure is not None)
+                    self._count(f, logged, differs)
                     if failure is not None:
                         self.raised.add(f)
             for f in group:

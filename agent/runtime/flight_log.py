@@ -144,34 +144,19 @@ class FlightLog:
         self._log.abort()
 
 
-@dataclass
-class FlsFlight:
-    """One FLS's flight as logged: its header, then (event, actions) in the order they happened."""
+@dataclass(frozen=True)
+class FlightHeader:
+    """The first record of an FLS's channel: what its core was made with."""
 
     assignment: Assignment
     config: CoreConfig
-    steps: list[tuple[list, list]]
-
-
-def read_flight_logs(folder: str | os.PathLike[str],
-                     fids: Container[int] | None = None) -> Iterator[tuple[int, FlsFlight]]:
-    """Every FLS of every flight log in `folder` (fid, flight), or only those in `fids`, in order of file and then of
-    fid (all of a file's in memory at once: `read_flight_records` streams)."""
-    for path in _flight_log_files(folder):
-        flights: dict[int, FlsFlight] = {}
-        for _ns, fid, _source, item in _records(path, fids):
-            if isinstance(item, FlsFlight):
-                flights[fid] = item
-            else:
-                flights[fid].steps.append(item)
-        yield from sorted(flights.items())
 
 
 def read_flight_records(folder: str | os.PathLike[str], fids: Container[int] | None = None
-                        ) -> Iterator[tuple[int, int, FlsFlight | tuple[list, list]]]:
+                        ) -> Iterator[tuple[int, int, FlightHeader | tuple[list, list]]]:
     """Every record of every flight log in `folder` (or only of the FLSs in `fids`), the files merged by time, each
-    file read as it was written: (fid, file, header) with no steps for an FLS's header, then (fid, file, (event,
-    actions)) for each of its inputs, `file` the log's index in name order (an FLS that two processes hosted, one
+    file read as it was written: (fid, file, header) for an FLS's header, then (fid, file, (event, actions)) for each
+    of its inputs, `file` the log's index in name order (an FLS that two processes hosted, one
     after the other, has a flight in each). Each file is in time order (its kernel logs inputs as it handles them),
     so the merge is too; memory holds one chunk per file, not the logs."""
     streams = [_records(path, fids, k) for k, path in enumerate(_flight_log_files(folder))]
@@ -187,7 +172,7 @@ def _flight_log_files(folder: str | os.PathLike[str]) -> list[Path]:
 
 
 def _records(path: Path, fids: Container[int] | None,
-             source: int = 0) -> Iterator[tuple[int, int, int, FlsFlight | tuple[list, list]]]:
+             source: int = 0) -> Iterator[tuple[int, int, int, FlightHeader | tuple[list, list]]]:
     """(log time ns, fid, `source`, header or (event, actions)) of one flight log, in the order written."""
     for logged in read_messages(path, log_time_order=False):
         fid = int(logged.key.rsplit("/", 1)[1])
@@ -195,7 +180,7 @@ def _records(path: Path, fids: Container[int] | None,
             continue
         body = msgspec.msgpack.decode(logged.payload)
         if isinstance(body, dict):
-            header = FlsFlight(decode(body["assignment"]), CoreConfig(**json.loads(body["core_config"])), [])
+            header = FlightHeader(decode(body["assignment"]), CoreConfig(**json.loads(body["core_config"])))
             yield logged.log_ns, fid, source, header
         else:
             yield logged.log_ns, fid, source, (body[0], body[1])

@@ -9,7 +9,7 @@ import subprocess
 
 from net_helpers import AGENT, HUB, REPO, endpoint, finish, reaped, spawn, wait_for_text
 
-from agent.runtime.flight_log import read_flight_logs
+from agent.runtime.flight_log import FlightHeader, read_flight_records
 from swarical.mcap_log import read_messages
 
 SHOW = "redrive"
@@ -37,10 +37,11 @@ def test_a_networked_shows_flight_logs_redrive_to_the_same_answers_and_a_changed
         assert [finish(p, 150) for p in (hub, *agents)] == [0] * 3
     files = sorted(p.name for p in logs.iterdir())  # one per process, named by its first FLS
     assert len(files) == 2 and all(name.startswith("agent-") and name.endswith(".mcap") for name in files), files
-    flights = dict(read_flight_logs(logs))
-    assert sorted(flights) == list(range(295))
+    records = list(read_flight_records(logs))
+    assert sorted(fid for fid, _k, item in records if isinstance(item, FlightHeader)) == list(range(295))
     # What the flight logs say the cores published is what the recording holds from them.
-    logged_pubs = sum(1 for f in flights.values() for _e, actions in f.steps for a in actions if a[0] == "publish")
+    logged_pubs = sum(1 for _fid, _k, item in records if not isinstance(item, FlightHeader)
+                      for a in item[1] if a[0] == "publish")
     recorded = sum(1 for m in read_messages(recording) if "/world/" not in m.key and "/alive/" not in m.key
                    and "/control/" not in m.key)
     assert logged_pubs == recorded

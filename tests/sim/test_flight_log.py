@@ -8,7 +8,7 @@ from sim_helpers import two_swarm_plan
 
 from agent.config import CoreConfig
 from agent.events import TimerFired
-from agent.runtime.flight_log import FlightLog, read_flight_logs, read_flight_records
+from agent.runtime.flight_log import FlightHeader, FlightLog, read_flight_records
 from orchestrator.assignments import assignment_for
 from orchestrator.cli import main
 
@@ -25,14 +25,16 @@ def test_a_simulations_flight_log_redrives_exactly_and_a_changed_option_shows_wh
     assert main([*common, "-o", str(plain)]) == 0
     assert main([*common, "-o", str(logged), "--flight-log", str(logs)]) == 0
     assert stream_digest(plain) == stream_digest(logged)  # logging the inputs does not change the show
-    flights = dict(read_flight_logs(logs))
-    assert sorted(flights) == list(range(len(flights))) and len(flights) >= 16
-    kinds = {step[0][0] for f in flights.values() for step in f.steps}
+    records = list(read_flight_records(logs))
+    fids = sorted(fid for fid, _k, item in records if isinstance(item, FlightHeader))
+    steps = [item for _fid, _k, item in records if not isinstance(item, FlightHeader)]
+    assert fids == list(range(len(fids))) and len(fids) >= 16
+    kinds = {step[0][0] for step in steps}
     assert {"started", "landed", "timer", "frame", "message"} <= kinds
     same = _redrive(logs, capsys)
-    assert same["differing"] == 0 and same["events"] == sum(len(f.steps) for f in flights.values())
+    assert same["differing"] == 0 and same["events"] == len(steps)
     changed = _redrive(logs, capsys, "--core", "derive_edges=false", "--core", "settled_deadband_m=0")
-    assert changed["differing"] > 0 and changed["first_difference"]["fls"] in flights
+    assert changed["differing"] > 0 and changed["first_difference"]["fls"] in fids
 
 
 def test_redrive_names_a_bad_core_option_and_fls_ids_absent_from_the_logs(tiny_plan_file, tmp_path, capsys):
@@ -60,8 +62,8 @@ def test_flight_records_of_several_processes_stream_merged_in_time_each_flss_in_
             log.record(fid, TimerFired(t, f"tick {k}"), [])
         log.close()
     records = list(read_flight_records(tmp_path))
-    assert [(fid, k, type(item).__name__) for fid, k, item in records[:2]] == [(0, 0, "FlsFlight"), (9, 1, "FlsFlight")]
-    assert records[0][2].assignment == assignment_for(plan, 0) and records[0][2].config == config
+    assert records[:2] == [(0, 0, FlightHeader(assignment_for(plan, 0), config)),
+                           (9, 1, FlightHeader(assignment_for(plan, 9), config))]
     steps = [(fid, k, item[0][1], item[0][2]) for fid, k, item in records[2:]]
     assert steps == [(0, 0, 0.1, "tick 0"), (9, 1, 0.2, "tick 0"), (0, 0, 0.3, "tick 1"), (0, 0, 0.3, "tick 2"),
                      (9, 1, 0.3, "tick 1"), (9, 1, 0.4, "tick 2"), (0, 0, 0.5, "tick 3")]
