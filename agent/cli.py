@@ -45,8 +45,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help=f"seconds to wait for the hub and its plan (default {DEFAULT_WAIT_S:g})")
     parser.add_argument("--duration", type=float, help="leave after this many seconds even if the hub never stops")
     parser.add_argument("--loss", type=float, default=0.0, metavar="P",
-                        help="drop each pose, FOLLOW and notify received from other processes with probability P "
-                             "(seeded by the show's seed; default 0)")
+                        help="drop each pose, FOLLOW and notify for each hosted receiver with probability P, from "
+                             "this process's FLSs too (seeded by the show's seed; default 0)")
     parser.add_argument("--report", help="write what this process sent, received and dropped as JSON here")
     parser.add_argument("--flight-log", metavar="DIR",
                         help="write every input of every hosted FLS core, with its answer, to DIR/agent-<first id>"

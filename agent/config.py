@@ -107,6 +107,10 @@ class CoreConfig:
     retry_s                   the first back-off of rule "retries"
     correction_gain           fly this fraction of an intra-swarm correction (1: all of it, the paper); below 1 damps
                               the swings that swarm-mates' stale edges cause under message loss
+    lossy_above               rule "heard loss" (agent.rules.heard_loss): an FLS that misses more than this fraction
+    lossy_retries             of its swarm-mates' poses sends lossy_retries copies (rule "retries", at least) and
+    lossy_gain                flies lossy_gain of its intra-swarm corrections (at most correction_gain) until it
+                              misses less than half that fraction (0: off; a lossless show misses nothing)
     """
 
     technique: str = "isr"
@@ -147,6 +151,9 @@ class CoreConfig:
     retries: int = 0
     retry_s: float = 0.05
     correction_gain: float = 1.0
+    lossy_above: float = 0.05
+    lossy_retries: int = 3
+    lossy_gain: float = 0.5
     latency_damping_s: float = 0.05
     latency_gain: float = 0.5
 
@@ -162,6 +169,8 @@ class CoreConfig:
             raise ValueError("tick_s must be > 0, debounce_s ≥ 0, hc_inter_rounds and converge_moves ≥ 1")
         if self.average_frames < 1 or self.settle_sigmas < 0 or not 0.0 < self.inter_min_related <= 1.0:
             raise ValueError("average_frames must be ≥ 1, settle_sigmas ≥ 0 and inter_min_related in (0, 1]")
+        if not 0.0 <= self.lossy_above < 1.0 or self.lossy_retries < 0 or not 0.0 < self.lossy_gain <= 1.0:
+            raise ValueError("lossy_above must be in [0, 1), lossy_retries ≥ 0 and lossy_gain in (0, 1]")
 
     @classmethod
     def for_sensor(cls, sensor: str, technique: str = "isr") -> CoreConfig:
@@ -182,7 +191,8 @@ class CoreConfig:
                    hc_inter_rounds=3, tick_s=0.5, periodic_tick=True, relocalize_on_pose=False, min_move_m=0.0,
                    settled_deadband_m=0.0, inter_deadband_m=0.0, quiet_tick_max_s=0.5,
                    pose_change_m=0.0, fallback_mates=0, ping_invisible_anchor=True, sight_astray_mates=False,
-                   derive_edges=False, search_step_m=0.0, debounce_per_latency=0.0, latency_damping_s=0.0)
+                   derive_edges=False, search_step_m=0.0, debounce_per_latency=0.0, latency_damping_s=0.0,
+                   lossy_above=0.0)
 
 
 def with_options(config: CoreConfig, options: list[str]) -> CoreConfig:

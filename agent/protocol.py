@@ -18,8 +18,9 @@ from typing import Any, ClassVar
 
 import msgspec
 
-SCHEMA_VERSION = 4  # 2: Pose says whether its sender is astray and carries sightings of astray mates; 3: Pose `at`;
-# 4: Pose `resent`. A new kind (Takeover, Role: issue 11) needs none: an older receiver counts it unknown and drops it
+SCHEMA_VERSION = 5  # 2: Pose says whether its sender is astray and carries sightings of astray mates; 3: Pose `at`;
+# 4: Pose `resent`; 5: Pose `nth`. A new kind (Takeover, Role: issue 11) needs none: an older receiver counts it
+# unknown and drops it
 HUB_ID = -1
 
 Vec3 = tuple[float, float, float]
@@ -58,7 +59,9 @@ class Pose(Message):
     (unix time on the wire, synchronised hosts assumed; a runtime converts it to its cores' clock): with it a receiver
     tells whether an edge already includes a move it hears of only later (None: take the time of receipt). `resent`:
     how many times this same pose went out before (rule "retries": a copy is the pose unchanged but for this count),
-    so that a receiver measuring how late poses arrive does not take a copy's back-off for latency.
+    so that a receiver measuring how late poses arrive does not take a copy's back-off for latency. `nth`: how many
+    poses the sender has sent, this one included (its copies too carry it; 0: not counted), so that a receiver tells
+    from the gaps how many of a swarm-mate's poses it missed (rule "heard loss", agent.rules.heard_loss).
     """
 
     KIND: ClassVar[str] = "pose"
@@ -75,6 +78,7 @@ class Pose(Message):
     sighted_vectors: tuple[Vec3, ...] = ()
     at: float | None = None
     resent: int = 0
+    nth: int = 0
 
 
 @dataclass(frozen=True)

@@ -44,6 +44,7 @@ from agent.rules.dead_band import DeadBand
 from agent.rules.derived_edge import derived_parent_edge
 from agent.rules.fallback_mates import fallback_mates
 from agent.rules.frame_average import FrameAverager
+from agent.rules.heard_loss import HeardLoss
 from agent.rules.latency_damping import latency_gain
 from agent.rules.latency_debounce import LatencyWatch
 from agent.rules.quiet_backoff import next_tick
@@ -135,6 +136,8 @@ class FlsCore:
         # Rule "retries": my last pose and FOLLOW go out again; copies of others' are recognised and ignored.
         self.pose_retry = Retry(RETRY_POSE, config.retries, config.retry_s)
         self.follow_retry = Retry(RETRY_FOLLOW, config.retries, config.retry_s)
+        self.heard_loss = HeardLoss(config.lossy_above)  # rule "heard loss": retries and damping while poses go missing
+        self.poses_sent = 0
         self.followed_epoch = 0  # the epoch of the last FOLLOW I flew (a pose may tell me of a newer epoch first)
         self.vacated = self._slots(vacant)  # swarm slots of failed FLSs whose roles standbys took
 
@@ -409,6 +412,7 @@ class FlsCore:
         forget_slots(self.view, slots)
         for k in slots:
             self.view.mate_seq[k] = -1
+            self.view.rows.loss.forget(self.view.row, k)
 
     # ---- localization -----------------------------------------------------------------------------------------
     def _localize(self, now: float) -> list[Action]:
@@ -539,8 +543,9 @@ class FlsCore:
         if settled and whole and self._inter_due(now):
             return self._pose(now, None) + self.measure(Look.INTER, (self.assignment.anchor,))
         v, move = self._dead_band(v, length, noise, settled)
-        if move and c.correction_gain != 1.0:  # damped: fly part of it (under loss, stale edges overshoot)
-            v = v * c.correction_gain
+        gain = self._gain_under_loss()
+        if move and gain != 1.0:  # damped: fly part of it (under loss, stale edges overshoot)
+            v = v * gain
         if move and (gain := latency_gain(self.latency.latest_s(), c.latency_damping_s, c.latency_gain)) != 1.0:
             v = v * gain  # rule "damp by latency"
         self._quiet_backoff(v, move, settled)
@@ -560,6 +565,16 @@ class FlsCore:
             view.dead_reckon(me, v)
             out += self.move(v)
         return out
+
+    def _gain_under_loss(self) -> float:
+        """The fraction of a correction to fly, and (rule "heard loss") the copies to send, as the poses I miss say."""
+        c = self.config
+        was = self.heard_loss.lossy
+        lossy = self.heard_loss.judge(self.view.rows.loss, self.view.row)
+        if lossy != was:
+            retries = max(c.retries, c.lossy_retries) if lossy else c.retries
+            self.pose_retry.retries = self.follow_retry.retries = retries
+        return min(c.correction_gain, c.lossy_gain) if lossy else c.correction_gain
 
     def _dead_band(self, v: np.ndarray | None, length: float, noise: float,
                    settled: bool) -> tuple[np.ndarray | None, bool]:
@@ -723,8 +738,10 @@ class FlsCore:
             self.last_sighted, self.find_asked = sighted, False
         fids = tuple(f for f, _ in sighted) if sighted else ()
         seen_at = tuple(m for _, m in sighted) if sighted else ()
+        self.poses_sent += 1
         pose = Pose(self.fid, self._next_seq(), self.sid, self.assignment.parent, rel, self.epoch,
-                    self.last_correction, motion, derived, self.astray, self.looking_for, fids, seen_at, now)
+                    self.last_correction, motion, derived, self.astray, self.looking_for, fids, seen_at, now,
+                    nth=self.poses_sent)
         return [Publish(pose), *self.pose_retry.arm(pose)]
 
     def move(self, v: np.ndarray) -> list[Action]:

@@ -48,9 +48,11 @@ class PoseDelivery:
         rows = first.view.rows
         epoch, seq, rel, motion = msg.epoch, msg.seq, msg.rel, msg.motion
         every = np.array([core.view.row for core in cores])
+        others = rows.member[every] != k
+        rows.loss.saw(every[others], k, msg.nth)  # rule "heard loss"
         epochs = rows.epoch[every]
         # Not from myself, not stale, not a copy (rule "retries") of what I heard.
-        takes = (rows.member[every] != k) & (epochs <= epoch) & (rows.mate_seq[every, k] < seq)
+        takes = others & (epochs <= epoch) & (rows.mate_seq[every, k] < seq)
         if not takes.any():
             return []
         for i in np.flatnonzero(takes & (epochs < epoch)).tolist():

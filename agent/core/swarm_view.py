@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from agent.rules.heard_loss import LossRows
 from agent.rules.latency_debounce import LatencyRows
 from agent.tree_poses import SwarmTree, TreeLayouts
 from agent.vectors import Vec
@@ -21,8 +22,9 @@ class SwarmRows:
     (agent.core.pose_delivery) updates every receiver's row in one array operation per field. Nothing is shared
     between cores: row r belongs to one core, and whatever writes row r writes it for that core, as its own core
     would. The fields are those of `SwarmView` (per row r and member k), plus per row the core's epoch, its own local
-    index (`member`) and its latency watch (agent.rules.latency_debounce); `row_of_fid` and `anchor_rows` say which
-    rows a sighting of an FLS concerns (its own row; the rows of the primaries it anchors)."""
+    index (`member`), its latency watch (agent.rules.latency_debounce) and its loss counts (agent.rules.heard_loss);
+    `row_of_fid` and `anchor_rows` say which rows a sighting of an FLS concerns (its own row; the rows of the primaries
+    it anchors)."""
 
     def __init__(self, tree: SwarmTree, capacity: int) -> None:
         n = tree.size
@@ -43,6 +45,7 @@ class SwarmRows:
         self.epoch = np.zeros(capacity, dtype=np.int64)
         self.member = np.full(capacity, -1, dtype=np.int64)
         self.latency = LatencyRows(capacity, n)
+        self.loss = LossRows(capacity, n)
         self.row_of_fid: dict[int, int] = {}
         self.anchor_rows: dict[int, list[int]] = {}
 

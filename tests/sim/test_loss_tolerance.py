@@ -1,8 +1,9 @@
-"""Under heavy message loss the rule "retries" with the damped correction keeps a swarm together; the default diverges.
+"""Under heavy message loss the rule "retries" with the damped correction keeps a swarm together, and the default core
+turns both on by itself when it hears poses go missing (rule "heard loss"); without that it diverges.
 
 A 121-FLS grid (3 swarms), ISR, exact sensor, 12 virtual seconds, seed 0, every message lost for each receiver with
-probability 0.5 (seeded). Claims: with `retries=3, correction_gain=0.5` the final HD is within 2 mm of the lossless
-default run's (the issue's bound at loss 0.5); the default core at the same loss ends far off (so the rule matters).
+probability 0.5 (seeded). Claims: the default core's final HD is within 2 mm of the lossless run's (the issue's bound
+at loss 0.5); with rule "heard loss" off (`lossy_above=0`: the paper's core) it ends far off (so the rule matters).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from planner.plan_file import load_plan, plan_to_bytes
 from swarical.mcap_log import McapLog
 
 REPO = Path(__file__).resolve().parents[2]
-TOLERANT = ("retries=3", "correction_gain=0.5")
+DEAF = ("lossy_above=0",)
 
 
 @pytest.fixture(scope="module")
@@ -41,10 +42,10 @@ def _final_hd_mm(plan_path: Path, out: Path, loss: float, core: tuple[str, ...] 
     return compute_metrics(str(out))[0].as_json()["final"]["hd_mm"]
 
 
-def test_retries_and_damping_keep_a_lossy_show_within_2_mm_of_the_lossless_one(grid, tmp_path):
+def test_the_core_that_hears_loss_keeps_a_lossy_show_within_2_mm_of_the_lossless_one(grid, tmp_path):
     lossless = _final_hd_mm(grid, tmp_path / "clean.mcap", 0.0)
-    tolerant = _final_hd_mm(grid, tmp_path / "tolerant.mcap", 0.5, TOLERANT)
-    default = _final_hd_mm(grid, tmp_path / "default.mcap", 0.5)
+    tolerant = _final_hd_mm(grid, tmp_path / "tolerant.mcap", 0.5)
+    deaf = _final_hd_mm(grid, tmp_path / "deaf.mcap", 0.5, DEAF)
     assert tolerant <= max(2 * lossless, lossless + 2.0), (tolerant, lossless)
-    assert default > 10 * tolerant, (default, tolerant)
-    print(f"lossless {lossless:.3f} mm, tolerant {tolerant:.3f} mm, default {default:.1f} mm")
+    assert deaf > 10 * tolerant, (deaf, tolerant)
+    print(f"lossless {lossless:.3f} mm, hearing loss {tolerant:.3f} mm, deaf to it {deaf:.1f} mm")

@@ -1,0 +1,72 @@
+"""Rule "heard loss" (options `lossy_above`, `lossy_retries`, `lossy_gain`): an FLS that hears its swarm-mates' poses
+go missing turns on rule "retries" and the damped correction by itself.
+
+Under heavy loss the paper's core diverges (a member that missed a swarm-mate's pose announcing a move flies the stale
+edge, and its own pose makes the others do the same), while rule "retries" with half corrections holds the swarm
+(docs/REPRODUCTION.md section 6). Both cost a lossless show: the copies double the messages, half steps end further
+from the target. So each core counts what it misses: every pose carries its sender's pose count (`Pose.nth`), and a
+gap between two counts from one swarm-mate is poses lost on the way to me. Above `lossy_above` of the poses missed
+(over about the last `WINDOW` expected), the core sends `lossy_retries` copies of its poses and FOLLOWs and flies
+`lossy_gain` of its intra-swarm corrections; below half of that it returns to its configured ones. A receiver's loss
+stands for its own sends' (the links between swarm-mates are the same links both ways). A lossless show misses
+nothing, so it runs exactly as before this rule.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+WINDOW = 100  # poses expected: past this the counts are halved, so that old loss fades
+MIN_EXPECTED = 20  # judge only after this many expected poses
+MAX_GAP = 50  # one pose counts at most this many missed before it (a wild count in a malformed pose cannot say more)
+
+
+class LossRows:
+    """Per row of a swarm's `SwarmRows`: the newest pose count heard from each swarm-mate (0: none yet), and the
+    poses that row heard and missed (decayed)."""
+
+    def __init__(self, capacity: int, n: int) -> None:
+        self.last = np.zeros((capacity, n), dtype=np.int64)
+        self.heard = np.zeros(capacity)
+        self.missed = np.zeros(capacity)
+
+    def saw(self, rows: np.ndarray, k: int, nth: int) -> None:
+        """Member k's pose number `nth` reached `rows`, whether they take it or not (a pose of an older epoch is
+        dropped, not lost); a copy or an older pose counts nothing."""
+        if nth <= 0:
+            return
+        before = self.last[rows, k]
+        newer = before < nth
+        if not newer.all():
+            rows, before = rows[newer], before[newer]
+        self.heard[rows] += 1.0
+        self.missed[rows] += np.where(before > 0, np.minimum(nth - before - 1, MAX_GAP), 0)
+        self.last[rows, k] = nth
+
+    def forget(self, row: int, k: int) -> None:
+        """Slot k holds another FLS now (a takeover): its counts start again."""
+        self.last[row, k] = 0
+
+
+class HeardLoss:
+    """One core's judgement: lossy or not, from its row's counts, with hysteresis."""
+
+    def __init__(self, above: float) -> None:
+        self.above = above
+        self.lossy = False
+
+    def judge(self, rows: LossRows, row: int) -> bool:
+        """Whether the poses this core misses say the links are lossy now."""
+        if self.above <= 0:
+            return False
+        heard, missed = rows.heard[row], rows.missed[row]
+        expected = heard + missed
+        if expected >= MIN_EXPECTED:
+            fraction = missed / expected
+            if fraction > self.above:
+                self.lossy = True
+            elif fraction < 0.5 * self.above:
+                self.lossy = False
+        if expected > WINDOW:
+            rows.heard[row], rows.missed[row] = 0.5 * heard, 0.5 * missed
+        return self.lossy
