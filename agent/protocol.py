@@ -172,7 +172,10 @@ class Takeover(Message):
 
     When swarm `sid` has no reserve left, a reserve of another swarm crosses over: then `members`, `member_targets`,
     `member_parents` and `swarm_anchor` give swarm `sid`'s FLS-tree as it stands with the standby in the failed FLS's
-    slot (what the standby's old assignment cannot tell it); they are empty (-1) when the standby is of `sid`."""
+    slot (what the standby's old assignment cannot tell it); they are empty (-1) when the standby is of `sid`.
+
+    `standby` -1 (a vacancy notice): `failed` held a reserve's slot, a leaf nobody needs to take; its swarm stops
+    waiting for it (its slot no longer counts), and nothing else changes."""
 
     KIND: ClassVar[str] = "takeover"
     failed: int
@@ -415,6 +418,8 @@ def _check_semantics(message: Message) -> None:
         raise ProtocolError(f"control.cmd: {message.cmd!r}, expected one of {CONTROL_COMMANDS}")
     if isinstance(message, Takeover) and message.failed == message.standby:
         raise ProtocolError("takeover: an FLS cannot take its own role")
+    if isinstance(message, Takeover) and message.standby < 0 and message.members:
+        raise ProtocolError("takeover: a vacancy notice (standby -1) carries no tree")
     if isinstance(message, SwarmerMessage) and message.what not in SWARMER_KINDS:
         raise ProtocolError(f"swarmer.what: {message.what!r}, expected one of {SWARMER_KINDS}")
     if isinstance(message, SwarmerSids) and (len(message.fids) != len(message.sids) or not message.fids

@@ -91,9 +91,11 @@ def read_trajectories(path: str, fls_count: int) -> Trajectories:
                 down.discard(back)
         if kind == "takeover":
             takeover = _hub_record(logged.payload, fls_count, Takeover)
-            if takeover is None or not 0 <= takeover.standby < fls_count:
+            if takeover is None or not -1 <= takeover.standby < fls_count:
                 malformed += 1
                 continue
+            if takeover.standby < 0:
+                continue  # a vacancy notice (a reserve failed): nothing is replaced, the shape does not change
             takeovers.append((logged.publish_ns, takeover.failed, takeover.standby))
         if kind == "role":
             role = _hub_record(logged.payload, fls_count, Role)

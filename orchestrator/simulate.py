@@ -196,7 +196,8 @@ class Simulation:
         at = now + self.sim.latency_s
         for takeover in self.standbys.fail(fresh, self._next_seq):
             self._log_hub(takeover, now)
-            self.kernel.camera_types[takeover.standby] = self.plan.camera[self.standbys.role[takeover.standby]]
+            if takeover.standby >= 0:  # (not a vacancy notice: a reserve failed)
+                self.kernel.camera_types[takeover.standby] = self.plan.camera[self.standbys.role[takeover.standby]]
             self.kernel.schedule(at, DELIVER, self.standbys.receivers(takeover), MessageReceived(at, takeover))
             if takeover.members:  # a reserve crossed over: it flies in the role's swarm now, and hears it
                 self._regroup((takeover.sid, self.standbys.left[takeover.standby]))

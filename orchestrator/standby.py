@@ -1,19 +1,20 @@
 """Hot standbys at the hub (issue 11): which reserve takes a failed FLS's role, and who must hear of it.
 
-The plan's reserve standbys (planner.standbys) wait, dark, as leaves of their swarms' FLS-trees. When an FLS that
-holds a role fails (an illuminating FLS, a dark relay, a primary, an anchor, or a standby that took a role before),
-the reserve of its swarm whose planned spot is nearest the role's target (ties: the lower id) takes it, announced by
-one `Takeover` (agent.protocol) to the swarm, the role's anchor and the primaries anchored on it. A failed reserve
-leaves the pool. When a swarm has no reserve left, the reserve of another swarm nearest the role's target crosses
-over (the takeover then carries the role's swarm's tree, and the reserve's old swarm hears it too, to vacate its
-slot). With no reserve left anywhere a dark relay stands in for an illuminating role (its own detour spot is then
-left vacant); only with neither does the role stay vacant (`vacant` lists them): the failed FLS's children fall back
-on the swarm-mates they see (rule "fallback mates"), and its swarm's primary, which never hears it again, stops
-placing the swarm against its anchor after the next FOLLOW. A failed FLS whose role was taken holds no slot
-(`role` NO_FLS) until it comes back to the one its id holds now; that, a starting hub learning the pool from the
-agents, and every FLS's assignment as it stands are orchestrator.standby_roles. Telling the
-swarm to stop waiting for a vacant role was tried and made it worse (a cut chain's lower part then drifts while the
-primary moves the swarm: docs/REPRODUCTION.md section 6).
+The plan's reserve standbys (planner.standbys) wait, dark, as leaves of their swarms' FLS-trees. When an FLS that holds
+a role fails (an illuminating FLS, a dark relay, a primary, an anchor, or a standby that took a role before), the
+reserve of its swarm whose planned spot is nearest the role's target (ties: the lower id) takes it, announced by one
+`Takeover` (agent.protocol) to the swarm, the role's anchor and the primaries anchored on it. A failed reserve leaves
+the pool, and its swarm hears a vacancy notice (a `Takeover` without a standby) so that it stops waiting for it: a
+reserve is a leaf, so no part of the tree hangs under its slot. When a swarm has no reserve left, the reserve of another
+swarm nearest the role's target crosses over (the takeover then carries the role's swarm's tree, and the reserve's old
+swarm hears it too, to vacate its slot). With no reserve left anywhere a dark relay stands in for an illuminating role
+(its own detour spot is then left vacant); only with neither does the role stay vacant (`vacant` lists them): the failed
+FLS's children fall back on the swarm-mates they see (rule "fallback mates"), and its swarm's primary, which never hears
+it again, stops placing the swarm against its anchor after the next FOLLOW. A failed FLS whose role was taken holds no
+slot (`role` NO_FLS) until it comes back to the one its id holds now; that, a starting hub learning the pool from the
+agents, and every FLS's assignment as it stands are orchestrator.standby_roles. Telling the swarm to stop waiting for a
+vacant role was tried and made it worse (a cut chain's lower part then drifts while the primary moves the swarm:
+docs/REPRODUCTION.md section 6).
 """
 
 from __future__ import annotations
@@ -46,15 +47,20 @@ class StandbyPool:
         self.failed: set[int] = set()
 
     def fail(self, fids: Iterable[int], next_seq: Callable[[], int]) -> list[Takeover]:
-        """FLSs `fids` failed at the same instant: the takeovers that follow, in id order (seq from `next_seq`)."""
+        """FLSs `fids` failed at the same instant: the takeovers that follow, and a vacancy notice for each failed
+        reserve that held nothing, in id order (seq from `next_seq`)."""
         fids = sorted(set(int(f) for f in fids))
         self.failed.update(fids)
         self.reserves.difference_update(fids)  # a reserve failing with others cannot replace them
         out = []
         for f in fids:
             role = int(self.role[f])
-            if role == NO_FLS or self.plan.standby[role]:
-                continue  # a reserve that held nothing (or an FLS that came back to no slot)
+            if role == NO_FLS:
+                continue  # an FLS that came back to no slot
+            if self.plan.standby[role]:  # a reserve that held nothing: its swarm must not wait for it
+                out.append(Takeover(HUB_ID, next_seq(), f, NO_FLS, int(self.plan.swarm[role]), NO_FLS, None, (),
+                                    CAMERA_TYPES[int(self.plan.camera[role])]))
+                continue
             standby = self._nearest_reserve(role)
             if standby is None:
                 standby = self._nearest_relay(role)
@@ -137,12 +143,15 @@ def hand_over(pool: StandbyPool, failed: list[int], publish: Callable[[Takeover]
               next_seq: Callable[[], int], say: Callable[[str], None]) -> None:
     """The hub's part: FLSs `failed` were just found failed; publish the takeovers and say them in one line."""
     vacant = len(pool.vacant)
-    takeovers = pool.fail(failed, next_seq)
-    for takeover in takeovers:
-        publish(takeover)
+    notices = pool.fail(failed, next_seq)
+    for notice in notices:
+        publish(notice)
+    takeovers = [t for t in notices if t.standby >= 0]
     if takeovers:
         say(f"replaced: {len(takeovers)} failed FLS(s) by standbys: "
             + ", ".join(f"{t.failed}->{t.standby}" for t in takeovers))
+    if len(takeovers) < len(notices):
+        say("reserves lost: " + ", ".join(str(t.failed) for t in notices if t.standby < 0))
     if len(pool.vacant) > vacant:
         say(f"vacant: no standby left for {len(pool.vacant) - vacant} role(s): "
             + ", ".join(map(str, pool.vacant[vacant:])))

@@ -32,7 +32,8 @@ from planner.plan import NO_FLS, Plan
 def role_of(pool: StandbyPool, fid: int, dispatchers: Sequence[Vec3] = ORIGIN, seq: int = 0) -> Role:
     """FLS `fid`'s assignment as its core holds it after every takeover so far (its slot's, with the ids the cores
     have in each slot), and the members of its swarm whose slots do not count (held by an FLS that holds another
-    slot: a failed FLS in a standby's old slot, a reserve that crossed over). `fid` must hold a slot."""
+    slot: a failed FLS in a standby's old slot, a reserve that crossed over; a reserve's slot whose holder failed).
+    `fid` must hold a slot."""
     plan, held = pool.plan, pool.in_slot
     slot = int(pool.role[fid])
     base = assignment_for(plan, slot, dispatchers)
@@ -46,7 +47,8 @@ def role_of(pool: StandbyPool, fid: int, dispatchers: Sequence[Vec3] = ORIGIN, s
                 anchored=tuple(map(now, base.anchored)), camera=base.camera, members=tuple(map(now, base.members)),
                 member_targets=base.member_targets, member_parents=tuple(map(now, base.member_parents)),
                 dispatcher=own.dispatcher, dispatch_index=own.dispatch_index, swarm_anchor=now(base.swarm_anchor),
-                vacant=tuple(now(m) for m in base.members if pool.role[held[m]] != m))
+                vacant=tuple(now(m) for m in base.members
+                             if pool.role[held[m]] != m or (plan.standby[m] and held[m] in pool.failed)))
 
 
 def holds_plan_role(pool: StandbyPool, fid: int, dispatchers: Sequence[Vec3] = ORIGIN) -> bool:

@@ -326,6 +326,12 @@ class FlsCore:
         flies the planned way from its reserve spot to its new target (once landed, if in flight), then localizes.
         A reserve of another swarm: the role's swarm forgets the failed FLS's slot only, the reserve's old swarm
         vacates its slot, and the reserve takes a view of its new swarm of its own."""
+        if msg.standby < 0:  # a vacancy notice: a reserve of my swarm failed; its slot no longer counts
+            if msg.sid == self.sid and msg.failed in self.tree.index and msg.failed != self.fid:
+                k = self.tree.index[msg.failed]
+                self.vacated |= {k}
+                self._forget((k,))
+            return []
         changed = reassigned(self.assignment, msg)
         if changed is None:
             if crosses(msg) and msg.sid != self.sid and msg.standby in self.tree.index:  # my swarm's reserve left

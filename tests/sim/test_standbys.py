@@ -94,6 +94,25 @@ def test_standbys_take_the_failed_roles_and_close_the_holes(plans, tmp_path):
         assert isinstance(t, Takeover) and t.standby == nearest and t.sid == plan.swarm[t.failed]
 
 
+def test_a_failed_reserve_is_announced_so_its_swarm_does_not_wait_for_it(plans, tmp_path):
+    """A reserve of swarm 1 fails at 1 s, while its swarm still localizes. It held nothing, so nobody takes its place;
+    the hub's vacancy notice (a `Takeover` without a standby) tells its swarm not to wait for it. Before the notice
+    the primary, which never heard the reserve again after its next FOLLOW, placed its swarm against its anchor never
+    again (no FOLLOW of it after 3 s, final HD 2.08 mm against 0.11 mm failure-free)."""
+    plan = load_plan(plans[2])
+    members = plan.members(1)
+    reserve = int(next(f for f in members if plan.standby[f]))
+    primary = int(next(f for f in members if plan.parent[f] < 0))
+    lost = _simulate(plans[2], tmp_path / "lost.mcap", "--fail-ids", f"{reserve}@1")
+    logged = [(m.log_ns / 1e9, decode(m.payload)) for m in read_messages(tmp_path / "lost.mcap")
+              if "/takeover/" in m.key or "/follow" in m.key]
+    notices = [t for _, t in logged if isinstance(t, Takeover)]
+    assert [(t.failed, t.standby, t.sid) for t in notices] == [(reserve, -1, 1)]
+    assert lost["failed"] == 1 and lost["replaced"] == 0
+    assert any(t > 3.0 and f.src == primary for t, f in logged if not isinstance(f, Takeover))
+    assert lost["final"]["hd_mm"] <= 0.5, lost["final"]
+
+
 def test_a_takeover_swaps_two_ids_and_leaves_the_tree_shape_alone(plans):
     plan = load_plan(plans[2])
     pool = StandbyPool(plan)
@@ -172,7 +191,9 @@ def test_an_fls_back_after_a_takeover_stands_down_to_a_reserve_and_its_process_i
     rest = [int(f) for f in np.flatnonzero(plan.standby & (plan.swarm == 1)) if f != s]
     member = min((int(f) for f in plan.members(1) if not plan.standby[f] and f not in (39, s)),
                  key=lambda f: np.linalg.norm(plan.positions[f] - plan.positions[s]))
-    assert pool.fail(rest, lambda: next(seq)) == []  # swarm 1's other reserve fails: it held nothing
+    # swarm 1's other reserve fails: it held nothing, so its swarm only hears it need not wait for it
+    assert [(t.failed, t.standby, t.sid) for t in pool.fail(rest, lambda: next(seq))] == [(rest[0], -1, 1)]
+    assert rest[0] in role_of(pool, 39).vacant
     (again,) = pool.fail([member], lambda: next(seq))
     assert again.standby == 39 and role_of(pool, 39).target == plan_target(plan, member)
     late = int(plan.members(0)[3])
