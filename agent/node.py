@@ -374,8 +374,11 @@ class FlsNode:
         if message.cmd == "stop":
             self._stop.set()
             return
-        if message.cmd != "deploy" or self._deployed:
-            return  # a repeated deploy (e.g. from a restarted hub) changes nothing
+        if message.cmd != "deploy":
+            return
+        if self._deployed:  # a repeated deploy (a restarted hub) changes nothing, but its recorder has heard nothing of
+            self._reannounce = True  # my resting bodies: they announce themselves again (`run`)
+            return
         self._deployed = True
         rate = message.rate_hz if message.rate_hz > 0 else float("inf")
         now = self.now()

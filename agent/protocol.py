@@ -19,8 +19,8 @@ from typing import Any, ClassVar
 import msgspec
 
 SCHEMA_VERSION = 5  # 2: Pose says whether its sender is astray and carries sightings of astray mates; 3: Pose `at`;
-# 4: Pose `resent`; 5: Pose `nth`. A new kind (Takeover, Role: issue 11) needs none: an older receiver counts it
-# unknown and drops it
+# 4: Pose `resent`; 5: Pose `nth`, World `flown`. A new kind (Takeover, Role: issue 11) needs none: an older receiver
+# counts it unknown and drops it
 HUB_ID = -1
 
 Vec3 = tuple[float, float, float]
@@ -114,11 +114,14 @@ class Status(Message):
 
 @dataclass(frozen=True)
 class World(Message):
-    """The true position of an FLS body: emulation only, stands in for physics (cameras measure from it)."""
+    """The true position of an FLS body: emulation only, stands in for physics (cameras measure from it). `flown`: the
+    body has flown since it was launched, so at rest it rests where a flight left it, not at its dispatcher (a
+    recording begun mid-show, a restarted hub's, takes such an FLS as landed: orchestrator.metrics)."""
 
     KIND: ClassVar[str] = "world"
     position: Vec3
     moving: bool
+    flown: bool = False
 
 
 @dataclass(frozen=True)

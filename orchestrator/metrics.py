@@ -6,7 +6,8 @@ so that its centroid matches the ground truth P, then
   HD = max(max_e min_p |e − p|, max_p min_e |p − e|)
   CD = mean_p min_e |p − e|² + mean_e min_p |e − p|²   (squared, as the paper; `cd_mm` is the non-squared mean)
 with KD-trees. As the reference, an FLS enters E once it has landed at least once, and P holds the targets of the FLSs
-deployed so far; dark FLSs count unless `include_dark` is False.
+deployed so far; dark FLSs count unless `include_dark` is False. A recording begun mid-show (a restarted hub's) first
+hears a flown FLS at rest (`World.flown`): it has landed, and counts from then on.
 
 The shape as it is lit: a failed FLS (the hub's `Fault` records on `fault/<fid>`, orchestrator.failures; the
 simulator's injected failures) lights nothing, so it leaves E from the instant it failed until it comes back, while its
@@ -46,7 +47,8 @@ CONVERGENCE_BAND = 0.05
 @dataclass(frozen=True)
 class Trajectories:
     """Every truth record of a log (a `World`, or a networked flight's start, its `Flight`), in time order: t (k,)
-    seconds from the first record, fid (k,), position (k, 3) metres, moving (k,) bool. Plus message counts by kind, how
+    seconds from the first record, fid (k,), position (k, 3) metres, moving (k,) bool, flown (k,) bool (the body had
+    flown before: `World.flown`). Plus message counts by kind, how
     many payloads could not be decoded, and `end_s`, the time of the log's last message of any kind on the same clock
     (a run that went quiet still lasted until then). `faults`: (t, fid, failed) of every `Fault` record,
     `takeovers`: (t, failed, standby) of every `Takeover`, `roles`: (t, fid, sid, index of fid in the swarm's members)
@@ -56,6 +58,7 @@ class Trajectories:
     fid: np.ndarray
     position: np.ndarray
     moving: np.ndarray
+    flown: np.ndarray
     counts: dict[str, int]
     malformed: int
     end_s: float
@@ -65,7 +68,7 @@ class Trajectories:
 
 
 def read_trajectories(path: str, fls_count: int) -> Trajectories:
-    t, fid, pos, moving = [], [], [], []
+    t, fid, pos, moving, flown = [], [], [], [], []
     counts: Counter[str] = Counter()
     malformed = 0
     start: int | None = None
@@ -112,9 +115,9 @@ def read_trajectories(path: str, fls_count: int) -> Trajectories:
             malformed += 1
             continue
         if isinstance(message, Flight):  # a networked flight's start (agent.node): where it leaves from, moving
-            position, flying = message.start, True
+            position, flying, has_flown = message.start, True, True
         elif isinstance(message, World):
-            position, flying = message.position, message.moving
+            position, flying, has_flown = message.position, message.moving, message.flown
         else:
             malformed += 1
             continue
@@ -127,8 +130,10 @@ def read_trajectories(path: str, fls_count: int) -> Trajectories:
         fid.append(message.src)
         pos.append(position)
         moving.append(flying)
+        flown.append(has_flown)
     return Trajectories(np.array(t, dtype=float), np.array(fid, dtype=np.int64),
-                        np.array(pos, dtype=float).reshape(-1, 3), np.array(moving, dtype=bool), dict(counts),
+                        np.array(pos, dtype=float).reshape(-1, 3), np.array(moving, dtype=bool),
+                        np.array(flown, dtype=bool), dict(counts),
                         malformed, 0.0 if start is None else max(0.0, (last_ns - start) / 1e9),
                         tuple(sorted(((ns - (start or 0)) / 1e9, fid, failed) for ns, fid, failed in faults)),
                         tuple(sorted(((ns - (start or 0)) / 1e9, f, s) for ns, f, s in takeovers)),
@@ -296,10 +301,9 @@ def measure_run(plan: Plan, tr: Trajectories, interval_s: float = DEFAULT_INTERV
             last[f] = p
             if tr.moving[k]:
                 deployed[f] = True
-            else:
-                if deployed[f]:
-                    landed[f] = True
-                    position[f] = p
+            elif deployed[f] or tr.flown[k]:  # (flown: it landed before the recording began)
+                deployed[f] = landed[f] = True
+                position[f] = p
             k += 1
         e_mask = landed & lights & ~failed
         held = np.zeros(n, dtype=bool)

@@ -129,8 +129,9 @@ class Kernel:
     def _truth(self, fid: int, now: float, moving: bool) -> World:
         """The next record of FLS `fid`'s true position, as it is at `now`."""
         self.truth_seq[fid] += 1
-        x, y, z = self.bodies[fid].position_at(now)
-        return World(fid, self.truth_seq[fid], (float(x), float(y), float(z)), moving)
+        body = self.bodies[fid]
+        x, y, z = body.position_at(now)
+        return World(fid, self.truth_seq[fid], (float(x), float(y), float(z)), moving, body.moves > 0)
 
     def fail(self, fid: int) -> None:
         """FLS `fid` fails now: whatever its core asks from now on is not carried out, and it goes dark (no camera

@@ -70,3 +70,26 @@ def test_an_empty_dark_spot_is_no_hole_in_the_lit_shape_but_an_empty_lit_one_is(
     spacing_mm = 1e3 * min(np.linalg.norm(plan.positions[unreplaced] - p) for k, p in enumerate(plan.positions)
                            if k != unreplaced)
     assert run("lit_fails", (unreplaced,)) > 0.5 * spacing_mm  # its target is uncovered: a hole
+
+
+def test_a_recording_begun_mid_show_takes_flown_bodies_at_rest_as_landed(tmp_path):
+    """A restarted hub's recording hears each body only at rest where it flew to: `World.flown` says it landed before
+    the recording began, so the shape is measured; a body at rest that never flew (at its dispatcher) is not in it."""
+    plan = plan_from_input(PlanRequest(input="builtin:grid", size_m=0.2, group=5)).plan
+    offset = np.array([0.0, 0.0, 0.002])  # every FLS 2 mm high, one still at the dispatcher
+    waiting = 3
+
+    def recorded(flown: bool) -> dict:
+        path = tmp_path / f"mid{flown}.mcap"
+        with McapLog(path) as log:
+            log.attach_plan(plan_to_bytes(plan))
+            for fid, target in enumerate(plan.positions):
+                here = (0.0, 0.0, 0.0) if fid == waiting else tuple(map(float, target + offset))
+                payload = encode(World(src=fid, seq=7, position=here, moving=False, flown=flown and fid != waiting))
+                log.write(f"swarical/q/world/{fid}", payload, 0, 0)
+        return compute_metrics(str(path), interval_s=0.5)[0].as_json()
+
+    # the 24 flown bodies are the shape shifted 2 mm (HD is taken after matching centroids: 0); the one at the
+    # dispatcher, 0.1-0.3 m off, would show if it were taken as landed
+    assert recorded(True)["final"]["hd_mm"] < 1e-9
+    assert recorded(False)["final"]["hd_mm"] is None  # nobody known to have landed: nothing to measure

@@ -136,7 +136,8 @@ def test_the_bytes_on_the_wire_are_what_msgpack_packs(message):
 def test_a_numpy_float_field_encodes_as_the_double_msgpack_writes():
     message = World(src=1, seq=2, position=(np.float64(0.1), 2.0, 3.0), moving=False)
     assert encode(message) == msgpack.packb({"v": SCHEMA_VERSION, "k": "world", "src": 1, "seq": 2,
-                                            "position": (0.1, 2.0, 3.0), "moving": False}, use_bin_type=True)
+                                            "position": (0.1, 2.0, 3.0), "moving": False, "flown": False},
+                                           use_bin_type=True)
     with pytest.raises(TypeError, match="int64"):
         encode(World(src=np.int64(1), seq=2, position=(0.1, 2.0, 3.0), moving=False))
 

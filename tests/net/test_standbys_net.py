@@ -116,12 +116,18 @@ def test_reserves_take_the_roles_of_a_killed_process_and_it_comes_back_as_reserv
         assert off < 0.01, f"standby {standby} ended {off * 1e3:.1f} mm from FLS {failed}'s target"
         off = np.linalg.norm(last[failed] - shift - plan.positions[standby])
         assert off < 0.01, f"FLS {failed}, back, ended {off * 1e3:.1f} mm from the reserve spot of {standby}"
-    # The lit shape at the end, from the bodies' last truth (`hub metrics` on a recording begun mid-show counts only
-    # FLSs that flew in it): the 25 roles, held by 1-11, 13-24 and the two standbys, and nobody else lit
+    # The lit shape at the end, from the bodies' last truth: the 25 roles, held by 1-11, 13-24 and the two standbys,
+    # and nobody else lit
     lit = [f for f in range(27) if f not in takeovers]
     hd_mm = hausdorff_chamfer(np.array([last[f] for f in lit]), plan.positions[:25])[0] * 1e3
-    print("final", metrics["final"], f"lit shape after the restarts: HD {hd_mm:.3f} mm")
+    # and as `hub metrics` measures it on the new hub's recording alone, begun mid-show: the agents announce their
+    # resting bodies again on its deploy, and a body that has flown counts as landed (`World.flown`)
+    later = json.loads(subprocess.run([*HUB, "metrics", str(after), "--json"], cwd=REPO, capture_output=True,
+                                      text=True, check=True, timeout=60).stdout)
+    print("final", metrics["final"], f"lit shape after the restarts: HD {hd_mm:.3f} mm;", "new hub's recording:",
+          later["final"])
     assert hd_mm < 10.0  # a hole, or an FLS flying a role twice, is a grid spacing: 75 mm
+    assert later["failed"] == 0 and later["final"]["hd_mm"] is not None and later["final"]["hd_mm"] < 10.0
 
 
 @pytest.fixture(scope="module")
