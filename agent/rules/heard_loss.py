@@ -9,7 +9,9 @@ gap between two counts from one swarm-mate is poses lost on the way to me. Above
 (over about the last `WINDOW` expected), the core sends `lossy_retries` copies of its poses and FOLLOWs and flies
 `lossy_gain` of its intra-swarm corrections; below half of that it returns to its configured ones. A receiver's loss
 stands for its own sends' (the links between swarm-mates are the same links both ways). A lossless show misses
-nothing, so it runs exactly as before this rule.
+nothing, so it runs exactly as before this rule. The counts also tell when a swarm-mate started again (a restarted
+process makes a new core, whose counts and message numbers begin at 1): its count goes back, and its new poses must
+not be taken for stale copies of its old ones.
 """
 
 from __future__ import annotations
@@ -30,18 +32,22 @@ class LossRows:
         self.heard = np.zeros(capacity)
         self.missed = np.zeros(capacity)
 
-    def saw(self, rows: np.ndarray, k: int, nth: int) -> None:
+    def saw(self, rows: np.ndarray, k: int, nth: int) -> np.ndarray:
         """Member k's pose number `nth` reached `rows`, whether they take it or not (a pose of an older epoch is
-        dropped, not lost); a copy or an older pose counts nothing."""
+        dropped, not lost); a copy counts nothing. Returns the rows to which k started again: its count went back (a
+        new core, in a restarted process), so its counts, and what else they knew of its poses, start again."""
         if nth <= 0:
-            return
+            return rows[:0]
         before = self.last[rows, k]
+        again = before > nth  # (in one life a sender's counts only grow: its links keep their order)
+        if again.any():
+            before = np.where(again, 0, before)
         newer = before < nth
-        if not newer.all():
-            rows, before = rows[newer], before[newer]
-        self.heard[rows] += 1.0
-        self.missed[rows] += np.where(before > 0, np.minimum(nth - before - 1, MAX_GAP), 0)
-        self.last[rows, k] = nth
+        counted, before = (rows, before) if newer.all() else (rows[newer], before[newer])
+        self.heard[counted] += 1.0
+        self.missed[counted] += np.where(before > 0, np.minimum(nth - before - 1, MAX_GAP), 0)
+        self.last[counted, k] = nth
+        return rows[again]
 
     def forget(self, row: int, k: int) -> None:
         """Slot k holds another FLS now (a takeover): its counts start again."""

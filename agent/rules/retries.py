@@ -29,8 +29,10 @@ class Retry:
         self.delay_s = first_s
 
     def arm(self, message: Message) -> list[StartTimer]:
-        """`message` was just sent: send it again later (replacing what was pending)."""
+        """`message` was just sent: send it again later (replacing what was pending; with retries off, nothing is
+        pending any more: rule "heard loss" turns them on and off, and an older copy must never follow a newer one)."""
         if self.retries <= 0:
+            self.message = None
             return []
         self.message, self.left, self.delay_s = message, self.retries, self.first_s
         return [StartTimer(self.timer, self.delay_s)]

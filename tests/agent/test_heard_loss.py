@@ -1,5 +1,5 @@
 """Rule "heard loss": poses missed from swarm-mates (gaps in their pose counts) turn on retries and half corrections;
-a lossless stream, copies and stale poses turn on nothing."""
+a lossless stream, copies and stale poses turn on nothing; a count that goes back is a swarm-mate that started again."""
 
 import numpy as np
 from tiny_plans import two_swarm_plan
@@ -12,12 +12,11 @@ from agent.rules.heard_loss import MAX_GAP, HeardLoss, LossRows
 from orchestrator.assignments import assignment_for
 
 
-def test_gaps_count_as_missed_and_copies_older_poses_and_first_poses_do_not():
+def test_gaps_count_as_missed_and_copies_and_first_poses_do_not():
     rows = LossRows(2, 3)
     both = np.array([0, 1])
     rows.saw(both, 1, 5)  # the first pose heard from member 1: nothing known to be missed before it
     rows.saw(both, 1, 5)  # a copy (rule "retries")
-    rows.saw(both, 1, 3)  # an older one, late
     rows.saw(np.array([0]), 1, 8)  # row 0 missed 6 and 7
     rows.saw(both, 1, 9)  # row 1 missed 6, 7 and 8
     rows.saw(both, 2, 0)  # not counted by its sender
@@ -68,3 +67,13 @@ def test_a_core_that_misses_half_its_mates_poses_sends_copies_and_flies_half_its
     full = next(a.vector for a in lossless if isinstance(a, Move))
     half = next(a.vector for a in lossy if isinstance(a, Move))
     np.testing.assert_allclose(half, 0.5 * full)
+
+
+def test_a_count_that_goes_back_is_a_sender_that_started_again():
+    rows = LossRows(2, 2)
+    both = np.array([0, 1])
+    rows.saw(both, 1, 40)
+    rows.saw(np.array([0]), 1, 41)
+    assert rows.saw(both, 1, 41).tolist() == []  # a copy for row 0, the next pose for row 1: nobody started again
+    assert rows.saw(both, 1, 1).tolist() == [0, 1]  # a new core: its counts begin again, nothing counted missed
+    assert rows.last[:, 1].tolist() == [1, 1] and rows.missed.tolist() == [0.0, 0.0]

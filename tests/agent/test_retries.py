@@ -67,3 +67,12 @@ def test_the_core_arms_a_retry_for_the_pose_it_sends_and_fires_it():
     assert StartTimer("retry_pose", 0.05) in out
     assert core.handle(TimerFired(1.25, "retry_pose")) == [Publish(replace(pose, resent=1))]
     assert core.handle(TimerFired(1.3, "retry_pose")) == []
+
+
+def test_a_pose_sent_with_retries_off_cancels_the_pending_copy_of_an_older_one():
+    """Rule "heard loss" turns retries on and off: a copy of an older pose must never follow a newer pose."""
+    retry = Retry("r", 2, 0.05)
+    retry.arm(Pose(1, 7, 0, 0, None, 0, nth=4))
+    retry.retries = 0
+    assert retry.arm(Pose(1, 8, 0, 0, None, 0, nth=5)) == []
+    assert retry.fire() == []

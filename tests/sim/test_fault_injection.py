@@ -63,3 +63,14 @@ def test_fraction_failure_is_seeded_and_bad_values_are_user_errors(grid, tmp_pat
         code = hub_main(["simulate", str(grid), "-o", str(tmp_path / "x.mcap"), flag, value])
         err = capsys.readouterr().err
         assert code == 2 and says in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_an_fls_back_in_a_new_core_is_heard_by_its_swarm_again(grid, tmp_path):
+    """FLS 45 (swarm 1) fails at 3 s and comes back at 4 s as a restarted process would, a new core whose message
+    numbers begin at 1 again. Its swarm-mates see its pose count go back and take its new poses (before, they took
+    them for stale copies until its numbers passed the old ones, so swarm 1's primary, 39, waiting to hear it, sent no
+    FOLLOW after 7 s and the grid converged at 9.75 s instead of 7.5 s)."""
+    back = _simulate(grid, tmp_path / "back.mcap", "--fail-ids", "45@3", "--back-ids", "45@4")
+    follows = [m for m in read_messages(tmp_path / "back.mcap") if "/follow" in m.key and m.publish_ns > 7e9]
+    assert any(decode(m.payload).src == 39 for m in follows)
+    assert back["failed"] == 0 and back["final"]["hd_mm"] < 0.5, back["final"]
