@@ -71,11 +71,14 @@ def test_message_loss_and_latency_slow_it_down_but_break_nothing(tiny_plan_file,
     _simulate(tiny_plan_file, lossy, "--duration", "20", "--loss", "0.3", "--latency", "0.02")
     _simulate(tiny_plan_file, lossless, "--duration", "20")
     m, ideal = _metrics(lossy, capsys), _metrics(lossless, capsys)
-    # Measured (seed 0): 0.55 mm, settled from 8.5 s on; without loss 0.11 mm from 5.0 s on (seeds 1-3: 0.19-0.32 mm
-    # from 8-11.25 s, against 3.75-4.25 s). Loss costs time, not the sub-millimetre result of the lossless run.
+    # Measured (seed 0, with rule "heard loss"): 0.16 mm, converged at 6.0 s, 461 pose copies; without loss 0.11 mm at
+    # 5.0 s (before the rule: 0.55 mm from 8.5 s on). Loss costs time, not the sub-millimetre result without loss.
     assert m["final"]["hd_mm"] < 1.0 and ideal["final"]["hd_mm"] < 1.0
     assert m["convergence_s"] is not None and m["convergence_s"] > ideal["convergence_s"]
-    assert m["messages"]["follow"] < ideal["messages"]["follow"]  # 30 % of the FOLLOWs (and notifies) are lost
+    # the lossy run's cores heard poses go missing and sent copies (rule "heard loss"); the lossless run's never did
+    copies = [sum(1 for logged in read_messages(log) if "/pose/" in logged.key and decode(logged.payload).resent > 0)
+              for log in (lossy, lossless)]
+    assert copies[0] > 0 and copies[1] == 0
 
 
 # Reference mode, 10 s (seed 0): measured final HD 14.36 (ISR), 14.48 (HC), 31.43 mm (RSF); at 2 s 33.8, 33.8 and
