@@ -72,7 +72,8 @@ def run(args: argparse.Namespace) -> int:
     summary = {"fids": len(fids), "ended": reason, **host.counts.as_dict(),
                "show_config": host.config.as_dict() if host.config is not None else None,
                "overridden": list(host.overridden),
-               "loss": host.loss.as_dict() if host.loss is not None else None}
+               "loss": host.loss.as_dict() if host.loss is not None else None,
+               "hearing_loss": host.hearing_loss()}
     why = ", ".join(f"{n} {r}" for r, n in sorted(host.counts.dropped.items()))
     print(f"agent: {len(fids)} FLS(s) {reason}; sent {summary['sent']}, received {summary['received']}, "
           f"dropped {summary['dropped']}{f' ({why})' if why else ''}", file=sys.stderr)

@@ -127,6 +127,13 @@ class AgentHost:
             return "ended by signal"
         return "stopped by the hub" if self._node.stopped else "ended after --duration"
 
+    def hearing_loss(self) -> int:
+        """How many hosted FLSs hear their swarm-mates' poses go missing now (rule "heard loss": they send copies and
+        fly half corrections)."""
+        if self._node is None:
+            return 0
+        return sum(1 for core in self._node.kernel.cores if isinstance(core, FlsCore) and core.heard_loss.lossy)
+
     def _make_core(self, assignment: Assignment, technique: str, trees: SwarmTrees) -> FlsCore | SwarmerCore:
         """The show's core options (from `plan/meta`, with this agent's overrides), with the technique of the hub's
         deploy command; SwarMer's core with the show's seed and the node's registry of swarm ids."""

@@ -49,7 +49,7 @@ class PoseDelivery:
         epoch, seq, rel, motion = msg.epoch, msg.seq, msg.rel, msg.motion
         every = np.array([core.view.row for core in cores])
         others = rows.member[every] != k
-        again = rows.loss.saw(every[others], k, msg.nth)  # rule "heard loss"
+        again = rows.loss.saw(every[others], k, msg.nth, msg.resent)  # rule "heard loss"
         if again.size:  # k started again (a new core): its seq too begins anew
             rows.mate_seq[again, k] = -1
         epochs = rows.epoch[every]

@@ -5,7 +5,8 @@ Under heavy loss the paper's core diverges (a member that missed a swarm-mate's 
 edge, and its own pose makes the others do the same), while rule "retries" with half corrections holds the swarm
 (docs/REPRODUCTION.md section 6). Both cost a lossless show: the copies double the messages, half steps end further
 from the target. So each core counts what it misses: every pose carries its sender's pose count (`Pose.nth`), and a
-gap between two counts from one swarm-mate is poses lost on the way to me. Above `lossy_above` of the poses missed
+gap between two counts from one swarm-mate is poses lost on the way to me, as is every copy before the first one
+that reaches me (`Pose.resent`). Above `lossy_above` of the poses missed
 (over about the last `WINDOW` expected), the core sends `lossy_retries` copies of its poses and FOLLOWs and flies
 `lossy_gain` of its intra-swarm corrections; below half of that it returns to its configured ones. A receiver's loss
 stands for its own sends' (the links between swarm-mates are the same links both ways). A lossless show misses
@@ -32,10 +33,13 @@ class LossRows:
         self.heard = np.zeros(capacity)
         self.missed = np.zeros(capacity)
 
-    def saw(self, rows: np.ndarray, k: int, nth: int) -> np.ndarray:
+    def saw(self, rows: np.ndarray, k: int, nth: int, resent: int = 0) -> np.ndarray:
         """Member k's pose number `nth` reached `rows`, whether they take it or not (a pose of an older epoch is
-        dropped, not lost); a copy counts nothing. Returns the rows to which k started again: its count went back (a
-        new core, in a restarted process), so its counts, and what else they knew of its poses, start again."""
+        dropped, not lost), as its copy number `resent`: the copies before it (and the original) were lost on the way,
+        so the counts measure the link, not what is left of its loss once copies cover it (else a core that sends
+        copies would soon hear no loss and stop). A copy of a pose already heard counts nothing. Returns the rows to
+        which k started again: its count went back (a new core, in a restarted process), so its counts, and what else
+        they knew of its poses, start again."""
         if nth <= 0:
             return rows[:0]
         before = self.last[rows, k]
@@ -45,7 +49,7 @@ class LossRows:
         newer = before < nth
         counted, before = (rows, before) if newer.all() else (rows[newer], before[newer])
         self.heard[counted] += 1.0
-        self.missed[counted] += np.where(before > 0, np.minimum(nth - before - 1, MAX_GAP), 0)
+        self.missed[counted] += np.where(before > 0, np.minimum(nth - before - 1, MAX_GAP), 0) + min(resent, MAX_GAP)
         self.last[counted, k] = nth
         return rows[again]
 

@@ -77,3 +77,14 @@ def test_a_count_that_goes_back_is_a_sender_that_started_again():
     assert rows.saw(both, 1, 41).tolist() == []  # a copy for row 0, the next pose for row 1: nobody started again
     assert rows.saw(both, 1, 1).tolist() == [0, 1]  # a new core: its counts begin again, nothing counted missed
     assert rows.last[:, 1].tolist() == [1, 1] and rows.missed.tolist() == [0.0, 0.0]
+
+
+def test_copies_lost_before_the_first_that_arrives_count_as_missed():
+    """With rule "retries" on, a pose's first copy to arrive says how many went out before it: the counts measure
+    the link's loss, not the little left of it once copies cover it."""
+    rows = LossRows(1, 2)
+    one = np.array([0])
+    rows.saw(one, 1, 1)
+    rows.saw(one, 1, 2, resent=2)  # the original and the first copy of pose 2 were lost
+    rows.saw(one, 1, 2, resent=3)  # a later copy of pose 2: heard already
+    assert (rows.heard[0], rows.missed[0]) == (2.0, 2.0)
