@@ -38,12 +38,14 @@ class LossRows:
         dropped, not lost), as its copy number `resent`: the copies before it (and the original) were lost on the way,
         so the counts measure the link, not what is left of its loss once copies cover it (else a core that sends
         copies would soon hear no loss and stop). A copy of a pose already heard counts nothing. Returns the rows to
-        which k started again: its count went back (a new core, in a restarted process), so its counts, and what else
-        they knew of its poses, start again."""
+        which k started again: its count fell below half the last one (a new core, in a restarted process), so its
+        counts, and what else they knew of its poses, start again."""
         if nth <= 0:
             return rows[:0]
         before = self.last[rows, k]
-        again = before > nth  # (in one life a sender's counts only grow: its links keep their order)
+        # In one life a sender's counts only grow (its links keep their order); a new life starts again at 1, so a
+        # count under half of the last one is a restart, not a pose overtaken by a later one
+        again = before > 2 * nth
         if again.any():
             before = np.where(again, 0, before)
         newer = before < nth

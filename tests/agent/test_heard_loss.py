@@ -88,3 +88,11 @@ def test_copies_lost_before_the_first_that_arrives_count_as_missed():
     rows.saw(one, 1, 2, resent=2)  # the original and the first copy of pose 2 were lost
     rows.saw(one, 1, 2, resent=3)  # a later copy of pose 2: heard already
     assert (rows.heard[0], rows.missed[0]) == (2.0, 2.0)
+
+
+def test_a_pose_overtaken_by_a_later_one_is_no_restart():
+    rows = LossRows(1, 2)
+    one = np.array([0])
+    rows.saw(one, 1, 10)
+    assert rows.saw(one, 1, 9).size == 0  # late: counts nothing, and its stale content is not taken for a new life
+    assert (rows.last[0, 1], rows.heard[0]) == (10, 1.0)
