@@ -328,16 +328,12 @@ class FlsCore:
         vacates its slot, and the reserve takes a view of its new swarm of its own."""
         if msg.standby < 0:  # a vacancy notice: a reserve of my swarm failed; its slot no longer counts
             if msg.sid == self.sid and msg.failed in self.tree.index and msg.failed != self.fid:
-                k = self.tree.index[msg.failed]
-                self.vacated |= {k}
-                self._forget((k,))
+                self._vacate(msg.failed)
             return []
         changed = reassigned(self.assignment, msg)
         if changed is None:
             if crosses(msg) and msg.sid != self.sid and msg.standby in self.tree.index:  # my swarm's reserve left
-                k = self.tree.index[msg.standby]
-                self.vacated |= {k}
-                self._forget((k,))
+                self._vacate(msg.standby)
             return []
         before = self.tree.index
         old_target, old_sid = self.target, self.sid
@@ -356,6 +352,12 @@ class FlsCore:
             self.need_fallback = True
             return []
         return self._fly_to_new_target(old_target)
+
+    def _vacate(self, fid: int) -> None:
+        """FLS `fid`'s slot in my swarm stays empty: it no longer counts, and what I knew of it is forgotten."""
+        k = self.tree.index[fid]
+        self.vacated |= {k}
+        self._forget((k,))
 
     def _on_role(self, msg: Role) -> list[Action]:
         """The hub's word on my assignment as it stands after takeovers (orchestrator.standby_roles): I came back
