@@ -26,6 +26,11 @@ HUB_ID = -1
 Vec3 = tuple[float, float, float]
 
 
+# Every integer field fits a signed 64-bit integer: the cores keep them in int64 arrays and compiled loops
+# (msgpack itself carries up to 2**64 - 1).
+INT64_MIN, INT64_MAX = -(2**63), 2**63 - 1
+
+
 class ProtocolError(ValueError):
     """A payload that is not a valid message of this schema (the reason says what is wrong)."""
 
@@ -368,8 +373,8 @@ def _checker(kind: str, name: str, annotation: Any) -> Callable[[Any], Any]:
     where = f"{kind}.{name}"
     if spec == "int":
         def check_int(value: Any) -> int:
-            if not isinstance(value, int) or isinstance(value, bool):
-                raise ProtocolError(f"{where}: expected an integer")
+            if not isinstance(value, int) or isinstance(value, bool) or not INT64_MIN <= value <= INT64_MAX:
+                raise ProtocolError(f"{where}: expected a 64-bit integer")
             return value
         return check_int
     if spec == "float":

@@ -15,7 +15,19 @@ from __future__ import annotations
 
 import numpy as np
 
+from agent.compiled import part_positions, path_correction
+
 LAYOUT_CACHE = 256  # known-edge patterns remembered per swarm tree (each a few kB for a 50-FLS swarm)
+# Swarm-mates an FLS measured: their local indices (c,) and the measured vectors to them (c, 3), nearest first
+Mates = tuple[np.ndarray, np.ndarray]
+NO_MATES: Mates = (np.empty(0, dtype=np.int64), np.empty((0, 3)))
+
+
+def mates_of(pairs: list[tuple[int, np.ndarray]]) -> Mates:
+    """`Mates` from (local index, measured vector) pairs."""
+    if not pairs:
+        return NO_MATES
+    return np.array([k for k, _ in pairs], dtype=np.int64), np.array([m for _, m in pairs], dtype=float).reshape(-1, 3)
 
 
 class SwarmTree:
@@ -70,14 +82,14 @@ class TreeLayouts:
         to that root (metres).
         """
         part, inside = self._layout(known)
-        # einsum, not @: BLAS's kernels (chosen by CPU) round differently, and a run must be one run per seed
-        p = -np.einsum("ij,jk->ik", inside, np.where(known[:, None], rel, 0.0))
-        return part, p
+        # compiled, adding member by member (not @: BLAS's kernels, chosen by CPU, round differently, and a run must
+        # be one run per seed)
+        return part, part_positions(inside, rel)
 
     def _layout(self, known: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(part, inside): which part each member is in and, as floats, which known edges lie between it and its
-        part's root. They depend on the known edges only, which repeat from one localization to the next (a settled
-        swarm knows them all), so they are cached per pattern (bounded: cleared when full)."""
+        """(part, inside): which part each member is in and which known edges lie between it and its part's root.
+        They depend on the known edges only, which repeat from one localization to the next (a settled swarm knows
+        them all), so they are cached per pattern (bounded: cleared when full)."""
         key = known.tobytes()
         layout = self._layouts.get(key)
         if layout is None:
@@ -86,7 +98,7 @@ class TreeLayouts:
             t = self.tree
             cut_depth = np.where(known & (t.parent >= 0), -1, t.depth)
             part = np.where(t.ancestor, cut_depth[None, :], -1).argmax(axis=1)
-            inside = (t.ancestor & (t.depth[None, :] > t.depth[part][:, None])).astype(float)
+            inside = t.ancestor & (t.depth[None, :] > t.depth[part][:, None])
             layout = self._layouts[key] = (part, inside)
         return layout
 
@@ -116,52 +128,36 @@ class CorrectionMemo:
         self.answer: tuple[np.ndarray | None, int, int, bool] | None = None
 
 
-def tree_path_correction(layouts: TreeLayouts, me: int, rel: np.ndarray, known: np.ndarray,
-                         mates: list[tuple[int, np.ndarray]],
+def tree_path_correction(layouts: TreeLayouts, me: int, rel: np.ndarray, known: np.ndarray, mates: Mates,
                          memo: CorrectionMemo | None = None) -> tuple[np.ndarray | None, int, int, bool]:
     """The paper's mean correction of member `me`, from the known edges and `me`'s own measurements of swarm-mates.
 
     `rel`/`known` must already hold `me`'s fresh edge to its parent (or not, if it cannot see it). `mates` are extra
-    measurements (k, m_me→k) of swarm-mates outside `me`'s part. Returns (v, size of `me`'s own part, number of
-    members `me` relates itself to, itself included, whether the tree's root is among them); v is None when `me`
-    relates itself to nobody else.
+    measurements (k, m_me→k) of swarm-mates outside `me`'s part, nearest first. Returns (v, size of `me`'s own part,
+    number of members `me` relates itself to, itself included, whether the tree's root is among them); v is None when
+    `me` relates itself to nobody else.
 
     With a `memo` (the caller's own), the answer for the same inputs as last time is reused.
     """
+    mate_k, mate_m = mates
     if memo is None:
-        result = _tree_path_correction(layouts, me, rel, known, mates)
+        result = _tree_path_correction(layouts, me, rel, known, mate_k, mate_m)
     else:
-        key = (rel.tobytes(), known.tobytes(), tuple(k for k, _ in mates),
-               np.array([m for _, m in mates]).tobytes() if mates else b"")
+        key = (rel.tobytes(), known.tobytes(), mate_k.tobytes(), mate_m.tobytes())
         if memo.key == key and memo.answer is not None:
             result = memo.answer
         else:
-            result = memo.answer = _tree_path_correction(layouts, me, rel, known, mates)
+            result = memo.answer = _tree_path_correction(layouts, me, rel, known, mate_k, mate_m)
             memo.key = key
     v, own_part, count, with_root = result
     return (None if v is None else v.copy()), own_part, count, with_root
 
 
-def _tree_path_correction(layouts: TreeLayouts, me: int, rel: np.ndarray, known: np.ndarray,
-                          mates: list[tuple[int, np.ndarray]]) -> tuple[np.ndarray | None, int, int, bool]:
+def _tree_path_correction(layouts: TreeLayouts, me: int, rel: np.ndarray, known: np.ndarray, mate_k: np.ndarray,
+                          mate_m: np.ndarray) -> tuple[np.ndarray | None, int, int, bool]:
     tree = layouts.tree
     part, p = layouts.parts(rel, known)
-    d = p - tree.targets
-    mine = part == part[me]
-    count = int(mine.sum())
-    own_part = count
-    total = d[mine].sum(axis=0) - count * d[me]
-    used = {int(part[me])}
-    for k, m in mates:
-        root = int(part[k])
-        if root in used:
-            continue
-        used.add(root)
-        theirs = part == root
-        c = int(theirs.sum())
-        total = total + d[theirs].sum(axis=0) + c * (m - p[k] + tree.targets[me])
-        count += c
-    with_root = int(part[tree.root]) in used
+    total, own_part, count, with_root = path_correction(part, p, tree.targets, me, tree.root, mate_k, mate_m)
     if count <= 1:
         return None, own_part, count, with_root
     return total / count, own_part, count, with_root

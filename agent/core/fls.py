@@ -53,7 +53,7 @@ from agent.rules.search import HeightSearch
 from agent.rules.seen_by_others import Sighted, Sightings, same_sightings
 from agent.standby_takeover import crosses, cut_off, forget_slots, reassigned
 from agent.techniques import make_technique
-from agent.tree_poses import CorrectionMemo, SwarmTrees, neighbour_correction, tree_path_correction
+from agent.tree_poses import CorrectionMemo, Mates, SwarmTrees, neighbour_correction, tree_path_correction
 from agent.vectors import Vec, close
 from swarical.portable import length as vector_length
 
@@ -89,7 +89,7 @@ class FlsCore:
         self.measured_targets: tuple[int, ...] = ()
         # What I know of my swarm in this epoch, and what others' frames said of me (rule "seen by others").
         self.epoch = 0
-        self.view = SwarmView(self.tree, self.me, SwarmRows.join(self.layouts), a.fid)
+        self.view = self._join_view()
         self.view.anchored_on(a.anchor if self.is_primary else -1)
         self.sightings = Sightings()
         self.astray = False  # nothing I see relates me to my primary
@@ -158,6 +158,8 @@ class FlsCore:
         self.parent_offset = (self.tree.targets[self.tree.index[a.parent]] - self.target if a.parent >= 0 else None)
         self.fallbacks = fallback_mates(self.tree, self.me, self.config.fallback_mates,
                                         self.config.descendant_fallbacks)
+        self.fallback_fids = np.array(self.fallbacks, dtype=np.int64)
+        self.fallback_slots = np.array([self.tree.index[f] for f in self.fallbacks], dtype=np.int64)
 
     # ---- dispatch: which event goes where ---------------------------------------------------------------------
     def handle(self, event: Event) -> list[Action]:
@@ -392,9 +394,14 @@ class FlsCore:
     def _slots(self, fids: tuple[int, ...]) -> frozenset[int]:
         return frozenset(self.tree.index[f] for f in fids)
 
+    def _join_view(self) -> SwarmView:
+        """My row in my swarm's block of views (`SwarmRows`), saying which of my rules a batched delivery applies."""
+        return SwarmView(self.tree, self.me, SwarmRows.join(self.layouts), self.fid,
+                         parent_flight=self.config.parent_flight, watches_latency=self.watches_latency)
+
     def _new_swarm(self) -> None:
         """I crossed over to another swarm (or another slot of it): nothing I knew of my old one holds here."""
-        self.view = SwarmView(self.tree, self.me, SwarmRows.join(self.layouts), self.fid)
+        self.view = self._join_view()
         self.latency = LatencyWatch(self.tree.size, self.view.rows.latency, self.view.row)
         self.sightings = Sightings()
         self.vacated = frozenset()
@@ -460,13 +467,13 @@ class FlsCore:
                 targets = (self.assignment.parent,)
             else:
                 view.known[self.me] = False
-        if self.need_fallback:
-            index = self.tree.index
-            targets += tuple(f for f in self.fallbacks if view.heard[index[f]] and view.landing[index[f]] <= now)
+        if self.need_fallback and self.fallbacks:
+            slots = self.fallback_slots
+            targets += tuple(self.fallback_fids[view.heard[slots] & (view.landing[slots] <= now)].tolist())
         if self.config.sight_astray_mates:
             members = self.tree.members
-            targets += tuple(members[k] for k in np.flatnonzero(view.astray_mates).tolist()
-                             if k != self.me and view.landing[k] <= now and members[k] not in targets)
+            targets += tuple(members[k] for k in np.flatnonzero(view.astray_mates & (view.landing <= now)).tolist()
+                             if k != self.me and members[k] not in targets)
             if self.find_fid >= 0 and self.find_fid not in targets:
                 targets += (self.find_fid,)
         if not targets:
@@ -495,35 +502,44 @@ class FlsCore:
             return self._inter(now, vectors[0])
         return self.technique.on_own_frame(self, now, look, vectors)
 
-    def _sort_frame(self, now: float, vectors: np.ndarray) -> tuple[list[tuple[int, np.ndarray]], Sighted]:
+    def _sort_frame(self, now: float, vectors: np.ndarray) -> tuple[Mates, Sighted]:
         """A frame taken at `now`, its rows: my edge to my parent (into my view), the swarm-mates I relate myself
         through (nearest first, others' sightings of me included) and what I pass on to others (astray mates, my
         primary's anchor)."""
         me, parent, view = self.me, self.assignment.parent, self.view
-        mates = []
+        index, astray, find = self.tree.index, view.astray_mates, self.find_fid
+        slots: list[int] = []
+        rows: list[int] = []
         sighted: Sighted = []
-        for target, m in zip(self.measured_targets, vectors, strict=True):
-            seen = not math.isnan(m[0])
-            if target == self.find_fid:  # my primary's anchor, not a swarm-mate
-                if seen:
-                    sighted.append((target, (float(m[0]), float(m[1]), float(m[2]))))
+        for i, (target, unseen) in enumerate(zip(self.measured_targets, np.isnan(vectors[:, 0]).tolist(),
+                                                 strict=True)):
+            if target == find:  # my primary's anchor, not a swarm-mate
+                if not unseen:
+                    sighted.append((target, tuple(vectors[i].tolist())))
                 continue
-            k = self.tree.index[target]
+            k = index[target]
             if target == parent:
-                view.known[me] = seen
-                if seen:
-                    view.rel[me] = m
+                view.known[me] = not unseen
+                if not unseen:
+                    view.rel[me] = vectors[i]
                     view.measured_at[me] = now
-            elif seen and view.astray_mates[k]:  # astray: tell it where it is, but do not lean on it
-                sighted.append((target, (float(m[0]), float(m[1]), float(m[2]))))
-            elif seen:
-                mates.append((k, m))
-        mates += self.sightings.of_me.items()
-        if len(mates) > 1:  # the nearest first: shortest, most accurate sight line
-            found = np.array([m for _, m in mates])
-            order = np.argsort(np.einsum("ij,ij->i", found, found), kind="stable")
-            mates = [mates[i] for i in order]
-        return mates, sighted
+            elif unseen:
+                continue
+            elif astray[k]:  # astray: tell it where it is, but do not lean on it
+                sighted.append((target, tuple(vectors[i].tolist())))
+            else:
+                slots.append(k)
+                rows.append(i)
+        found = vectors[rows]
+        of_me = self.sightings.of_me
+        if of_me:
+            slots += of_me.keys()
+            found = np.concatenate([found, np.array(list(of_me.values()))])
+        if len(slots) <= 1:
+            return (np.array(slots, dtype=np.int64), found), sighted
+        # the nearest first: shortest, most accurate sight line
+        order = np.argsort(np.einsum("ij,ij->i", found, found), kind="stable")
+        return (np.array(slots, dtype=np.int64)[order], found[order]), sighted
 
     def _intra_tree(self, now: float, vectors: np.ndarray) -> list[Action]:
         """Paper: tree-path sums, then (primaries, anchors) the technique's inter-swarm step."""
@@ -609,7 +625,7 @@ class FlsCore:
         self.tick_delay = next_tick(self.config.tick_s, self.config.quiet_tick_max_s, self.tick_delay, quiet)
         self.last_v = v
 
-    def _edge_to_report(self, mates: list[tuple[int, np.ndarray]]) -> tuple[Vec | None, bool]:
+    def _edge_to_report(self, mates: Mates) -> tuple[Vec | None, bool]:
         """My edge to my parent as I broadcast it: as measured (a swarm-mate's path sums use measurements, never
         predictions), or (rule "derived edge") derived through swarm-mates when I cannot see my parent; flagged."""
         view = self.view
@@ -618,9 +634,9 @@ class FlsCore:
         if view.known[self.me]:
             edge = view.rel[self.me].tolist()
             return (edge[0], edge[1], edge[2]), False
-        if self.config.derive_edges and mates:
+        if self.config.derive_edges and mates[0].size:
             measured = np.array(view.known) & ~np.array(view.derived)
-            d = derived_parent_edge(self.layouts, self.me, view.rel, measured, mates)
+            d = derived_parent_edge(self.layouts, self.me, view.rel, measured, zip(*mates, strict=True))
             if d is not None:  # before my move, like a measured edge (receivers dead-reckon it by `motion`)
                 return (float(d[0]), float(d[1]), float(d[2])), True
         return None, False

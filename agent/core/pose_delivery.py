@@ -1,20 +1,22 @@
 """One received pose into the views of its receivers: the hot path of every runtime (a pose reaches each of its
 sender's hosted swarm-mates; docs/BENCHMARKS.md). The checks and the scalar fields are per receiver; the edges, their
-times, the dead reckoning and the latency watches are rows of the swarm's `SwarmRows`, updated in one array operation
-for all receivers. `FlsCore.handle` of a single pose goes through the same code with one receiver."""
+times, the dead reckoning and the latency watches are rows of the swarm's `SwarmRows`, updated in one call for all
+receivers, by compiled loops (numba). `FlsCore.handle` of a single pose goes through the same code with one
+receiver."""
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numba import njit
 
 from agent.core.states import IN_SHOW
+from agent.core.swarm_view import dead_reckon_row
 from agent.events import Action, StartTimer
 from agent.protocol import Pose
-from agent.rules.latency_debounce import saw_rows
-from agent.rules.parent_flight import edge_with_parent_flight
-from agent.vectors import Vec
+from agent.rules.heard_loss import count_heard
+from agent.rules.latency_debounce import saw_row
 
 if TYPE_CHECKING:
     from agent.core.fls import FlsCore
@@ -46,29 +48,17 @@ class PoseDelivery:
                 core._mark_heard(msg)
             return []
         rows = first.view.rows
-        epoch, seq, rel, motion = msg.epoch, msg.seq, msg.rel, msg.motion
+        epoch, rel, motion = msg.epoch, msg.rel, msg.motion
         every = np.array([core.view.row for core in cores])
-        others = rows.member[every] != k
-        again = rows.loss.saw(every[others], k, msg.nth, msg.resent)  # rule "heard loss"
-        if again.size:  # k started again (a new core): its seq too begins anew
-            rows.mate_seq[again, k] = -1
-        epochs = rows.epoch[every]
-        # Not from myself, not stale, not a copy (rule "retries") of what I heard.
-        takes = others & (epochs <= epoch) & (rows.mate_seq[every, k] < seq)
+        loss = rows.loss
+        takes, renew = _screen(rows.member, rows.epoch, rows.mate_seq, loss.last, loss.heard, loss.missed, every, k,
+                               msg.nth, msg.resent, epoch, msg.seq)
         if not takes.any():
             return []
-        for i in np.flatnonzero(takes & (epochs < epoch)).tolist():
+        for i in np.flatnonzero(renew).tolist():
             cores[i]._new_epoch(epoch)  # we missed our primary's FOLLOW; start this epoch's tree afresh
         positions = np.flatnonzero(takes)
         which = every[positions]
-        landing, shift, landed = self.news
-        rows.mate_seq[which, k] = seq
-        rows.heard[which, k] = True
-        rows.corrections[which, k] = msg.correction_m
-        rows.astray_mates[which, k] = msg.astray
-        rows.derived[which, k] = msg.derived
-        rows.known[which, k] = rel is not None
-        rows.landing[which, k] = landing if motion is not None else 0.0
         taking = [cores[i] for i in positions.tolist()]
         if k == first.tree.root:
             for core in taking:
@@ -76,25 +66,27 @@ class PoseDelivery:
                 core.find_asked = core.find_asked or msg.looking_for >= 0
         if msg.sighted_fids:
             self._sightings(rows, k, cores, every, takes)
+        landing, shift, landed = self.news
+        up = int(first.tree.parent[k])
+        # k's parent itself, if it receives and is in flight (rule "edge before the parent's flight")
+        moving_up = NO_ROWS
+        if rel is not None and up >= 0:
+            flying = [r for r, core in zip(which.tolist(), taking, strict=True) if core.moving]
+            if flying:
+                moving_up = np.array([r for r in flying if rows.member[r] == up], dtype=np.int64)
         at = now if msg.at is None else msg.at
-        if rel is not None:
-            self._edges(rows, k, which, taking, rel, at)
-            rows.measured_at[which, k] = at
-        rows.has_motion[which, k] = motion is not None
+        _take(rows.mate_seq, rows.heard, rows.corrections, rows.astray_mates, rows.derived, rows.known, rows.landing,
+              rows.rel, rows.measured_at, rows.has_motion, rows.motion, rows.landed, rows.parent_flight, rows.watches,
+              rows.child_start, rows.child_index, rows.latency.floor, rows.latency.when, rows.latency.latest,
+              which, k, up, msg.seq, msg.correction_m, msg.astray, msg.derived, rel is not None,
+              NO_VECTOR if rel is None else np.array(rel, dtype=float), at, moving_up, motion is not None,
+              NO_VECTOR if shift is None else shift, landing, landed,
+              msg.at is not None and msg.resent == 0, now)  # latency: first copies only (a copy's delay has back-offs)
         if motion is not None:
-            rows.motion[which, k] = motion
             for core in taking:
                 sightings = core.sightings
                 if sightings.of_me or sightings.of_anchor:
                     sightings.follow_move(k, shift)
-            rows.dead_reckon(which, k, shift, landed)
-            rows.landed[which, k] = landed
-        else:
-            rows.landed[which, k] = 0.0
-        if msg.at is not None and msg.resent == 0:  # only first copies: a copy's delay includes its back-offs
-            watching = [core.view.row for core in taking if core.watches_latency]  # only the latency rules read it
-            if watching:
-                saw_rows(rows.latency, which if len(watching) == len(which) else np.array(watching), k, msg.at, now)
         out: list[tuple[int, list[Action]]] = []
         for i, core in zip(positions.tolist(), taking, strict=True):
             if core.relocalizes and not core.debounce_armed and core.phase in IN_SHOW:
@@ -124,26 +116,68 @@ class PoseDelivery:
             mine_valid = not core.moving and now >= core.landed_at + LANDING_MARGIN_S
             core.sightings.take(now, k, msg, core.fid, mine_valid, anchor)
 
-    @staticmethod
-    def _edges(rows: SwarmRows, k: int, which: np.ndarray, taking: list[FlsCore], rel: Vec, at: float) -> None:
-        """k's reported edge into the receivers' views. Rule "edge before the parent's flight"
-        (agent.rules.parent_flight): an edge measured (its own time, not its arrival) before its parent's announced
-        move ended gets that move again."""
-        up = int(taking[0].tree.parent[k])
-        flight = np.zeros(len(which), dtype=bool)
-        if up >= 0:
-            flight = at < rows.landed[which, up] + LANDING_MARGIN_S
-            for j in np.flatnonzero(rows.member[which] == up).tolist():  # k's parent itself, if it receives
-                flight[j] |= taking[j].moving
-            config = taking[0].config
-            if not all(core.config is config for core in taking):
-                flight &= np.array([core.config.parent_flight for core in taking])
-            elif not config.parent_flight:
-                flight[:] = False
-        if not flight.any():
-            rows.rel[which, k] = rel
-            return
-        rows.rel[which[~flight], k] = rel
-        for r in which[flight].tolist():
-            rows.rel[r, k] = edge_with_parent_flight(rel, rows.motion_of(r, up))
 
+NO_ROWS = np.empty(0, dtype=np.int64)
+NO_VECTOR = np.zeros(3)
+
+
+@njit(cache=True)
+def _screen(member: np.ndarray, epochs: np.ndarray, mate_seq: np.ndarray, last: np.ndarray, heard: np.ndarray,
+            missed: np.ndarray, every: np.ndarray, k: int, nth: int, resent: int, epoch: int,
+            seq: int) -> tuple[np.ndarray, np.ndarray]:
+    """Which of rows `every` take member k's pose (not from myself, not stale, not a copy, rule "retries", of what I
+    heard), and which of those learn of a newer epoch from it (they missed their primary's FOLLOW). Every row but the
+    sender's counts it first (rule "heard loss": a sender that started again begins its seq anew too)."""
+    takes = np.zeros(every.shape[0], dtype=np.bool_)
+    renew = np.zeros(every.shape[0], dtype=np.bool_)
+    for i in range(every.shape[0]):
+        r = every[i]
+        if member[r] == k:
+            continue
+        if count_heard(last, heard, missed, r, k, nth, resent):
+            mate_seq[r, k] = -1
+        if epochs[r] <= epoch and mate_seq[r, k] < seq:
+            takes[i] = True
+            renew[i] = epochs[r] < epoch
+    return takes, renew
+
+
+@njit(cache=True)
+def _take(mate_seq, heard, corrections, astray_mates, derived, known, landing, rel, measured_at, has_motion, motion,
+          landed, parent_flight, watches, child_start, child_index, floor, when, latest,
+          which, k, up, seq, correction, astray, is_derived, has_edge, edge, at, moving_up, moves, shift, landing_at,
+          landed_at, first_copy, now):  # (the arrays of `SwarmRows`, then the pose's fields: `PoseDelivery.to`)
+    """Member k's pose into the views of rows `which`: its seq, flags and correction; its edge (`has_edge`), measured
+    at `at`, with rule "edge before the parent's flight" (agent.rules.parent_flight): an edge measured (its own time,
+    not its arrival) before the announced move of k's parent `up` ended, or while the receiving parent itself is in
+    flight (rows `moving_up`), gets that move again; its announced move (`moves`: by `shift`, ending at `landed_at` on
+    its clock, `landing_at` on mine), dead-reckoned; and the latency watches of the rows that keep one (a
+    `first_copy` only). Compiled: one call for all the receivers of a pose instead of some twenty array operations
+    (docs/BENCHMARKS.md, "Compiled hot path")."""
+    for r in which:
+        mate_seq[r, k] = seq
+        heard[r, k] = True
+        corrections[r, k] = correction
+        astray_mates[r, k] = astray
+        derived[r, k] = is_derived
+        known[r, k] = has_edge
+        landing[r, k] = landing_at if moves else 0.0
+        if has_edge:
+            flight = False
+            if up >= 0 and parent_flight[r]:
+                flight = at < landed[r, up] + LANDING_MARGIN_S
+                for flying in moving_up:
+                    flight = flight or flying == r
+            for i in range(3):
+                rel[r, k, i] = edge[i] + motion[r, up, i] if flight and has_motion[r, up] else edge[i]
+            measured_at[r, k] = at
+        has_motion[r, k] = moves
+        if moves:
+            for i in range(3):
+                motion[r, k, i] = shift[i]
+            dead_reckon_row(rel, measured_at, child_start, child_index, r, k, shift, landed_at)
+            landed[r, k] = landed_at
+        else:
+            landed[r, k] = 0.0
+        if first_copy and watches[r]:
+            saw_row(floor, when, latest, r, k, at, now)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from agent.rules.heard_loss import LossRows
 from agent.rules.latency_debounce import LatencyRows
@@ -29,7 +30,9 @@ class SwarmRows:
     def __init__(self, tree: SwarmTree, capacity: int) -> None:
         n = tree.size
         self.capacity, self.used = capacity, 0
-        self.child_lists = [[int(c) for c in kids] for kids in tree.children]
+        # member k's children: child_index[child_start[k]:child_start[k + 1]]
+        self.child_start = np.cumsum([0] + [len(kids) for kids in tree.children]).astype(np.int64)
+        self.child_index = np.concatenate([np.empty(0, dtype=np.int64), *tree.children]).astype(np.int64)
         self.rel = np.zeros((capacity, n, 3))
         self.measured_at = np.full((capacity, n), -math.inf)
         self.landed = np.zeros((capacity, n))
@@ -44,6 +47,8 @@ class SwarmRows:
         self.mate_seq = np.full((capacity, n), -1, dtype=np.int64)
         self.epoch = np.zeros(capacity, dtype=np.int64)
         self.member = np.full(capacity, -1, dtype=np.int64)
+        self.parent_flight = np.ones(capacity, dtype=bool)  # the row's core applies "edge before the parent's flight"
+        self.watches = np.zeros(capacity, dtype=bool)  # the row's core watches its mates' latency
         self.latency = LatencyRows(capacity, n)
         self.loss = LossRows(capacity, n)
         self.row_of_fid: dict[int, int] = {}
@@ -68,19 +73,26 @@ class SwarmRows:
         return (float(m[0]), float(m[1]), float(m[2]))
 
     def dead_reckon(self, rows: np.ndarray, k: int, motion: np.ndarray, landed: float = math.inf) -> None:
-        """In the views of `rows` (an index array), member k starts moving by `motion` (3,), landing at `landed`: its
-        edge to its parent shortens by it, its children's edges lengthen, except an edge measured after the landing,
-        which already includes the move (its news came later than the child's camera saw it: latency between
-        processes longer than the flight)."""
-        rel = self.rel
-        rel[rows, k] -= motion
-        measured_at = self.measured_at
-        for c in self.child_lists[k]:
-            lengthen = ~(measured_at[rows, c] >= landed)
-            if lengthen.all():
-                rel[rows, c] += motion
-            elif lengthen.any():
-                rel[rows[lengthen], c] += motion
+        """In the views of `rows` (an index array), member k starts moving by `motion` (3,), landing at `landed`
+        (`dead_reckon_row`)."""
+        for r in rows.tolist():
+            dead_reckon_row(self.rel, self.measured_at, self.child_start, self.child_index, r, k, motion, landed)
+
+
+@njit(cache=True)
+def dead_reckon_row(rel: np.ndarray, measured_at: np.ndarray, child_start: np.ndarray, child_index: np.ndarray, r: int,
+                    k: int, motion: np.ndarray, landed: float) -> None:
+    """In row r's view (`SwarmRows` arrays), member k starts moving by `motion` (3,), landing at `landed`: its edge
+    to its parent shortens by it, its children's edges lengthen, except an edge measured after the landing, which
+    already includes the move (its news came later than the child's camera saw it: latency between processes longer
+    than the flight). Compiled: it runs for every receiver of every announced move (agent.core.pose_delivery)."""
+    for i in range(3):
+        rel[r, k, i] -= motion[i]
+    for j in range(child_start[k], child_start[k + 1]):
+        c = child_index[j]
+        if not measured_at[r, c] >= landed:
+            for i in range(3):
+                rel[r, c, i] += motion[i]
 
 
 class SwarmView:
@@ -91,7 +103,10 @@ class SwarmView:
     it is astray, `derived[k]` its edge was derived, not measured, `measured_at[k]` when its edge was measured and
     `landed[k]` when its announced move ended (both on the sender's clock, the pose's `at`)."""
 
-    def __init__(self, tree: SwarmTree, me: int, rows: tuple[SwarmRows, int] | None = None, fid: int = -1) -> None:
+    def __init__(self, tree: SwarmTree, me: int, rows: tuple[SwarmRows, int] | None = None, fid: int = -1, *,
+                 parent_flight: bool = True, watches_latency: bool = False) -> None:
+        """`parent_flight`, `watches_latency`: whether my core applies rule "edge before the parent's flight" and
+        watches its mates' latency (what a batched delivery does for my row)."""
         n = tree.size
         self.size, self.me = n, me
         self.rows, self.row = rows if rows is not None else (SwarmRows(tree, 1), 0)
@@ -103,6 +118,7 @@ class SwarmView:
         self.corrections, self.astray_mates = block.corrections[r], block.astray_mates[r]
         self.mate_seq = block.mate_seq[r]  # the newest pose seq heard from each swarm-mate (rule "retries")
         block.member[r] = me
+        block.parent_flight[r], block.watches[r] = parent_flight, watches_latency
         if fid >= 0:
             block.row_of_fid[fid] = r
         self.new_epoch(0)

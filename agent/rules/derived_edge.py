@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
 
 from agent.tree_poses import TreeLayouts
 
 
 def derived_parent_edge(layouts: TreeLayouts, me: int, rel: np.ndarray, known: np.ndarray,
-                        mates: list[tuple[int, np.ndarray]]) -> np.ndarray | None:
+                        mates: Iterable[tuple[int, np.ndarray]]) -> np.ndarray | None:
     """`me` cannot see its parent but measured swarm-mates; through the first (nearest) of them that the known edges
     connect to the parent, the vector from `me` to its parent is m_me→k + p_parent − p_k, broadcast flagged as
     derived so that the primary still relates itself to the whole swarm. `known` should hold measured edges only, so

@@ -18,6 +18,7 @@ not be taken for stale copies of its old ones.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 WINDOW = 100  # poses expected: past this the counts are halved, so that old loss fades
 MIN_EXPECTED = 20  # judge only after this many expected poses
@@ -34,30 +35,39 @@ class LossRows:
         self.missed = np.zeros(capacity)
 
     def saw(self, rows: np.ndarray, k: int, nth: int, resent: int = 0) -> np.ndarray:
-        """Member k's pose number `nth` reached `rows`, whether they take it or not (a pose of an older epoch is
-        dropped, not lost), as its copy number `resent`: the copies before it (and the original) were lost on the way,
-        so the counts measure the link, not what is left of its loss once copies cover it (else a core that sends
-        copies would soon hear no loss and stop). A copy of a pose already heard counts nothing. Returns the rows to
-        which k started again: its count fell below half the last one (a new core, in a restarted process), so its
-        counts, and what else they knew of its poses, start again."""
-        if nth <= 0:
-            return rows[:0]
-        before = self.last[rows, k]
-        # In one life a sender's counts only grow (its links keep their order); a new life starts again at 1, so a
-        # count under half of the last one is a restart, not a pose overtaken by a later one
-        again = before > 2 * nth
-        if again.any():
-            before = np.where(again, 0, before)
-        newer = before < nth
-        counted, before = (rows, before) if newer.all() else (rows[newer], before[newer])
-        self.heard[counted] += 1.0
-        self.missed[counted] += np.where(before > 0, np.minimum(nth - before - 1, MAX_GAP), 0) + min(resent, MAX_GAP)
-        self.last[counted, k] = nth
-        return rows[again]
+        """Member k's pose number `nth` reached `rows` (`count_heard` for each). Returns the rows to which k started
+        again."""
+        again = [r for r in rows.tolist() if count_heard(self.last, self.heard, self.missed, r, k, nth, resent)]
+        return np.array(again, dtype=rows.dtype)
 
     def forget(self, row: int, k: int) -> None:
         """Slot k holds another FLS now (a takeover): its counts start again."""
         self.last[row, k] = 0
+
+
+@njit(cache=True)
+def count_heard(last: np.ndarray, heard: np.ndarray, missed: np.ndarray, r: int, k: int, nth: int,
+                resent: int) -> bool:
+    """Row r's counts (`LossRows` arrays) when member k's pose number `nth` reached it, whether it takes it or not (a
+    pose of an older epoch is dropped, not lost), as its copy number `resent`: the copies before it (and the original)
+    were lost on the way, so the counts measure the link, not what is left of its loss once copies cover it (else a
+    core that sends copies would soon hear no loss and stop). A copy of a pose already heard counts nothing. Returns
+    whether k started again for row r: its count fell below half the last one (a new core, in a restarted process),
+    so its counts, and what else row r knew of its poses, start again. Compiled: it runs for every receiver of every
+    pose (agent.core.pose_delivery)."""
+    if nth <= 0:
+        return False
+    before = last[r, k]
+    # In one life a sender's counts only grow (its links keep their order); a new life starts again at 1, so a count
+    # under half of the last one is a restart, not a pose overtaken by a later one (before > 2 nth, without overflow)
+    again = before - nth > nth
+    if again:
+        before = 0
+    if before < nth:
+        heard[r] += 1.0
+        missed[r] += (min(nth - before - 1, MAX_GAP) if before > 0 else 0) + min(resent, MAX_GAP)
+        last[r, k] = nth
+    return again
 
 
 class HeardLoss:

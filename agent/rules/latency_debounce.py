@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 RISE_S_PER_S = 0.1  # how fast a mate's delay floor may rise without a shorter delay to hold it: 0.1 s per second
 
@@ -57,19 +58,28 @@ class LatencyRows:
 
 
 def saw_rows(rows: LatencyRows, which: np.ndarray, k: int, sent: float, now: float) -> None:
-    """The watches of rows `which` saw mate k's pose sent at `sent` arrive at `now` (one array operation for every
-    receiver of a broadcast; `which` an index array)."""
-    floor = rows.floor[which, k]
-    rise = floor + (now - rows.when[which, k]) * RISE_S_PER_S
+    """The watches of rows `which` saw mate k's pose sent at `sent` arrive at `now` (`saw_row` for each)."""
+    for r in which.tolist():
+        saw_row(rows.floor, rows.when, rows.latest, r, k, sent, now)
+
+
+@njit(cache=True)
+def saw_row(floor: np.ndarray, when: np.ndarray, latest: np.ndarray, r: int, k: int, sent: float, now: float) -> None:
+    """Row r's watch (`LatencyRows` arrays) saw mate k's pose sent at `sent` arrive at `now`. Compiled: it runs for
+    every receiver of every pose (agent.core.pose_delivery)."""
+    old = floor[r, k]
+    rise = old + (now - when[r, k]) * RISE_S_PER_S
     delay = now - sent
-    new = np.where(rise < delay, rise, delay)  # min(delay, rise), ties to the delay
-    new = np.where(new < 0.0, 0.0, new)
-    rows.floor[which, k] = new
-    rows.when[which, k] = now
-    latest = rows.latest[which]
-    higher = new >= latest
-    rows.latest[which] = np.where(higher, new, latest)
-    closer = ~higher & (floor != math.inf) & (floor >= latest)  # the latest mate came closer: which is latest now
-    for r in which[closer].tolist():
-        floors = rows.floor[r]
-        rows.latest[r] = floors[floors < math.inf].max()
+    new = rise if rise < delay else delay  # min(delay, rise), ties to the delay
+    if new < 0.0:
+        new = 0.0
+    floor[r, k] = new
+    when[r, k] = now
+    if new >= latest[r]:
+        latest[r] = new
+    elif old != math.inf and old >= latest[r]:  # the latest mate came closer: which is latest now
+        top = -math.inf
+        for f in floor[r]:
+            if f < math.inf and f > top:
+                top = f
+        latest[r] = top

@@ -1,0 +1,77 @@
+"""The hot path's numeric loops, compiled with numba: the tree-path sums of every localization (agent.tree_poses).
+
+In numpy these were a dozen small array operations per camera frame, each costing more to call than to compute for a
+50-member swarm (docs/BENCHMARKS.md, "Compiled tree-path sums"). Each loop here adds in the order numpy's own operations
+did (`einsum` over member index, axis-0 sums row by row from the first row), so the answers are the same bits: the
+pinned streams (tests/sim/test_golden_logs.py) did not change. No fastmath: no reassociation, no fused multiply-add.
+Compiled once per machine and cached beside this file (`cache=True`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def part_positions(inside: np.ndarray, rel: np.ndarray) -> np.ndarray:
+    """p[j] = −(sum of the known edges between j and its part's root), `inside[j, m]` saying which edges those are
+    (bool, n × n; every such edge is known); rel (n, 3). Member order, as `einsum("ij,jk->ik")` adds."""
+    n = inside.shape[0]
+    p = np.empty((n, 3))
+    for j in range(n):
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        for m in range(n):
+            if inside[j, m]:
+                a0 += rel[m, 0]
+                a1 += rel[m, 1]
+                a2 += rel[m, 2]
+        p[j, 0] = -a0
+        p[j, 1] = -a1
+        p[j, 2] = -a2
+    return p
+
+
+@njit(cache=True)
+def _part_sum(d: np.ndarray, part: np.ndarray, root: int) -> tuple[np.ndarray, int]:
+    """Sum of the rows of d in part `root` (row by row from the first, as numpy's axis-0 sum) and their count."""
+    total = np.zeros(3)
+    count = 0
+    for j in range(part.shape[0]):
+        if part[j] == root:
+            if count == 0:
+                total[0], total[1], total[2] = d[j, 0], d[j, 1], d[j, 2]
+            else:
+                total[0] += d[j, 0]
+                total[1] += d[j, 1]
+                total[2] += d[j, 2]
+            count += 1
+    return total, count
+
+
+@njit(cache=True)
+def path_correction(part: np.ndarray, p: np.ndarray, targets: np.ndarray, me: int, tree_root: int,
+                    mate_k: np.ndarray, mate_m: np.ndarray) -> tuple[np.ndarray, int, int, bool]:
+    """The sum of corrections behind agent.tree_poses.tree_path_correction: (the sum over the members `me` relates
+    itself to, my own part's size, how many they are, whether the tree's root is among them). Mates (mate_k[i],
+    mate_m[i]) outside my part relate me to their whole parts."""
+    n = part.shape[0]
+    d = p - targets
+    mine = part[me]
+    total, count = _part_sum(d, part, mine)
+    own_part = count
+    total = total - count * d[me]
+    used = np.zeros(n, dtype=np.bool_)
+    used[mine] = True
+    for i in range(mate_k.shape[0]):
+        k = mate_k[i]
+        root = part[k]
+        if used[root]:
+            continue
+        used[root] = True
+        theirs, c = _part_sum(d, part, root)
+        total = total + theirs + c * (mate_m[i] - p[k] + targets[me])
+        count += c
+    return total, own_part, count, bool(used[part[tree_root]])
