@@ -186,6 +186,7 @@ class FlsNode:
         self._local: deque[tuple[list[int], Message]] = deque()
         self._flight_seq: dict[int, int] = {}  # per FLS: its Flight messages' sequence
         self._tokens: list = []
+        self._publishers: dict[str, object] = {}  # one declared publisher per key put on (a third of a put's cost)
 
     # ---- lifecycle --------------------------------------------------------------------------------------------
     def start(self) -> None:
@@ -284,6 +285,9 @@ class FlsNode:
         if self._held is not None:
             self._held.undeclare()
             self._held = None
+        for publisher in self._publishers.values():
+            publisher.undeclare()
+        self._publishers = {}
 
     @property
     def stopped(self) -> bool:
@@ -465,7 +469,11 @@ class FlsNode:
         self._put(Flight(fid, seq, start, destination, time.time_ns()))
 
     def _put(self, message: Message) -> None:
-        self._session.put(keys.key_for(self._show, message), encode(message, at_shift_s=self._unix_minus_now),
-                          congestion_control=self._zenoh.CongestionControl.BLOCK,
-                          attachment=publish_time_attachment(), allowed_destination=self._zenoh.Locality.REMOTE)
+        key = keys.key_for(self._show, message)
+        publisher = self._publishers.get(key)
+        if publisher is None:
+            publisher = self._publishers[key] = self._session.declare_publisher(
+                key, congestion_control=self._zenoh.CongestionControl.BLOCK,
+                allowed_destination=self._zenoh.Locality.REMOTE)
+        publisher.put(encode(message, at_shift_s=self._unix_minus_now), attachment=publish_time_attachment())
         self.counts.sent[message.KIND] += 1
