@@ -83,9 +83,11 @@ def by_ids(fls: int, n: int) -> list[tuple[str, str]]:
     return [("--ids", f"{bounds[k]}-{bounds[k + 1] - 1}") for k in range(n)]
 
 
-def show(work: Path, plan: Path, placement: list[tuple[str, str]], duration_s: float, record: bool) -> dict:
+def show(work: Path, plan: Path, placement: list[tuple[str, str]], duration_s: float, record: bool,
+         dispatch_rate_hz: float = 0.0) -> dict:
     """One show; returns per-agent-process CPU/memory/rates and the hub's and recorder's figures. `placement`: one
-    (flag, value) per agent process, `--ids RANGES` or `--swarms RANGES`."""
+    (flag, value) per agent process, `--ids RANGES` or `--swarms RANGES`; `dispatch_rate_hz`: the hub's
+    `--dispatch-rate` (0: every FLS launched at once)."""
     from planner.plan_file import load_plan
 
     port = free_port()
@@ -95,7 +97,7 @@ def show(work: Path, plan: Path, placement: list[tuple[str, str]], duration_s: f
     ranges = [r for _f, r in placement]
     hub_log = work / f"hub-{port}.log"
     hub_cmd = [*HUB, "serve", str(plan), "--show", "bench", "--listen", endpoint, "--duration", str(duration_s),
-               "--expect", str(fls), "--join-timeout", "120"]
+               "--expect", str(fls), "--join-timeout", "120", "--dispatch-rate", str(dispatch_rate_hz)]
     if record:
         hub_cmd += ["--record", str(work / f"bench-{port}.mcap")]
     hub = spawn(hub_cmd, hub_log)
@@ -154,9 +156,9 @@ def per_process(work: Path, duration_s: float) -> None:
           f"{(b['cpu_pct'] - a['cpu_pct']) / span:.3f} % of a core")
 
 
-def skateboard(work: Path, duration_s: float, record: bool) -> None:
+def skateboard(work: Path, duration_s: float, record: bool, dispatch_rate_hz: float) -> None:
     plan = plan_skateboard(work)
-    run = show(work, plan, by_swarm(plan, 2), duration_s, record=record)
+    run = show(work, plan, by_swarm(plan, 2), duration_s, record=record, dispatch_rate_hz=dispatch_rate_hz)
     print(json.dumps(run))
 
 
@@ -221,6 +223,9 @@ def main() -> int:
     parser.add_argument("--duration", type=float, default=30.0, help="show length in seconds (default 30)")
     parser.add_argument("--no-record", action="store_true",
                         help="skateboard: the hub does not record (to tell the recorder's share of the load)")
+    parser.add_argument("--dispatch-rate", type=float, default=0.0, metavar="HZ",
+                        help="skateboard: FLSs the dispatcher launches a second (hub serve --dispatch-rate; default 0: "
+                        "all at once)")
     parser.add_argument("--count", type=int, default=200_000, help="messages for the recorder scenario")
     args = parser.parse_args()
     work = Path(tempfile.mkdtemp(prefix="bench-network-"))  # kept: the processes' logs are there
@@ -228,7 +233,7 @@ def main() -> int:
     if args.scenario == "per-process":
         per_process(work, args.duration)
     elif args.scenario == "skateboard":
-        skateboard(work, args.duration, record=not args.no_record)
+        skateboard(work, args.duration, record=not args.no_record, dispatch_rate_hz=args.dispatch_rate)
     elif args.scenario == "traffic":
         traffic(work, args.duration)
     else:

@@ -58,6 +58,7 @@ class SimConfig:
     loss: float = 0.0
     show: str = "sim"
     dispatchers: tuple[Vec3, ...] = ORIGIN
+    dispatch_rate_hz: float = 0.0  # FLSs each dispatcher launches a second, one after another (0: all at once)
     hosts: int = 1
     placement: str = "swarms"
     failures: tuple[tuple[float, tuple[int, ...]], ...] = ()  # (virtual time, FLS ids that fail then)
@@ -70,6 +71,8 @@ class SimConfig:
             raise ValueError(f"loss {self.loss}: expected a probability in [0, 1)")
         if not (self.latency_s >= 0 and math.isfinite(self.latency_s)):
             raise ValueError(f"latency {self.latency_s}: expected a non-negative number of seconds")
+        if not (self.dispatch_rate_hz >= 0 and math.isfinite(self.dispatch_rate_hz)):
+            raise ValueError(f"dispatch rate {self.dispatch_rate_hz}: expected FLSs per second ≥ 0 (0: all at once)")
         if self.hosts < 1:
             raise ValueError(f"hosts {self.hosts}: expected at least 1 emulated agent process")
         if self.placement not in PLACEMENTS:
@@ -173,9 +176,11 @@ class Simulation:
         return SimSummary(kernel.events, self.bus.messages, kernel.moves, end)
 
     def start(self) -> None:
-        """Install every core (each deployed at t = 0) and log where every body rests before the show."""
+        """Install every core (each launched by its dispatcher: at t = 0, or its `dispatch_index / rate` later, as an
+        agent does after `deploy`) and log where every body rests before the show."""
+        rate = self.sim.dispatch_rate_hz
         for fid, core in enumerate(self.cores):
-            self.kernel.add_core(fid, core, 0.0)
+            self.kernel.add_core(fid, core, self.assignments[fid].dispatch_index / rate if rate > 0 else 0.0)
             self.kernel.announce(fid, 0.0)
 
     def advance(self, t: float, progress: Callable[[float], None] | None = None) -> None:

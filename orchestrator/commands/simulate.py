@@ -22,6 +22,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "standbys, one whose role a standby took stands down to a reserve's slot), e.g. 3@30")
     parser.add_argument("--latency", metavar="S", type=float, default=0.001,
                         help="one-way message latency, seconds (default 0.001); with --hosts, between processes only")
+    parser.add_argument("--dispatch-rate", metavar="HZ", type=float, default=0.0,
+                        help="FLSs each dispatcher launches a second, one after another, as hub serve --dispatch-rate "
+                        "(default 0: all at once)")
     parser.add_argument("--hosts", metavar="N", type=int, default=1,
                         help="emulate N agent processes: messages inside one arrive at once, between two after "
                         "--latency (default 1: every message after --latency)")
@@ -62,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
     returns = (ids_failure(args.back_ids, plan.fls_count, "--back-ids"),) if args.back_ids is not None else ()
     try:
         sim = SimConfig(duration_s=args.duration, seed=args.seed, latency_s=args.latency, loss=args.loss,
-                        show=args.show, hosts=args.hosts, placement=args.placement,
+                        show=args.show, hosts=args.hosts, placement=args.placement, dispatch_rate_hz=args.dispatch_rate,
                         failures=tuple(failures), returns=returns)
     except ValueError as exc:
         raise UserError(str(exc)) from None

@@ -99,17 +99,36 @@ def test_reference_mode_runs_every_technique(tiny_plan_file, tmp_path, capsys, t
         assert m["final"]["hd_mm"] < 0.5 * landed  # ISR and HC remove more than half the deployment error
 
 
+def test_a_dispatch_rate_launches_each_fls_in_its_dispatchers_turn_and_the_show_still_converges(
+        tiny_plan_file, tmp_path, capsys):
+    """As `hub serve --dispatch-rate`: the dispatcher's i-th FLS leaves i / rate seconds in."""
+    log = tmp_path / "run.mcap"
+    _simulate(tiny_plan_file, log, "--duration", "30", "--dispatch-rate", "4")
+    left: dict[int, float] = {}
+    for m in read_messages(log):
+        if m.key.split("/")[2] == "world":
+            world = decode(m.payload)
+            if type(world).__name__ == "Flight" or world.moving:
+                left.setdefault(world.src, m.log_ns / 1e9)
+    assert sorted(left) == list(range(len(left))) and len(left) > 4
+    np.testing.assert_allclose([left[f] for f in sorted(left)], np.arange(len(left)) / 4.0, atol=1e-6)
+    assert json.loads(read_manifest(log)["sim_config"])["dispatch_rate_hz"] == 4.0
+    assert _metrics(log, capsys)["final"]["hd_mm"] < 1.0
+
+
 def test_bad_input_is_one_line_and_exit_2(tiny_plan_file, tmp_path, capsys):
     assert main(["simulate", str(tmp_path / "missing.npz"), "-o", str(tmp_path / "x.mcap")]) == 2
     assert main(["simulate", str(tiny_plan_file), "-o", str(tmp_path / "x.mcap"), "--loss", "1.5"]) == 2
     assert main(["simulate", str(tiny_plan_file), "-o", str(tmp_path / "x.mcap"), "--core", "tick_s=soon"]) == 2
     assert main(["simulate", str(tiny_plan_file), "-o", str(tmp_path / "x.mcap"), "--sight", "0"]) == 2
     assert main(["simulate", str(tiny_plan_file), "-o", str(tmp_path / "x.mcap"), "--hosts", "0"]) == 2
+    assert main(["simulate", str(tiny_plan_file), "-o", str(tmp_path / "x.mcap"), "--dispatch-rate", "-1"]) == 2
     (tmp_path / "junk.mcap").write_bytes(b"not an mcap")
     assert main(["metrics", str(tmp_path / "junk.mcap")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 6 and all(line.startswith("hub: error: ") for line in err)
+    assert len(err) == 7 and all(line.startswith("hub: error: ") for line in err)
     assert "tick_s takes a float" in err[2] and "--sight 0" in err[3] and "hosts 0" in err[4]
+    assert "dispatch rate -1" in err[5]
     assert not (tmp_path / "x.mcap").exists()
 
 
