@@ -34,6 +34,7 @@ from agent import keys
 from agent.body import Body, DrawSource
 from agent.camera_emulation import EmulatedCamera
 from agent.core import FlsCore
+from agent.core.pose_delivery import warm_up
 from agent.envelope import MOVE_REFUSED, Envelope, envelope_for
 from agent.events import Action, Event
 from agent.protocol import (
@@ -190,7 +191,9 @@ class FlsNode:
 
     # ---- lifecycle --------------------------------------------------------------------------------------------
     def start(self) -> None:
-        """Subscribe, announce every hosted FLS (liveliness) and publish where each body stands."""
+        """Subscribe, announce every hosted FLS (liveliness) and publish where each body stands; first the compiled
+        loops are loaded, so that the show's first poses do not wait for them."""
+        warm_up()
         self._subscribed = (self._swarmer.subscriptions(self._show) if self._swarmer is not None
                             else subscription_keys(self._show, list(self._assignments.values())))
         self._subscribers = [self._session.declare_subscriber(key, self._on_sample) for key in self._subscribed]

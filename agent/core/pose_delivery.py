@@ -12,15 +12,15 @@ import numpy as np
 from numba import njit
 
 from agent.core.states import IN_SHOW
-from agent.core.swarm_view import dead_reckon_row
+from agent.core.swarm_view import SwarmRows, dead_reckon_row
 from agent.events import Action, StartTimer
 from agent.protocol import Pose
 from agent.rules.heard_loss import count_heard
 from agent.rules.latency_debounce import saw_row
+from agent.tree_poses import NO_MATES, SwarmTree, TreeLayouts, tree_path_correction
 
 if TYPE_CHECKING:
     from agent.core.fls import FlsCore
-    from agent.core.swarm_view import SwarmRows
 
 DEBOUNCE = "debounce"
 LANDING_MARGIN_S = 0.02
@@ -119,6 +119,27 @@ class PoseDelivery:
 
 NO_ROWS = np.empty(0, dtype=np.int64)
 NO_VECTOR = np.zeros(3)
+
+
+def warm_up() -> None:
+    """Load (or compile) the compiled loops of the hot path now, with the argument types a show gives them: the first
+    call of each in a process costs up to a few tenths of a second (about 2 s on a machine that has not compiled them
+    yet), which an agent process would otherwise spend in the first seconds of its show, its timers late."""
+    tree = SwarmTree((0, 1), (-1, 0), np.zeros((2, 3)))
+    layouts = TreeLayouts(tree)
+    rows, _ = SwarmRows.join(layouts)
+    loss, latency, every = rows.loss, rows.latency, np.array([0, 1])
+    _screen(rows.member, rows.epoch, rows.mate_seq, loss.last, loss.heard, loss.missed, every, 1, 1, 0, 0, 1)
+    for moving_up in (NO_ROWS, np.array([0], dtype=np.int64)):
+        _take(rows.mate_seq, rows.heard, rows.corrections, rows.astray_mates, rows.derived, rows.known, rows.landing,
+              rows.rel, rows.measured_at, rows.has_motion, rows.motion, rows.landed, rows.parent_flight, rows.watches,
+              rows.child_start, rows.child_index, latency.floor, latency.when, latency.latest,
+              every, 1, 0, 1, 0.0, False, False, True, np.zeros(3), 0.0, moving_up, True, np.zeros(3), 1.0, 1.0,
+              True, 0.0)
+    rows.dead_reckon(every[:1], 1, np.zeros(3))
+    known = np.ones(2, dtype=bool)
+    for mates in (NO_MATES, (np.array([0], dtype=np.int64), np.zeros((1, 3)))):
+        tree_path_correction(layouts, 1, rows.rel[0], known, mates)
 
 
 @njit(cache=True)
