@@ -15,9 +15,14 @@ COPY planner ./planner
 COPY sensing ./sensing
 COPY agent ./agent
 COPY orchestrator ./orchestrator
+# The cores' compiled loops (numba) are compiled once here, into a cache the agents' user owns, so that no container
+# compiles them at its first show (agent/core/pose_delivery.py `warm_up`).
+ENV NUMBA_CACHE_DIR=/opt/numba-cache
 RUN python3 -m venv /opt/venv && /opt/venv/bin/pip install --no-cache-dir . \
     && useradd --create-home --uid 1000 swarical \
-    && mkdir /runs && chown swarical /runs
+    && mkdir /runs && chown swarical /runs \
+    && cd / && /opt/venv/bin/python -c "from agent.core.pose_delivery import warm_up; warm_up()" \
+    && chown -R swarical /opt/numba-cache
 # /runs belongs to the recorder's user: a named volume mounted there starts with that owner (compose.yaml)
 USER swarical
 WORKDIR /home/swarical
