@@ -17,6 +17,7 @@ from agent.events import Action, StartTimer
 from agent.protocol import Pose
 from agent.rules.heard_loss import count_heard
 from agent.rules.latency_debounce import saw_row
+from agent.rules.parent_flight import take_edge
 from agent.tree_poses import NO_MATES, SwarmTree, TreeLayouts, tree_path_correction
 
 if TYPE_CHECKING:
@@ -169,9 +170,8 @@ def _take(mate_seq, heard, corrections, astray_mates, derived, known, landing, r
           which, k, up, seq, correction, astray, is_derived, has_edge, edge, at, moving_up, moves, shift, landing_at,
           landed_at, first_copy, now):  # (the arrays of `SwarmRows`, then the pose's fields: `PoseDelivery.to`)
     """Member k's pose into the views of rows `which`: its seq, flags and correction; its edge (`has_edge`), measured
-    at `at`, with rule "edge before the parent's flight" (agent.rules.parent_flight): an edge measured (its own time,
-    not its arrival) before the announced move of k's parent `up` ended, or while the receiving parent itself is in
-    flight (rows `moving_up`), gets that move again; its announced move (`moves`: by `shift`, ending at `landed_at` on
+    at `at`, with rule "edge before the parent's flight" (agent.rules.parent_flight: k's parent `up`, the receiving
+    rows that are that parent in flight `moving_up`); its announced move (`moves`: by `shift`, ending at `landed_at` on
     its clock, `landing_at` on mine), dead-reckoned; and the latency watches of the rows that keep one (a
     `first_copy` only). Compiled: one call for all the receivers of a pose instead of some twenty array operations
     (docs/BENCHMARKS.md, "Compiled hot path")."""
@@ -184,13 +184,8 @@ def _take(mate_seq, heard, corrections, astray_mates, derived, known, landing, r
         known[r, k] = has_edge
         landing[r, k] = landing_at if moves else 0.0
         if has_edge:
-            flight = False
-            if up >= 0 and parent_flight[r]:
-                flight = at < landed[r, up] + LANDING_MARGIN_S
-                for flying in moving_up:
-                    flight = flight or flying == r
-            for i in range(3):
-                rel[r, k, i] = edge[i] + motion[r, up, i] if flight and has_motion[r, up] else edge[i]
+            take_edge(rel, motion, has_motion, landed, parent_flight[r], r, k, up, edge, at, moving_up,
+                      LANDING_MARGIN_S)
             measured_at[r, k] = at
         has_motion[r, k] = moves
         if moves:

@@ -65,13 +65,6 @@ class SwarmRows:
         rows.used += 1
         return rows, rows.used - 1
 
-    def motion_of(self, r: int, k: int) -> Vec | None:
-        """Member k's announced move as row r knows it, while it lasts (None: none announced)."""
-        if not self.has_motion[r, k]:
-            return None
-        m = self.motion[r, k]
-        return (float(m[0]), float(m[1]), float(m[2]))
-
     def dead_reckon(self, rows: np.ndarray, k: int, motion: np.ndarray, landed: float = math.inf) -> None:
         """In the views of `rows` (an index array), member k starts moving by `motion` (3,), landing at `landed`
         (`dead_reckon_row`)."""
@@ -99,7 +92,7 @@ class SwarmView:
     """One core's row of its swarm's `SwarmRows`. Per member k of my swarm (local index): `rel[k]` its edge to its
     parent as last reported (dead-reckoned by announced moves), `known[k]` whether that edge is usable, `heard[k]`
     heard in this epoch, `corrections[k]` its last correction (negative: it relates itself to nobody), `landing[k]`
-    when an announced move should have ended, its announced move (`SwarmRows.motion_of`), `astray_mates[k]` it says
+    when an announced move should have ended, its announced move (`SwarmRows.motion`), `astray_mates[k]` it says
     it is astray, `derived[k]` its edge was derived, not measured, `measured_at[k]` when its edge was measured and
     `landed[k]` when its announced move ended (both on the sender's clock, the pose's `at`)."""
 

@@ -23,7 +23,7 @@ from agent.rules.fallback_mates import fallback_mates
 from agent.rules.frame_average import FrameAverager
 from agent.rules.latency_damping import latency_gain
 from agent.rules.latency_debounce import RISE_S_PER_S, LatencyWatch
-from agent.rules.parent_flight import edge_with_parent_flight
+from agent.rules.parent_flight import take_edge
 from agent.rules.quiet_backoff import next_tick
 from agent.rules.search import HeightSearch
 from agent.rules.seen_by_others import Sightings, same_sightings
@@ -184,8 +184,19 @@ def test_frame_averager_without_sigmas_has_no_noise_floor_and_clear_drops_the_fr
 
 # ---- edge before the parent's flight --------------------------------------------------------------------------------
 def test_an_edge_measured_before_the_parents_flight_gets_that_flight_added():
-    assert edge_with_parent_flight(EDGE, None) == EDGE
-    assert edge_with_parent_flight(EDGE, (0.01, -0.02, 0.005)) == pytest.approx((-0.06, -0.02, 0.005))
+    rel, motion = np.zeros((1, 2, 3)), np.zeros((1, 2, 3))
+    motion[0, 0] = (0.01, -0.02, 0.005)  # member 0, my parent, announced this move, landing at 2.0
+    has_motion, landed, edge = np.array([[True, False]]), np.array([[2.0, 0.0]]), np.array(EDGE)
+
+    def taken(at: float, applies: bool = True, moving_up: tuple[int, ...] = ()) -> tuple[float, ...]:
+        take_edge(rel, motion, has_motion, landed, applies, 0, 1, 0, edge, at, np.array(moving_up, dtype=np.int64),
+                  0.02)
+        return tuple(rel[0, 1])
+
+    assert taken(at=1.5) == pytest.approx((-0.06, -0.02, 0.005))  # measured before the move ended
+    assert taken(at=2.5) == EDGE  # after it: the edge includes it
+    assert taken(at=2.5, moving_up=(0,)) == pytest.approx((-0.06, -0.02, 0.005))  # I am that parent, still flying
+    assert taken(at=1.5, applies=False) == EDGE  # the rule switched off
 
 
 def test_switched_off_parent_flight_takes_an_edge_as_reported_while_the_parent_flies():
