@@ -464,12 +464,16 @@ class FlsNode:
 
     def flight(self, truth: World, start: tuple[float, float, float], destination: tuple[float, float, float],
                now: float) -> None:
-        """Other processes' cameras find the FLS along its flight from this (their `EmulatedCamera.known`). It also
-        stands for the `World` at the flight's start, which is not sent: one put fewer per move, a third of all
-        `world/` traffic (docs/BENCHMARKS.md)."""
+        """Other processes' cameras find the FLS along its flight from this (their `EmulatedCamera.known`), and every
+        reader where it rests once the flight's time (agent.body's profile) is over. It stands for the `World`s at
+        the flight's start and at its end, which are not sent (`landed`): two puts fewer per move, two thirds of the
+        `world/` traffic there was (docs/BENCHMARKS.md)."""
         fid = truth.src
         seq = self._flight_seq[fid] = self._flight_seq.get(fid, 0) + 1
         self._put(Flight(fid, seq, start, destination, time.time_ns()))
+
+    def landed(self, truth: World, now: float) -> None:
+        """Not sent: the flight's `Flight` said where and when it ends."""
 
     def _put(self, message: Message) -> None:
         key = keys.key_for(self._show, message)

@@ -23,8 +23,10 @@ from typing import TextIO
 import numpy as np
 
 from agent import keys
-from agent.protocol import Fault, Flight, Pose, ProtocolError, Status, World, decode
+from agent.body import flight_time
+from agent.protocol import Fault, Flight, Pose, ProtocolError, Status, Vec3, World, decode
 from orchestrator.tap import TapSample
+from swarical.portable import length
 
 SETTLED_BELOW_M = 5e-4  # the paper's convergence threshold (agent.config.CoreConfig.threshold_m)
 
@@ -68,6 +70,7 @@ class LiveView:
         self._positions = np.full_like(self._targets, np.nan)
         self._states: dict[int, str] = {}
         self._launched: set[int] = set()
+        self._landings: dict[int, tuple[float, Vec3]] = {}  # fid -> (when its flight ends, monotonic; where)
         self._lock = threading.Lock()
         self._messages = 0
         self.malformed = 0
@@ -90,8 +93,13 @@ class LiveView:
             return
         with self._lock:
             if isinstance(message, World | Flight) and 0 <= message.src < len(self._targets):
-                flight = isinstance(message, Flight)  # a networked flight's start (agent.node)
+                flight = isinstance(message, Flight)  # a networked flight (agent.node): its start; its end comes later
                 self._positions[message.src] = message.start if flight else message.position
+                if flight:
+                    way = np.subtract(message.destination, message.start)
+                    self._landings[message.src] = (time.monotonic() + flight_time(length(way)), message.destination)
+                else:
+                    self._landings.pop(message.src, None)
                 if flight or message.moving:
                     self._launched.add(message.src)
             elif isinstance(message, Status):
@@ -126,11 +134,18 @@ class LiveView:
     def positions(self) -> np.ndarray:
         """(N, 3) latest true positions, NaN where none was heard yet."""
         with self._lock:
+            self._land(time.monotonic())
             return self._positions.copy()
+
+    def _land(self, now: float) -> None:
+        """The flights whose time is over have ended where they were headed (their end is not sent: agent.node)."""
+        for fid in [f for f, (due, _) in self._landings.items() if due <= now]:
+            self._positions[fid] = self._landings.pop(fid)[1]
 
     def snapshot(self, joined: int) -> LiveSnapshot:
         now = time.monotonic()
         with self._lock:
+            self._land(now)
             lit = self._lit.copy()
             lit[[fid for fid in self._failed if 0 <= fid < len(lit)]] = False  # a failed FLS lights nothing
             positions = self._positions[lit]

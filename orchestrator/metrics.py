@@ -1,7 +1,8 @@
 """Metrics of a run, from its MCAP log alone (simulated or recorded: one code path).
 
-Positions over time are rebuilt from the `world/<fid>` channels (the bodies' truth, published when a move starts and
-ends); the ground truth is the attached plan. Hausdorff and Chamfer follow SPEC.md 4.4: translate the estimated cloud E
+Positions over time are rebuilt from the `world/<fid>` channels (the bodies' truth: a `World` when a move starts and
+ends, or, recorded from agents, one `Flight` per move, whose end comes from its profile); the ground truth is the
+attached plan. Hausdorff and Chamfer follow SPEC.md 4.4: translate the estimated cloud E
 so that its centroid matches the ground truth P, then
   HD = max(max_e min_p |e − p|, max_p min_e |p − e|)
   CD = mean_p min_e |p − e|² + mean_e min_p |e − p|²   (squared, as the paper; `cd_mm` is the non-squared mean)
@@ -33,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from agent.body import flight_time
 from agent.protocol import Fault, Flight, ProtocolError, Role, Takeover, World, decode
 from planner.plan import Plan
 from planner.plan_file import plan_from_bytes
@@ -46,7 +48,8 @@ CONVERGENCE_BAND = 0.05
 
 @dataclass(frozen=True)
 class Trajectories:
-    """Every truth record of a log (a `World`, or a networked flight's start, its `Flight`), in time order: t (k,)
+    """Every truth record of a log (a `World`, or a networked flight's `Flight`: its start and, when its profile
+    says, its end), in time order: t (k,)
     seconds from the first record, fid (k,), position (k, 3) metres, moving (k,) bool, flown (k,) bool (the body had
     flown before: `World.flown`). Plus message counts by kind, how
     many payloads could not be decoded, and `end_s`, the time of the log's last message of any kind on the same clock
@@ -77,6 +80,7 @@ def read_trajectories(path: str, fls_count: int) -> Trajectories:
     takeovers: list[tuple[int, int, int]] = []
     roles: list[tuple[int, int, int, int]] = []
     down: set[int] = set()  # failed by the Fault records so far
+    landings: list[tuple[int, int, tuple[float, float, float]]] = []  # each Flight's end: (ns, fid, where)
     for logged in read_messages(path):
         last_ns = max(last_ns, logged.publish_ns)
         kind = _kind_of(logged.key)
@@ -131,9 +135,21 @@ def read_trajectories(path: str, fls_count: int) -> Trajectories:
         pos.append(position)
         moving.append(flying)
         flown.append(has_flown)
-    return Trajectories(np.array(t, dtype=float), np.array(fid, dtype=np.int64),
-                        np.array(pos, dtype=float).reshape(-1, 3), np.array(moving, dtype=bool),
-                        np.array(flown, dtype=bool), dict(counts),
+        if isinstance(message, Flight):  # its end, which the node does not send: the profile says when
+            landings.append((logged.publish_ns + round(flight_time(length(np.subtract(message.destination,
+                                                                                      message.start))) * 1e9),
+                             message.src, message.destination))
+    for ns, src, destination in landings:  # (a flight still on its way when the log ends has not landed in it)
+        if ns <= last_ns:
+            t.append((ns - start) / 1e9)
+            fid.append(src)
+            pos.append(destination)
+            moving.append(False)
+            flown.append(True)
+    order = np.argsort(t, kind="stable") if landings else slice(None)
+    return Trajectories(np.array(t, dtype=float)[order], np.array(fid, dtype=np.int64)[order],
+                        np.array(pos, dtype=float).reshape(-1, 3)[order], np.array(moving, dtype=bool)[order],
+                        np.array(flown, dtype=bool)[order], dict(counts),
                         malformed, 0.0 if start is None else max(0.0, (last_ns - start) / 1e9),
                         tuple(sorted(((ns - (start or 0)) / 1e9, fid, failed) for ns, fid, failed in faults)),
                         tuple(sorted(((ns - (start or 0)) / 1e9, f, s) for ns, f, s in takeovers)),

@@ -50,6 +50,10 @@ class InProcessBus:
         """Only the log's `World` record of the start: the simulator's cameras read the bodies themselves."""
         self.truth(truth, now)
 
+    def landed(self, truth: World, now: float) -> None:
+        """The log's `World` record of the end."""
+        self.truth(truth, now)
+
     def send(self, fid: int, message: Message, now: float) -> None:
         if self.router is not None and type(message) in self.router.kinds:
             self.router.send(fid, message, now)

@@ -56,8 +56,12 @@ class Transport(Protocol):
         """FLS `fid` published `message` at `now` (to other FLSs, here or elsewhere, and to recorders)."""
 
     def truth(self, message: World, now: float) -> None:
-        """A body's true position where it is (emulation only: it stands in for physics): before the show, at the end
-        of every flight, and again when asked."""
+        """A body's true position where it rests (emulation only: it stands in for physics): before the show, and
+        again when asked."""
+
+    def landed(self, truth: World, now: float) -> None:
+        """FLS `truth.src`'s body ended its flight at `now`, where `truth` says (emulation only); a transport that sent
+        the flight's start with its profile (a `Flight`) need not send it again."""
 
     def flight(self, truth: World, start: tuple[float, float, float], destination: tuple[float, float, float],
                now: float) -> None:
@@ -122,8 +126,8 @@ class Kernel:
         self.schedule(start_at, START, fid, None)
 
     def announce(self, fid: int, now: float) -> None:
-        """Publish where FLS `fid`'s body is (before the show, at every flight's end, and again when asked); a
-        flight's start goes with the flight (`_start_move`)."""
+        """Publish where FLS `fid`'s body is (before the show, and again when asked); a flight's start goes with the
+        flight (`_start_move`), its end to `Transport.landed`."""
         self.transport.truth(self._truth(fid, now, self.bodies[fid].moving), now)
 
     def _truth(self, fid: int, now: float, moving: bool) -> World:
@@ -207,7 +211,7 @@ class Kernel:
             x, y, z = self.bodies[who].finish_move()
             self.positions[who] = (x, y, z)
             now = self.clock()
-            self.announce(who, now)
+            self.transport.landed(self._truth(who, now, False), now)
             self.feed(who, MoveFinished(now))
         else:
             self.feed(who, Started(self.clock()))

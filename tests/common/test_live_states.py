@@ -6,7 +6,8 @@ from __future__ import annotations
 import numpy as np
 
 from agent import keys
-from agent.protocol import Fault, Pose, Status, World, encode
+from agent.body import flight_time
+from agent.protocol import Fault, Flight, Pose, Status, World, encode
 from orchestrator.failures import FailureDetector, announce
 from orchestrator.live import LiveView
 from orchestrator.tap import ALIVE_DELETE, ALIVE_PUT, TapSample
@@ -100,3 +101,19 @@ def test_progress_line_says_when_every_fls_settled():
     assert "states: settled 2 (every FLS settled)" in line, line
     _status(view, 1, "localizing", 0.01)
     assert "every FLS" not in view.snapshot(2).line()
+
+
+def test_a_flight_is_seen_where_it_left_until_its_profile_lands_it(monkeypatch):
+    """An agent sends one `Flight` per move and no `World` as it lands: the live view moves the FLS to its
+    destination once agent.body's profile says the flight is over."""
+    clock = [100.0]
+    monkeypatch.setattr("orchestrator.live.time.monotonic", lambda: clock[0])
+    view = LiveView(SHOW, np.zeros((1, 3)), np.zeros(1, dtype=bool))
+    _feed(view, keys.world(SHOW, 0), encode(Flight(src=0, seq=1, start=(0.0, 0.0, 0.0), destination=(0.0, 0.0, 1.0),
+                                                   started_unix_ns=0)))
+    assert view.positions()[0].tolist() == [0.0, 0.0, 0.0]
+    clock[0] += flight_time(1.0) - 0.01
+    assert view.positions()[0].tolist() == [0.0, 0.0, 0.0]
+    clock[0] += 0.02
+    assert view.positions()[0].tolist() == [0.0, 0.0, 1.0]
+    assert view.snapshot(joined=1).launched == 1

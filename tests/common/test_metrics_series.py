@@ -4,7 +4,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from agent.protocol import HUB_ID, Fault, Status, Takeover, World, encode
+from agent.body import flight_time
+from agent.protocol import HUB_ID, Fault, Flight, Status, Takeover, World, encode
 from orchestrator.metrics import compute_metrics
 from planner.pipeline import PlanRequest, plan_from_input
 from planner.plan_file import plan_to_bytes
@@ -93,3 +94,31 @@ def test_a_recording_begun_mid_show_takes_flown_bodies_at_rest_as_landed(tmp_pat
     # dispatcher, 0.1-0.3 m off, would show if it were taken as landed
     assert recorded(True)["final"]["hd_mm"] < 1e-9
     assert recorded(False)["final"]["hd_mm"] is None  # nobody known to have landed: nothing to measure
+
+
+def test_an_agents_flight_lands_where_it_was_headed_when_its_profile_says(tmp_path):
+    """Recorded from agents, a move is one `Flight` (no `World` at its end): the metrics put the body at its
+    destination, at rest, once agent.body's profile has flown it there, and not while the log has not got that far."""
+    plan = plan_from_input(PlanRequest(input="builtin:grid", size_m=0.2, group=5)).plan
+    offset = np.array([0.0, 0.0, 0.002])
+    duration_s = flight_time(1.0)  # 1 m, from 1 m below each target
+
+    def recorded(last_s: float) -> dict:
+        path = tmp_path / f"flights{last_s}.mcap"
+        with McapLog(path) as log:
+            log.attach_plan(plan_to_bytes(plan))
+            for fid, target in enumerate(plan.positions):
+                end = target + offset
+                start = end - np.array([0.0, 0.0, 1.0])
+                flight = Flight(src=fid, seq=1, start=tuple(map(float, start)), destination=tuple(map(float, end)),
+                                started_unix_ns=0)
+                log.write(f"swarical/q/world/{fid}", encode(flight), 0, 0)
+            ns = round(last_s * 1e9)  # the log's last message
+            log.write("swarical/q/status/0", encode(Status(src=0, seq=2, state="localizing", correction_m=0.0,
+                                                           moves=1, distance_m=1.0)), ns, ns)
+        return compute_metrics(str(path), interval_s=0.25)[0].as_json()
+
+    landed = recorded(duration_s + 0.5)
+    assert landed["final"]["hd_mm"] < 1e-9  # the shape, 2 mm high: HD after centroids match is 0
+    assert landed["messages"]["flight"] == len(plan.positions) and "world" not in landed["messages"]
+    assert recorded(duration_s - 0.2)["final"]["hd_mm"] is None  # still flying when the log ends: nobody landed

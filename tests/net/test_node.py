@@ -121,15 +121,18 @@ def test_node_flies_in_real_time_routes_by_swarm_and_stops_on_the_hubs_command()
     truths = [(m, t) for k, m, t in sent_by_node if k == keys.world(SHOW, 1)]
     worlds = [(m, t) for m, t in truths if isinstance(m, World)]
     flights = [(m, t) for m, t in truths if isinstance(m, Flight)]
-    # FLS 1: launched 1/rate_hz = 0.1 s after deploy; ~1 m takes 2*sqrt(1/2) = 1.41 s: a World where it rests before
-    # the show, one Flight as it leaves (start, destination, wall-clock start; no moving World) and a World as it lands
-    assert [w.moving for w, _ in worlds] == [False, False] and len(flights) == 1
-    (resting, t_joined), (landed, t_end) = worlds
+    # FLS 1: launched 1/rate_hz = 0.1 s after deploy: a World where it rests before the show and one Flight as it
+    # leaves (start, destination, wall-clock start); no World as it leaves nor as it lands (readers take the end from
+    # the flight's profile), though its body landed (~1 m takes 2*sqrt(1/2) = 1.41 s)
+    assert [w.moving for w, _ in worlds] == [False] and len(flights) == 1
+    (resting, t_joined), = worlds
     flight, t_flight = flights[0]
-    assert t_joined <= t_flight <= t_end and 1.2 < t_end - t_flight < 1.6 and t_flight - deploy_at > 0.05
-    assert flight.start == resting.position and flight.destination == landed.position
+    assert t_joined <= t_flight and t_flight - deploy_at > 0.05
+    body = node.kernel.bodies[1]
+    assert body.moves == 1 and not body.moving and tuple(body.position) == flight.destination
+    assert flight.start == resting.position
     assert abs(flight.started_unix_ns * 1e-9 - time.time() + (time.monotonic() - t_flight)) < 0.5
-    final = np.array(landed.position)
+    final = np.array(flight.destination)
     assert np.linalg.norm(final - TARGETS[1]) <= 0.0873 * np.linalg.norm(TARGETS[1]) + 1e-9
     assert np.linalg.norm(final - TARGETS[1]) > 0  # dead reckoning erred
     # FLS 1 and 2 measured their parent and published poses; FLS 0 heard both, and 1 and 2 heard each other

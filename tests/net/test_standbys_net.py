@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 from net_helpers import HUB, REPO, endpoint, finish, reaped, spawn, spawn_agents, spawn_recorded_show, wait_for_text
 
-from agent.protocol import Role, Takeover, World, decode
+from agent.protocol import Flight, Role, Takeover, World, decode
 from orchestrator.metrics import hausdorff_chamfer
 from planner.plan_file import load_plan
 from swarical.mcap_log import read_messages
@@ -63,12 +63,16 @@ def _hit_victim_mid_show(procs: list, tmp_path: Path, port: int, plan: Path, ran
 
 
 def _last_worlds(*records: Path) -> dict[int, np.ndarray]:
-    """Where each FLS's body was last recorded resting or leaving (later recordings win)."""
+    """Where each FLS's body was last recorded resting or headed (a `World`'s position, a `Flight`'s destination: the
+    agents send no `World` as a flight ends; later recordings win)."""
     last = {}
     for record in records:
         for m in read_messages(record):
-            if "/world/" in m.key and isinstance(message := decode(m.payload), World):
-                last[message.src] = np.array(message.position)
+            if "/world/" not in m.key:
+                continue
+            message = decode(m.payload)
+            if isinstance(message, World | Flight):
+                last[message.src] = np.array(message.destination if isinstance(message, Flight) else message.position)
     return last
 
 
