@@ -187,7 +187,7 @@ class FlsNode:
         self._local: deque[tuple[list[int], Message]] = deque()
         self._flight_seq: dict[int, int] = {}  # per FLS: its Flight messages' sequence
         self._tokens: list = []
-        self._publishers: dict[str, object] = {}  # one declared publisher per key put on (a third of a put's cost)
+        self._publishers: dict[str, object] = {}  # one declared publisher per key put on (half a put's cost)
 
     # ---- lifecycle --------------------------------------------------------------------------------------------
     def start(self) -> None:

@@ -23,13 +23,13 @@ class LatencyWatch:
 
     def __init__(self, mates: int, rows: LatencyRows | None = None, row: int = 0) -> None:
         """`rows`, `row`: where the watch keeps its numbers (the core's row of its swarm's block, agent.core.swarm_view,
-        so that a batched delivery updates every receiver's watch at once: `saw_rows`); without them, a row of its
+        so that a batched delivery updates every receiver's watch at once: `saw_row`); without them, a row of its
         own."""
         self.rows, self.row = (rows, row) if rows is not None else (LatencyRows(1, mates), 0)
 
     def saw(self, k: int, sent: float, now: float) -> None:
         """Mate k's pose sent at `sent` (its `at`) arrived at `now`."""
-        saw_rows(self.rows, np.array([self.row]), k, sent, now)
+        saw_row(self.rows.floor, self.rows.when, self.rows.latest, self.row, k, sent, now)
 
     @property
     def floor_s(self) -> np.ndarray:
@@ -55,12 +55,6 @@ class LatencyRows:
         self.floor = np.full((capacity, mates), math.inf)
         self.when = np.zeros((capacity, mates))
         self.latest = np.zeros(capacity)
-
-
-def saw_rows(rows: LatencyRows, which: np.ndarray, k: int, sent: float, now: float) -> None:
-    """The watches of rows `which` saw mate k's pose sent at `sent` arrive at `now` (`saw_row` for each)."""
-    for r in which.tolist():
-        saw_row(rows.floor, rows.when, rows.latest, r, k, sent, now)
 
 
 @njit(cache=True)
