@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from swarical.portable import length as vector_length
+
 ACCELERATION_M_S2 = 2.0
 MAX_SPEED_M_S = 2.0
 DEAD_RECKONING_DEG = 5.0
@@ -31,6 +33,12 @@ def flight_time(length_m: float, accel: float = ACCELERATION_M_S2, vmax: float =
     if length_m <= vmax * vmax / accel:
         return 2.0 * math.sqrt(length_m / accel)
     return 2.0 * vmax / accel + (length_m - vmax * vmax / accel) / vmax
+
+
+def flight_time_between(start: tuple[float, float, float], destination: tuple[float, float, float]) -> float:
+    """Seconds a `Flight` from `start` to `destination` lasts: when readers of an agent's truth, which sends no
+    `World` as a flight ends, take it as landed (orchestrator.metrics, orchestrator.live)."""
+    return flight_time(vector_length(np.subtract(destination, start)))
 
 
 def distance_flown(t: float, length_m: float, accel: float = ACCELERATION_M_S2, vmax: float = MAX_SPEED_M_S) -> float:

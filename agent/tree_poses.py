@@ -23,13 +23,6 @@ Mates = tuple[np.ndarray, np.ndarray]
 NO_MATES: Mates = (np.empty(0, dtype=np.int64), np.empty((0, 3)))
 
 
-def mates_of(pairs: list[tuple[int, np.ndarray]]) -> Mates:
-    """`Mates` from (local index, measured vector) pairs."""
-    if not pairs:
-        return NO_MATES
-    return np.array([k for k, _ in pairs], dtype=np.int64), np.array([m for _, m in pairs], dtype=float).reshape(-1, 3)
-
-
 class SwarmTree:
     """A swarm's FLS-tree in local indices 0..n-1 (the order of the assignment's `members`). Read-only once built, so
     every member hosted in one process may share it (`SwarmTrees`)."""

@@ -23,10 +23,9 @@ from typing import TextIO
 import numpy as np
 
 from agent import keys
-from agent.body import flight_time
+from agent.body import flight_time_between
 from agent.protocol import Fault, Flight, Pose, ProtocolError, Status, Vec3, World, decode
 from orchestrator.tap import TapSample
-from swarical.portable import length
 
 SETTLED_BELOW_M = 5e-4  # the paper's convergence threshold (agent.config.CoreConfig.threshold_m)
 
@@ -96,8 +95,8 @@ class LiveView:
                 flight = isinstance(message, Flight)  # a networked flight (agent.node): its start; its end comes later
                 self._positions[message.src] = message.start if flight else message.position
                 if flight:
-                    way = np.subtract(message.destination, message.start)
-                    self._landings[message.src] = (time.monotonic() + flight_time(length(way)), message.destination)
+                    ends = time.monotonic() + flight_time_between(message.start, message.destination)
+                    self._landings[message.src] = (ends, message.destination)
                 else:
                     self._landings.pop(message.src, None)
                 if flight or message.moving:

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from agent.body import flight_time
+from agent.body import flight_time_between
 from agent.protocol import Fault, Flight, ProtocolError, Role, Takeover, World, decode
 from planner.plan import Plan
 from planner.plan_file import plan_from_bytes
@@ -136,9 +136,8 @@ def read_trajectories(path: str, fls_count: int) -> Trajectories:
         moving.append(flying)
         flown.append(has_flown)
         if isinstance(message, Flight):  # its end, which the node does not send: the profile says when
-            landings.append((logged.publish_ns + round(flight_time(length(np.subtract(message.destination,
-                                                                                      message.start))) * 1e9),
-                             message.src, message.destination))
+            ends_ns = logged.publish_ns + round(flight_time_between(message.start, message.destination) * 1e9)
+            landings.append((ends_ns, message.src, message.destination))
     for ns, src, destination in landings:  # (a flight still on its way when the log ends has not landed in it)
         if ns <= last_ns:
             t.append((ns - start) / 1e9)

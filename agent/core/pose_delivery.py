@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit
 
 from agent.core.states import IN_SHOW
-from agent.core.swarm_view import SwarmRows, dead_reckon_row
+from agent.core.swarm_view import SwarmRows, SwarmView, dead_reckon_row
 from agent.events import Action, StartTimer
 from agent.protocol import Pose
 from agent.rules.heard_loss import count_heard
@@ -51,9 +51,7 @@ class PoseDelivery:
         rows = first.view.rows
         epoch, rel, motion = msg.epoch, msg.rel, msg.motion
         every = np.array([core.view.row for core in cores])
-        loss = rows.loss
-        takes, renew = _screen(rows.member, rows.epoch, rows.mate_seq, loss.last, loss.heard, loss.missed, every, k,
-                               msg.nth, msg.resent, epoch, msg.seq)
+        takes, renew = _screen(*rows.screen_arrays, every, k, msg.nth, msg.resent, epoch, msg.seq)
         if not takes.any():
             return []
         for i in np.flatnonzero(renew).tolist():
@@ -76,10 +74,7 @@ class PoseDelivery:
             if flying:
                 moving_up = np.array([r for r in flying if rows.member[r] == up], dtype=np.int64)
         at = now if msg.at is None else msg.at
-        _take(rows.mate_seq, rows.heard, rows.corrections, rows.astray_mates, rows.derived, rows.known, rows.landing,
-              rows.rel, rows.measured_at, rows.has_motion, rows.motion, rows.landed, rows.parent_flight, rows.watches,
-              rows.child_start, rows.child_index, rows.latency.floor, rows.latency.when, rows.latency.latest,
-              which, k, up, msg.seq, msg.correction_m, msg.astray, msg.derived, rel is not None,
+        _take(*rows.take_arrays, which, k, up, msg.seq, msg.correction_m, msg.astray, msg.derived, rel is not None,
               NO_VECTOR if rel is None else np.array(rel, dtype=float), at, moving_up, motion is not None,
               NO_VECTOR if shift is None else shift, landing, landed,
               msg.at is not None and msg.resent == 0, now)  # latency: first copies only (a copy's delay has back-offs)
@@ -129,15 +124,12 @@ def warm_up() -> None:
     tree = SwarmTree((0, 1), (-1, 0), np.zeros((2, 3)))
     layouts = TreeLayouts(tree)
     rows, _ = SwarmRows.join(layouts)
-    loss, latency, every = rows.loss, rows.latency, np.array([0, 1])
-    _screen(rows.member, rows.epoch, rows.mate_seq, loss.last, loss.heard, loss.missed, every, 1, 1, 0, 0, 1)
+    every = np.array([0, 1])
+    _screen(*rows.screen_arrays, every, 1, 1, 0, 0, 1)
     for moving_up in (NO_ROWS, np.array([0], dtype=np.int64)):
-        _take(rows.mate_seq, rows.heard, rows.corrections, rows.astray_mates, rows.derived, rows.known, rows.landing,
-              rows.rel, rows.measured_at, rows.has_motion, rows.motion, rows.landed, rows.parent_flight, rows.watches,
-              rows.child_start, rows.child_index, latency.floor, latency.when, latency.latest,
-              every, 1, 0, 1, 0.0, False, False, True, np.zeros(3), 0.0, moving_up, True, np.zeros(3), 1.0, 1.0,
-              True, 0.0)
-    rows.dead_reckon(every[:1], 1, np.zeros(3))
+        _take(*rows.take_arrays, every, 1, 0, 1, 0.0, False, False, True, np.zeros(3), 0.0, moving_up, True,
+              np.zeros(3), 1.0, 1.0, True, 0.0)
+    SwarmView(tree, 1, (rows, 0)).dead_reckon(1, np.zeros(3))  # (an FLS's own move)
     known = np.ones(2, dtype=bool)
     for mates in (NO_MATES, (np.array([0], dtype=np.int64), np.zeros((1, 3)))):
         tree_path_correction(layouts, 1, rows.rel[0], known, mates)
@@ -168,7 +160,7 @@ def _screen(member: np.ndarray, epochs: np.ndarray, mate_seq: np.ndarray, last: 
 def _take(mate_seq, heard, corrections, astray_mates, derived, known, landing, rel, measured_at, has_motion, motion,
           landed, parent_flight, watches, child_start, child_index, floor, when, latest,
           which, k, up, seq, correction, astray, is_derived, has_edge, edge, at, moving_up, moves, shift, landing_at,
-          landed_at, first_copy, now):  # (the arrays of `SwarmRows`, then the pose's fields: `PoseDelivery.to`)
+          landed_at, first_copy, now):  # (`SwarmRows.take_arrays`, then the pose's fields: `PoseDelivery.to`)
     """Member k's pose into the views of rows `which`: its seq, flags and correction; its edge (`has_edge`), measured
     at `at`, with rule "edge before the parent's flight" (agent.rules.parent_flight: k's parent `up`, the receiving
     rows that are that parent in flight `moving_up`); its announced move (`moves`: by `shift`, ending at `landed_at` on

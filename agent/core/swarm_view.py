@@ -53,6 +53,12 @@ class SwarmRows:
         self.loss = LossRows(capacity, n)
         self.row_of_fid: dict[int, int] = {}
         self.anchor_rows: dict[int, list[int]] = {}
+        # The arrays the compiled pose delivery reads and writes, in its arguments' order (agent.core.pose_delivery)
+        self.screen_arrays = (self.member, self.epoch, self.mate_seq, self.loss.last, self.loss.heard, self.loss.missed)
+        self.take_arrays = (self.mate_seq, self.heard, self.corrections, self.astray_mates, self.derived, self.known,
+                            self.landing, self.rel, self.measured_at, self.has_motion, self.motion, self.landed,
+                            self.parent_flight, self.watches, self.child_start, self.child_index, self.latency.floor,
+                            self.latency.when, self.latency.latest)
 
     @staticmethod
     def join(layouts: TreeLayouts) -> tuple[SwarmRows, int]:
@@ -64,12 +70,6 @@ class SwarmRows:
             rows = layouts.view_rows = SwarmRows(layouts.tree, layouts.tree.size)
         rows.used += 1
         return rows, rows.used - 1
-
-    def dead_reckon(self, rows: np.ndarray, k: int, motion: np.ndarray, landed: float = math.inf) -> None:
-        """In the views of `rows` (an index array), member k starts moving by `motion` (3,), landing at `landed`
-        (`dead_reckon_row`)."""
-        for r in rows.tolist():
-            dead_reckon_row(self.rel, self.measured_at, self.child_start, self.child_index, r, k, motion, landed)
 
 
 @njit(cache=True)
@@ -104,7 +104,6 @@ class SwarmView:
         self.size, self.me = n, me
         self.rows, self.row = rows if rows is not None else (SwarmRows(tree, 1), 0)
         r, block = self.row, self.rows
-        self.row_index = np.array([r])
         self.rel, self.measured_at, self.landed = block.rel[r], block.measured_at[r], block.landed[r]
         self.landing, self.derived = block.landing[r], block.derived[r]
         self.known, self.heard = block.known[r], block.heard[r]
@@ -146,4 +145,5 @@ class SwarmView:
 
     def dead_reckon(self, k: int, motion: np.ndarray, landed: float = math.inf) -> None:
         """Member k starts moving by `motion` (3,), landing at `landed` (`SwarmRows.dead_reckon`)."""
-        self.rows.dead_reckon(self.row_index, k, motion, landed)
+        block = self.rows
+        dead_reckon_row(block.rel, block.measured_at, block.child_start, block.child_index, self.row, k, motion, landed)

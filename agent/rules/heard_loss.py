@@ -27,18 +27,12 @@ MAX_GAP = 50  # one pose counts at most this many missed before it (a wild count
 
 class LossRows:
     """Per row of a swarm's `SwarmRows`: the newest pose count heard from each swarm-mate (0: none yet), and the
-    poses that row heard and missed (decayed)."""
+    poses that row heard and missed (decayed); `count_heard` writes them."""
 
     def __init__(self, capacity: int, n: int) -> None:
         self.last = np.zeros((capacity, n), dtype=np.int64)
         self.heard = np.zeros(capacity)
         self.missed = np.zeros(capacity)
-
-    def saw(self, rows: np.ndarray, k: int, nth: int, resent: int = 0) -> np.ndarray:
-        """Member k's pose number `nth` reached `rows` (`count_heard` for each). Returns the rows to which k started
-        again."""
-        again = [r for r in rows.tolist() if count_heard(self.last, self.heard, self.missed, r, k, nth, resent)]
-        return np.array(again, dtype=rows.dtype)
 
     def forget(self, row: int, k: int) -> None:
         """Slot k holds another FLS now (a takeover): its counts start again."""

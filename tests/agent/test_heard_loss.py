@@ -8,24 +8,30 @@ from agent.config import CoreConfig
 from agent.core import FlsCore
 from agent.events import MeasuredBatch, MessageReceived, Move, MoveFinished, Started, StartTimer, TimerFired
 from agent.protocol import Pose
-from agent.rules.heard_loss import MAX_GAP, HeardLoss, LossRows
+from agent.rules.heard_loss import MAX_GAP, HeardLoss, LossRows, count_heard
 from orchestrator.assignments import assignment_for
+
+
+def _saw(rows: LossRows, which: np.ndarray, k: int, nth: int, resent: int = 0) -> list[int]:
+    """Member k's pose number `nth` reached rows `which`, `count_heard` for each as the pose delivery calls it: the
+    rows to which k started again."""
+    return [r for r in which.tolist() if count_heard(rows.last, rows.heard, rows.missed, r, k, nth, resent)]
 
 
 def test_gaps_count_as_missed_and_copies_and_first_poses_do_not():
     rows = LossRows(2, 3)
     both = np.array([0, 1])
-    rows.saw(both, 1, 5)  # the first pose heard from member 1: nothing known to be missed before it
-    rows.saw(both, 1, 5)  # a copy (rule "retries")
-    rows.saw(np.array([0]), 1, 8)  # row 0 missed 6 and 7
-    rows.saw(both, 1, 9)  # row 1 missed 6, 7 and 8
-    rows.saw(both, 2, 0)  # not counted by its sender
+    _saw(rows, both, 1, 5)  # the first pose heard from member 1: nothing known to be missed before it
+    _saw(rows, both, 1, 5)  # a copy (rule "retries")
+    _saw(rows, np.array([0]), 1, 8)  # row 0 missed 6 and 7
+    _saw(rows, both, 1, 9)  # row 1 missed 6, 7 and 8
+    _saw(rows, both, 2, 0)  # not counted by its sender
     assert rows.heard.tolist() == [3.0, 2.0]
     assert rows.missed.tolist() == [2.0, 3.0]
-    rows.saw(both, 1, 10**9)  # a wild count says at most MAX_GAP
+    _saw(rows, both, 1, 10**9)  # a wild count says at most MAX_GAP
     assert rows.missed.tolist() == [2.0 + MAX_GAP, 3.0 + MAX_GAP]
     rows.forget(0, 1)  # slot 1 holds another FLS: its count starts again
-    rows.saw(np.array([0]), 1, 3)
+    _saw(rows, np.array([0]), 1, 3)
     assert rows.missed[0] == 2.0 + MAX_GAP
 
 
@@ -72,10 +78,10 @@ def test_a_core_that_misses_half_its_mates_poses_sends_copies_and_flies_half_its
 def test_a_count_that_goes_back_is_a_sender_that_started_again():
     rows = LossRows(2, 2)
     both = np.array([0, 1])
-    rows.saw(both, 1, 40)
-    rows.saw(np.array([0]), 1, 41)
-    assert rows.saw(both, 1, 41).tolist() == []  # a copy for row 0, the next pose for row 1: nobody started again
-    assert rows.saw(both, 1, 1).tolist() == [0, 1]  # a new core: its counts begin again, nothing counted missed
+    _saw(rows, both, 1, 40)
+    _saw(rows, np.array([0]), 1, 41)
+    assert _saw(rows, both, 1, 41) == []  # a copy for row 0, the next pose for row 1: nobody started again
+    assert _saw(rows, both, 1, 1) == [0, 1]  # a new core: its counts begin again, nothing counted missed
     assert rows.last[:, 1].tolist() == [1, 1] and rows.missed.tolist() == [0.0, 0.0]
 
 
@@ -84,15 +90,15 @@ def test_copies_lost_before_the_first_that_arrives_count_as_missed():
     the link's loss, not the little left of it once copies cover it."""
     rows = LossRows(1, 2)
     one = np.array([0])
-    rows.saw(one, 1, 1)
-    rows.saw(one, 1, 2, resent=2)  # the original and the first copy of pose 2 were lost
-    rows.saw(one, 1, 2, resent=3)  # a later copy of pose 2: heard already
+    _saw(rows, one, 1, 1)
+    _saw(rows, one, 1, 2, resent=2)  # the original and the first copy of pose 2 were lost
+    _saw(rows, one, 1, 2, resent=3)  # a later copy of pose 2: heard already
     assert (rows.heard[0], rows.missed[0]) == (2.0, 2.0)
 
 
 def test_a_pose_overtaken_by_a_later_one_is_no_restart():
     rows = LossRows(1, 2)
     one = np.array([0])
-    rows.saw(one, 1, 10)
-    assert rows.saw(one, 1, 9).size == 0  # late: counts nothing, and its stale content is not taken for a new life
+    _saw(rows, one, 1, 10)
+    assert _saw(rows, one, 1, 9) == []  # late: counts nothing, and its stale content is not taken for a new life
     assert (rows.last[0, 1], rows.heard[0]) == (10, 1.0)

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from agent.tree_poses import NO_MATES, SwarmTree, TreeLayouts, mates_of, neighbour_correction, tree_path_correction
+from agent.tree_poses import NO_MATES, SwarmTree, TreeLayouts, neighbour_correction, tree_path_correction
 
 
 def _random_tree(n, rng):
@@ -57,7 +57,7 @@ def test_an_fls_cut_off_from_its_parent_relates_itself_through_a_measured_mate()
     outside = [k for k in range(tree.size) if parts[k] != parts[i]]
     alone = tree_path_correction(layouts, i, rel, known, NO_MATES)
     v, own, related, with_root = tree_path_correction(layouts, i, rel, known,
-                                                       mates_of([(outside[0], x[outside[0]] - x[i])]))
+                                                       (np.array([outside[0]]), np.array([x[outside[0]] - x[i]])))
     e = x - tree.targets
     np.testing.assert_allclose(v, e.mean(axis=0) - e[i], atol=1e-12)  # the whole swarm is reached again
     assert own < tree.size and related == tree.size and with_root
