@@ -90,14 +90,14 @@ class CoreConfig:
     search_dwell_s            it believes it is (+step, -step, +2 step, ...), dwelling search_dwell_s at each, until
     search_reach              it relates itself to a swarm-mate again (step 0: off); the zigzag reaches search_reach
                               times the length of its deployment flight (tan 5°: as far as dead reckoning can err)
-    rsf_blind_by_tree         RSF: a member that cannot see its parent localizes as ISR's members do (tree-path sums
-                              through whichever swarm-mates it sees, with this section's field-of-view rules) and
-                              passes its round on; RSF members then broadcast the edge they measure to their parent,
-                              and they and the primary tell astray swarm-mates where they see them. False (the
-                              default): the paper's and the reference's RSF (a member blind to its parent does
-                              nothing). Off by default: on the skateboard G = 50 (model sensor, 60 s) it lowers CD
-                              from 6195 to 2496 mm² but a few swarms run away (HD 988 mm against 244); on the 36-FLS
-                              grid it reaches ISR's HD (tests/sim/test_rsf_model_sensor.py)
+    rsf_placed                RSF (agent.techniques.rsf_placed): on its turn a member localizes relative to the
+                              swarm-mate placed in this round it sees along the shortest sight line (placed ancestors,
+                              mates above it in the tree whose poses say they are placed, those that saw it), and the
+                              round passes on whether or not it found one, naming who did not (`RoundNotify`); an
+                              astray member searches by height and stays out of FOLLOWs; a primary moves its swarm
+                              only once every member took its turn (as ISR's). False: the paper's and the reference's
+                              RSF (a member blind to its parent does nothing, its subtree stalls: 244 mm on the
+                              skateboard G = 50 with the model sensor, against about 6 mm with the rule)
     parent_flight             rule "edge before the parent's flight": an edge a member measured while its parent's
                               announced move was still under way gets that move added again (agent.rules.parent_flight)
     notify_valid_s            paper ISR: a primary localizes against its anchor only this soon after the anchor's
@@ -146,7 +146,7 @@ class CoreConfig:
     search_step_m: float = 0.03
     search_dwell_s: float = 0.6
     search_reach: float = 0.0875
-    rsf_blind_by_tree: bool = False
+    rsf_placed: bool = True
     parent_flight: bool = True
     retries: int = 0
     retry_s: float = 0.05
@@ -192,7 +192,7 @@ class CoreConfig:
                    settled_deadband_m=0.0, inter_deadband_m=0.0, quiet_tick_max_s=0.5,
                    pose_change_m=0.0, fallback_mates=0, ping_invisible_anchor=True, sight_astray_mates=False,
                    derive_edges=False, search_step_m=0.0, debounce_per_latency=0.0, latency_damping_s=0.0,
-                   lossy_above=0.0)
+                   lossy_above=0.0, rsf_placed=False)
 
 
 def with_options(config: CoreConfig, options: list[str]) -> CoreConfig:

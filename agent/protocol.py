@@ -96,6 +96,16 @@ class Notify(Message):
 
 
 @dataclass(frozen=True)
+class RoundNotify(Notify):
+    """RSF with rule `rsf_placed`: an FLS-tree parent's round passes to its child (scope internal), naming the FLSs
+    on the way down from the primary (the sender included) that did not place themselves in this round: the child
+    localizes relative to an ancestor that did, never one left where deployment put it."""
+
+    KIND: ClassVar[str] = "round"
+    unplaced: tuple[int, ...]
+
+
+@dataclass(frozen=True)
 class Follow(Message):
     """The vector a whole swarm moves by, sent by the swarm's primary after it localized against its anchor."""
 
@@ -305,8 +315,8 @@ class SwarmerSids(Message):
 SWARMER_KINDS = ("init", "accept", "ack", "grant", "renew", "cancel", "fin", "waiting", "merge", "available", "thaw")
 
 MESSAGE_TYPES: dict[str, type[Message]] = {
-    cls.KIND: cls for cls in (Pose, Notify, Follow, Status, World, Flight, Control, Fault, Takeover, Assignment,
-                               Role, PlanMeta)
+    cls.KIND: cls for cls in (Pose, Notify, RoundNotify, Follow, Status, World, Flight, Control, Fault, Takeover,
+                               Assignment, Role, PlanMeta)
 }
 MESSAGE_TYPES.update({cls.KIND: cls for cls in (SwarmerMessage, SwarmerSids)})  # issue 9 (agent.swarmer)
 NOTIFY_SCOPES = ("inter", "internal")

@@ -2,7 +2,7 @@
 (what an FLS knows of its swarm). Techniques live in agent/techniques, the named rules in agent/rules."""
 
 from agent.config import CoreConfig, WorldConfig
-from agent.core.fls import UNKNOWN_CORRECTION, FlsCore
-from agent.core.states import Look, Phase
+from agent.core.fls import FlsCore
+from agent.core.states import UNKNOWN_CORRECTION, Look, Phase
 
 __all__ = ["UNKNOWN_CORRECTION", "CoreConfig", "FlsCore", "Look", "Phase", "WorldConfig"]

@@ -22,7 +22,7 @@ import numpy as np
 from agent.body import flight_time
 from agent.config import CoreConfig
 from agent.core.pose_delivery import DEBOUNCE, LANDING_MARGIN_S, PoseDelivery
-from agent.core.states import IN_SHOW, Look, Phase, transition
+from agent.core.states import IN_SHOW, UNKNOWN_CORRECTION, Look, Phase, transition
 from agent.core.swarm_view import SwarmRows, SwarmView
 from agent.events import (
     Action,
@@ -38,7 +38,7 @@ from agent.events import (
     StartTimer,
     TimerFired,
 )
-from agent.protocol import Assignment, Follow, Message, Notify, Pose, Role, Status, Takeover
+from agent.protocol import Assignment, Follow, Message, Notify, Pose, Role, RoundNotify, Status, Takeover
 from agent.rules.blind_members import swarm_settled
 from agent.rules.dead_band import DeadBand
 from agent.rules.derived_edge import derived_parent_edge
@@ -60,7 +60,6 @@ from swarical.portable import length as vector_length
 ROOT_SWARM = 0
 TICK = "tick"
 RETRY_POSE, RETRY_FOLLOW = "retry_pose", "retry_follow"
-UNKNOWN_CORRECTION = -1.0
 
 
 class FlsCore:
@@ -192,9 +191,9 @@ class FlsCore:
             return self._on_takeover(now, msg)
         if kind is Role:
             return self._on_role(msg)
-        if kind is Notify and msg.dest == self.fid:
+        if (kind is Notify or kind is RoundNotify) and msg.dest == self.fid:
             if msg.scope == "internal":
-                return self.technique.on_internal_notify(self, now, msg.src)
+                return self.technique.on_internal_notify(self, now, msg)
             self.notified = True
             self.notified_at = now
             return self._localize(now)
@@ -316,6 +315,8 @@ class FlsCore:
                 self.intra_moves = 0
                 out += self.notify_down(now, internal=False, force=True)
         v = np.array(msg.vector, dtype=float)
+        if self.technique.stays_out_of_follow(self):
+            return out
         if self.moving or self.phase not in IN_SHOW:
             self.pending_follow.append(v)
             return out
@@ -584,7 +585,6 @@ class FlsCore:
         if settled:
             out += self.technique.on_settled(self, now)
         view.set_motion(me, motion)
-        out += self.technique.after_intra(self, now, move)
         if move:
             view.dead_reckon(me, v)
             out += self.move(v)
@@ -660,8 +660,7 @@ class FlsCore:
         c = self.config
         search = None
         if math.isnan(m[0]) and c.sight_astray_mates:
-            via = self.sightings.anchor_via_mates(self.layouts, self.me, self.view.rel, np.array(self.view.known),
-                                                  self.technique.anchor_fresh_since(self, now))
+            via = self.technique.anchor_via_mates(self, now)
             if via is not None:
                 m = via
             else:  # nobody sees my anchor: ask my swarm to look, and move the swarm to the next height of a search
@@ -731,7 +730,7 @@ class FlsCore:
         a = self.assignment
         out: list[Action] = []
         if internal:
-            out += [Publish(Notify(self.fid, self._next_seq(), child, "internal")) for child in a.children]
+            out += [Publish(self.technique.round_notice(self, child)) for child in a.children]
         if not a.anchored:
             return out
         if not force and not internal:

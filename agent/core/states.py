@@ -37,11 +37,12 @@ class Look(Enum):
     INTRA_TREE = "intra_tree"  # paper: my edge to my parent, fallback mates, astray mates, my primary's anchor
     INTRA_REF = "intra_ref"  # reference: every swarm-mate heard
     INTER = "inter"  # primary: my anchor
-    RSF_PARENT = "rsf_parent"  # RSF: my parent, whose round just ended (and astray swarm-mates, to tell them)
+    RSF_PARENT = "rsf_parent"  # RSF: my turn: my parent (`rsf_placed`: placed swarm-mates, then astray ones to tell)
     RSF_SIGHT = "rsf_sight"  # RSF: a primary's frame of its astray swarm-mates, to tell them where it sees them
 
 
 IN_SHOW = (Phase.LOCALIZING, Phase.WAITING)  # at the target: localizing continuously
+UNKNOWN_CORRECTION = -1.0  # the correction an FLS reports when it related itself to nobody
 
 TRANSITIONS: dict[tuple[Phase, str], Phase] = {
     (Phase.IDLE, "started"): Phase.DEPLOYING,

@@ -10,8 +10,11 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from agent.core.states import Look
 from agent.events import Action
+from agent.protocol import Notify
 
 if TYPE_CHECKING:
     from agent.config import CoreConfig
@@ -45,6 +48,11 @@ class Technique:
         """Since when a swarm-mate's sighting of my anchor describes where the anchor is (rule "seen by others")."""
         return now - core.config.tick_s
 
+    def anchor_via_mates(self, core: FlsCore, now: float) -> np.ndarray | None:
+        """(Primary, rule "seen by others") my vector to my anchor through a swarm-mate that saw it, or None."""
+        return core.sightings.anchor_via_mates(core.layouts, core.me, core.view.rel, np.array(core.view.known),
+                                               self.anchor_fresh_since(core, now))
+
     def after_anchor_measured(self, core: FlsCore) -> bool:
         """The primary measured its anchor (or found it through its swarm): update the technique's state; returns
         whether the FOLLOW it sends releases its swarm from waiting mode (`stop`)."""
@@ -52,6 +60,10 @@ class Technique:
         if core.config.stop_intra_when_converged:
             core.release()
         return True
+
+    def stays_out_of_follow(self, core: FlsCore) -> bool:
+        """A FOLLOW of my swarm came: does it leave me where I am? (RSF with `rsf_placed`: an astray member.)"""
+        return False
 
     def after_follow_sent(self, core: FlsCore, now: float, moving: bool) -> list[Action] | None:
         """After the primary's FOLLOW went out: actions that end the step, or None to move the swarm as usual."""
@@ -61,18 +73,18 @@ class Technique:
         """A member's correction fell below the threshold (it is settled for this frame)."""
         return []
 
-    def after_intra(self, core: FlsCore, now: float, moving: bool) -> list[Action]:
-        """The core's intra-swarm localization is done (`moving`: it is about to fly its correction)."""
-        return []
-
     def anchor_unseen(self, core: FlsCore, now: float) -> list[Action]:
         """The primary could not see its anchor, nor reach it through its swarm, and its swarm does not move to search
         for it: actions that go on without it (RSF: its swarm's round)."""
         return []
 
-    def on_internal_notify(self, core: FlsCore, now: float, src: int) -> list[Action]:
-        """A `Notify` with scope internal from FLS `src` reached me (only RSF sends them)."""
+    def on_internal_notify(self, core: FlsCore, now: float, msg: Notify) -> list[Action]:
+        """A `Notify` with scope internal reached me (only RSF sends them)."""
         return []
+
+    def round_notice(self, core: FlsCore, child: int) -> Notify:
+        """The `Notify` that passes my round on to FLS-tree child `child` (RSF)."""
+        return Notify(core.fid, core._next_seq(), child, "internal")
 
     def on_own_frame(self, core: FlsCore, now: float, look: Look, vectors) -> list[Action]:
         """RSF: a frame for a look of its own (`Look.RSF_PARENT`: my parent first; `Look.RSF_SIGHT`: a primary's of its

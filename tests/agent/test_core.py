@@ -83,7 +83,7 @@ def test_a_follow_moves_the_member_and_clears_its_tree():
 
 
 def test_rsf_child_localizes_against_its_parent_when_notified_and_passes_the_round_on():
-    _plan, core, _out = _deployed(1, CoreConfig(technique="rsf"))
+    _plan, core, _out = _deployed(1, CoreConfig(technique="rsf", rsf_placed=False))  # the paper's rounds
     out = core.handle(MessageReceived(1.1, Notify(0, 1, 1, "internal")))
     assert _kinds(out) == ["MeasureBatch"] and out[0].targets == (0,)
     out = core.handle(MeasuredBatch(1.1, (0,), np.array([[-0.075, 0.0, 0.0]])))

@@ -4,12 +4,13 @@ Chains along X, 7 cm apart: swarm 0 is FLS 0-1-2-3, swarm 1 is 4-5-6-7 anchored 
 to FLS 7."""
 
 import numpy as np
+import pytest
 from tiny_plans import answer, batches, chain_plan, landed, published, reference_converge
 
 from agent.config import CoreConfig
 from agent.core import FlsCore, Phase
 from agent.events import MeasuredBatch, MessageReceived, Move, MoveFinished, TimerFired
-from agent.protocol import Follow, Notify, Pose
+from agent.protocol import Follow, Notify, Pose, RoundNotify
 
 PLAN = chain_plan(3)
 EDGE = (-0.07, 0.0, 0.0)  # a child's vector to its parent (and a primary's to its anchor), as planned
@@ -129,8 +130,12 @@ def test_isr_notified_primary_waits_for_the_next_round_when_the_notify_is_stale(
 
 
 # ---- RSF ------------------------------------------------------------------------------------------------------------
-def test_rsf_rounds_go_down_the_fls_tree_from_the_primary():
-    config = CoreConfig(technique="rsf")
+PAPER_RSF = CoreConfig(technique="rsf", rsf_placed=False)  # the paper's and the reference's rounds
+RSF = CoreConfig(technique="rsf")  # with rule `rsf_placed` (agent.techniques.rsf_placed)
+
+
+@pytest.mark.parametrize(("config", "grandchild_looks_at"), [(PAPER_RSF, (1,)), (RSF, (1, 0))], ids=["paper", "placed"])
+def test_rsf_rounds_go_down_the_fls_tree_from_the_primary(config, grandchild_looks_at):
     primary, _ = landed(PLAN, 0, config)
     out = primary.handle(TimerFired(1.5, "tick"))
     assert _notes(out, "internal") == [(0, 1)] and batches(out) == []  # the root starts a round, no frame of its own
@@ -149,11 +154,11 @@ def test_rsf_rounds_go_down_the_fls_tree_from_the_primary():
 
     grandchild, _ = landed(PLAN, 2, config)
     assert grandchild.handle(MessageReceived(1.7, Notify(0, 2, 2, "internal"))) == []  # only its parent's counts
-    assert batches(grandchild.handle(MessageReceived(1.7, notify_2))) == [(1,)]
+    assert batches(grandchild.handle(MessageReceived(1.7, notify_2))) == [grandchild_looks_at]  # (placed: ancestors)
 
 
 def test_rsf_child_busy_when_its_parents_round_comes_takes_part_once_it_lands():
-    child, _ = landed(PLAN, 1, CoreConfig(technique="rsf"))
+    child, _ = landed(PLAN, 1, PAPER_RSF)
     child.handle(MessageReceived(1.1, Follow(0, 3, 0, (0.0, 0.01, 0.0), False, 1)))  # flying its swarm's FOLLOW
     assert child.moving
     assert child.handle(MessageReceived(1.2, Notify(0, 4, 1, "internal"))) == []
@@ -161,7 +166,7 @@ def test_rsf_child_busy_when_its_parents_round_comes_takes_part_once_it_lands():
 
 
 def test_rsf_notified_primary_measures_its_anchor_then_starts_its_swarms_round_after_the_move():
-    primary, _ = landed(PLAN, 4, CoreConfig(technique="rsf"))
+    primary, _ = landed(PLAN, 4, PAPER_RSF)
     assert _notes(primary.handle(TimerFired(1.5, "tick")), "internal") == [(4, 5)]  # not notified: a round of its own
     out = primary.handle(MessageReceived(1.6, Notify(3, 1, 4, "inter")))
     assert batches(out) == [(3,)]
@@ -180,7 +185,7 @@ def test_rsf_primary_that_cannot_see_its_anchor_still_starts_its_swarms_round():
     # It stays notified (it has not found its anchor), so without this each of its localizations would only look for
     # the anchor again and its swarm would never localize (REPRODUCTION.md 4: swarms whose members never moved).
     nan = np.full((1, 3), np.nan)
-    for config in (CoreConfig(technique="rsf"), CoreConfig.reference("rsf", sensor_error=True)):
+    for config in (PAPER_RSF, CoreConfig.reference("rsf", sensor_error=True)):
         primary, _ = landed(PLAN, 4, config)
         out = primary.handle(MessageReceived(1.6, Notify(3, 1, 4, "inter")))
         assert batches(out) == [(3,)]
@@ -192,21 +197,65 @@ def test_rsf_primary_that_cannot_see_its_anchor_still_starts_its_swarms_round():
         assert _notes(primary.handle(MeasuredBatch(2.1, (3,), nan)), "internal") == [(4, 5)]
 
 
-def test_rsf_member_blind_to_its_parent_localizes_through_its_swarm_and_passes_the_round_on():
-    # FLS 3 (parent 2) cannot see its parent, but sees FLS 1, whose place relative to 2 it learnt from 2's pose.
-    nan = (np.nan,) * 3
-    for blind_by_tree in (True, False):
-        member, _ = landed(PLAN, 3, CoreConfig(technique="rsf", rsf_blind_by_tree=blind_by_tree))
-        for fid in (1, 2):  # their edges to their parents, as planned (RSF members send them with the rule)
-            member.handle(MessageReceived(1.1, Pose(fid, 1, 0, fid - 1, EDGE, 0, 0.0)))
-        out = member.handle(MessageReceived(1.2, Notify(2, 2, 3, "internal")))
-        assert batches(out) == [(2,)]
-        out = answer(member, 1.2, out, {2: nan, 1: (-0.15, 0.0, 0.0)})  # 1 seen 1 cm farther than planned
-        if not blind_by_tree:  # the paper's RSF: it does nothing (and its child would get no round)
+def test_rsf_member_blind_to_its_parent_localizes_relative_to_an_ancestor_it_sees_and_passes_the_round_on():
+    # FLS 3 (parent 2) cannot see its parent but sees FLS 1, its grandparent, 1 cm farther than planned.
+    seen = {1: (-0.15, 0.0, 0.0)}
+    for config in (PAPER_RSF, RSF):
+        member, _ = landed(PLAN, 3, config)
+        out = member.handle(MessageReceived(1.2, RoundNotify(2, 2, 3, "internal", ())))
+        out = answer(member, 1.2, out, seen)
+        if config is PAPER_RSF:  # the paper's RSF: it looks at its parent alone and does nothing
             assert batches(out) == [(2,)] and not _moves(out)
             continue
-        assert batches(out)[-1][:2] == (2, 1)  # its parent (not seen), then swarm-mate 1
-        out = answer(member, 1.2, out, {2: nan, 1: (-0.15, 0.0, 0.0)})
+        assert batches(out) == [(2, 1, 0)]  # its ancestors, its parent first
         (move,) = _moves(out)
-        assert move[0] < -0.005 and abs(move[1]) < 1e-12 and abs(move[2]) < 1e-12  # towards 1, ISR's tree-path mean
-        assert _notes(member.handle(MoveFinished(1.4)), "inter") == [(3, 4)]  # passed on: to the primary it anchors
+        np.testing.assert_allclose(move, (-0.01, 0.0, 0.0), atol=1e-12)  # onto 1's planned offset
+        (pose,) = published(out, Pose)
+        assert not pose.astray and pose.motion == (move[0], 0.0, 0.0)
+        assert _notes(member.handle(MoveFinished(1.4)), "inter") == [(3, 4)]  # passed on: the primary it anchors
+
+
+def test_rsf_a_member_leans_on_no_ancestor_the_round_names_unplaced_and_names_itself_when_it_sees_none():
+    member, _ = landed(PLAN, 2, RSF)  # parent 1, child 3
+    out = member.handle(MessageReceived(1.2, RoundNotify(1, 2, 2, "internal", (1,))))  # 1 did not place itself
+    assert batches(out) == [(0,)]  # not 1
+    out = answer(member, 1.2, out, {1: AHEAD})  # 1 is in view, 0 is not
+    assert not _moves(out) and member.astray
+    assert published(out, Pose)[0].astray
+    (notice,) = published(out, RoundNotify)  # its round passes on at once
+    assert (notice.dest, notice.unplaced) == (3, (1, 2))
+
+
+def test_rsf_a_placed_mate_below_places_a_member_that_sees_nothing_above_but_it_stays_astray():
+    member, _ = landed(PLAN, 1, RSF)  # parent 0; FLSs 2 and 3 are below it
+    for fid in (2, 3):  # placed in an earlier round, at rest
+        member.handle(MessageReceived(1.1, Pose(fid, 1, 0, fid - 1, None, 0, 1e-4)))
+    out = member.handle(MessageReceived(1.2, RoundNotify(0, 1, 1, "internal", ())))
+    assert batches(out) == [(0, 2, 3)]  # above it first, then below
+    out = answer(member, 1.2, out, {2: (0.068, 0.0, 0.0)})  # 2 seen 2 mm nearer than planned
+    (move,) = _moves(out)
+    np.testing.assert_allclose(move, (-0.002, 0.0, 0.0), atol=1e-12)
+    assert member.astray  # nobody leans on it: no two FLSs follow each other round and round
+    (notice,) = published(member.handle(MoveFinished(1.4)), RoundNotify)
+    assert (notice.dest, notice.unplaced) == (2, (1,))  # 2 and 3 will not lean on it either
+
+
+def test_rsf_an_astray_member_stays_out_of_its_swarms_follow():
+    for astray in (True, False):
+        member, _ = landed(PLAN, 2, RSF)
+        member.astray = astray
+        out = member.handle(MessageReceived(1.2, Follow(0, 5, 0, (0.0, 0.01, 0.0), False, 1)))
+        assert bool(_moves(out)) is not astray
+
+
+def test_rsf_primary_moves_its_swarm_only_once_every_member_took_its_turn():
+    for config, waits in ((PAPER_RSF, False), (RSF, True)):
+        primary, _ = landed(PLAN, 4, config)
+        out = primary.handle(MessageReceived(1.6, Notify(3, 1, 4, "inter")))
+        assert (batches(out) == []) is waits  # (placed: its members have not been heard since it last moved)
+        if not waits:
+            continue
+        assert _notes(out, "internal") == [(4, 5)]  # a round of its swarm instead
+        for fid in (5, 6, 7):
+            primary.handle(MessageReceived(1.7, Pose(fid, 1, 1, fid - 1, None, 0, 1e-4)))
+        assert batches(primary.handle(TimerFired(2.1, "tick"))) == [(3,)]
