@@ -19,6 +19,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from agent import techniques  # (the module: agent.techniques imports agent.core for its states)
 from agent.body import flight_time
 from agent.config import CoreConfig
 from agent.core.pose_delivery import DEBOUNCE, LANDING_MARGIN_S, PoseDelivery
@@ -52,7 +53,6 @@ from agent.rules.retries import Retry
 from agent.rules.search import HeightSearch
 from agent.rules.seen_by_others import Sighted, Sightings, same_sightings
 from agent.standby_takeover import crosses, cut_off, forget_slots, reassigned
-from agent.techniques import make_technique
 from agent.tree_poses import CorrectionMemo, Mates, SwarmTrees, neighbour_correction, tree_path_correction
 from agent.vectors import Vec, close
 from swarical.portable import length as vector_length
@@ -74,7 +74,7 @@ class FlsCore:
         vacant = assignment.vacant if isinstance(assignment, Role) else ()
         a = assignment.assignment() if isinstance(assignment, Role) else assignment
         self.config = config
-        self.technique = make_technique(config.technique)
+        self.technique = techniques.make_technique(config.technique)
         self.trees = trees if trees is not None else SwarmTrees()
         self._adopt(a)
         self.deploy_length_m = vector_length(self.target - np.array(a.dispatcher, dtype=float))

@@ -3,6 +3,9 @@ reference mode, ISR's cascade down a chain of three swarms, RSF's rounds down th
 Chains along X, 7 cm apart: swarm 0 is FLS 0-1-2-3, swarm 1 is 4-5-6-7 anchored to FLS 3, swarm 2 is 8-11 anchored
 to FLS 7."""
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from tiny_plans import answer, batches, chain_plan, landed, published, reference_converge
@@ -259,3 +262,12 @@ def test_rsf_primary_moves_its_swarm_only_once_every_member_took_its_turn():
         for fid in (5, 6, 7):
             primary.handle(MessageReceived(1.7, Pose(fid, 1, 1, fid - 1, None, 0, 1e-4)))
         assert batches(primary.handle(TimerFired(2.1, "tick"))) == [(3,)]
+
+
+def test_the_techniques_package_imports_first_in_a_fresh_interpreter():
+    # agent.techniques needs agent.core's states, and agent.core's FlsCore makes techniques: a cycle that only a
+    # deferred lookup breaks (before, `import agent.techniques` alone raised ImportError)
+    done = subprocess.run([sys.executable, "-c", "import agent.techniques as t; print(t.make_technique('rsf').name)"],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["rsf"]
