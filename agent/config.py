@@ -94,10 +94,11 @@ class CoreConfig:
                               swarm-mate placed in this round it sees along the shortest sight line (placed ancestors,
                               mates above it in the tree whose poses say they are placed, those that saw it), and the
                               round passes on whether or not it found one, naming who did not (`RoundNotify`); an
-                              astray member searches by height and stays out of FOLLOWs; a primary moves its swarm
-                              only once every member took its turn (as ISR's). False: the paper's and the reference's
-                              RSF (a member blind to its parent does nothing, its subtree stalls: 244 mm on the
-                              skateboard G = 50 with the model sensor, against about 6 mm with the rule)
+                              astray member searches by height and stays out of FOLLOWs; a settled member flies a
+                              correction inside the dead band only when confirmed (rule "dead band", as ISR's); a
+                              primary moves its swarm only once every member took its turn (as ISR's). False: the
+                              paper's and the reference's RSF (a member blind to its parent does nothing, its subtree
+                              stalls: 244 mm on the skateboard G = 50 with the model sensor, about 6 mm with the rule)
     parent_flight             rule "edge before the parent's flight": an edge a member measured while its parent's
                               announced move was still under way gets that move added again (agent.rules.parent_flight)
     notify_valid_s            paper ISR: a primary localizes against its anchor only this soon after the anchor's

@@ -12,8 +12,10 @@ looks at the swarm-mates placed in this round and localizes relative to the one 
 Failing those, a placed mate below me places me, but I stay astray, so that nobody leans on me. A member that sees
 none of them says it is astray and searches by height (rule "search"); its round passes on all the same, naming it,
 so that nobody below leans on it. Placed members tell astray swarm-mates, and their primary its anchor, where they see
-them. An astray member stays out of its swarm's FOLLOWs, and a primary moves its swarm only once every member took
-its turn and is settled (RandomSwarmFollower).
+them. A settled member flies a correction inside the dead band only when the next frame confirms it (rule "dead
+band", as ISR's members: the paper's RSF flies every correction, which on the skateboard was six times the moves for
+the same HD). An astray member stays out of its swarm's FOLLOWs, and a primary moves its swarm only once every member
+took its turn and is settled (RandomSwarmFollower).
 
 Why each part (the skateboard G = 50, docs/REPRODUCTION.md section 4): an FLS that did not localize sits where
 deployment put it, tens of centimetres off, and a member that followed it took its error, and so did its subtree; two
@@ -105,9 +107,12 @@ class PlacedRounds:
         core.search.reset()
         vec, target = min(seen, key=lambda row: float(row[0] @ row[0]))
         v = vec - (target - core.target)
-        core.last_correction = length(v)
-        core.after_move_notify = True  # my round passes on once I rest again
+        core.last_correction = size = length(v)
         sighted = sighted_in(fids[m:], vectors[m:]) if first_class else []
+        v, move = core._dead_band(v, size, 0.0, size < core.config.threshold_m)  # rule "dead band", as ISR's
+        if not move:
+            return core._pose(now, None, sighted=sighted) + core.notify_down(now, internal=True, force=True)
+        core.after_move_notify = True  # my round passes on once I rest again
         motion = (float(v[0]), float(v[1]), float(v[2]))
         return core._pose(now, None, motion=motion, sighted=sighted) + core.move(v)
 

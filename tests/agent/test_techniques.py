@@ -243,6 +243,21 @@ def test_rsf_a_placed_mate_below_places_a_member_that_sees_nothing_above_but_it_
     assert (notice.dest, notice.unplaced) == (2, (1,))  # 2 and 3 will not lean on it either
 
 
+def test_rsf_a_settled_member_does_not_fly_noise_and_passes_its_round_on_at_once():
+    member, _ = landed(PLAN, 1, RSF)
+    out = member.handle(MessageReceived(1.2, RoundNotify(0, 1, 1, "internal", ())))
+    out = answer(member, 1.2, out, {0: (-0.0702, 0.0, 0.0)})  # 0.2 mm: settled (under the 0.5 mm threshold)
+    (move,) = _moves(out)  # flown: it was not settled before
+    np.testing.assert_allclose(move, (-0.0002, 0.0, 0.0), atol=1e-12)
+    assert member.settled
+    member.handle(MoveFinished(1.3))
+    for k, now in enumerate((1.5, 1.7)):  # two frames that disagree: noise, not an offset
+        out = member.handle(MessageReceived(now, RoundNotify(0, 2 + k, 1, "internal", ())))
+        out = answer(member, now, out, {0: (-0.0702 if k else -0.0698, 0.0, 0.0)})
+        assert _moves(out) == []  # rule "dead band", as ISR's members
+        assert _notes(out, "internal") == [(1, 2)]  # no landing to wait for
+
+
 def test_rsf_an_astray_member_stays_out_of_its_swarms_follow():
     for astray in (True, False):
         member, _ = landed(PLAN, 2, RSF)
