@@ -279,6 +279,37 @@ def test_rsf_primary_moves_its_swarm_only_once_every_member_took_its_turn():
         assert batches(primary.handle(TimerFired(2.1, "tick"))) == [(3,)]
 
 
+def test_rsf_primary_that_cannot_see_its_anchor_asks_its_swarm_and_reaches_it_through_a_placed_member():
+    primary, _ = landed(PLAN, 4, RSF)  # anchored to FLS 3, 7 cm before it along X; member 5 is 7 cm after it
+    for fid in (5, 6, 7):
+        primary.handle(MessageReceived(1.2, Pose(fid, 1, 1, fid - 1, None, 0, 1e-4)))
+    out = primary.handle(MessageReceived(1.3, Notify(3, 1, 4, "inter")))
+    out = answer(primary, 1.3, out, {})  # it cannot see its anchor
+    assert not published(out, Follow) and [p.looking_for for p in published(out, Pose)] == [3]
+    # member 5, placed, saw the anchor 3 mm farther than planned (planned: 14 cm back along X)
+    primary.handle(MessageReceived(1.5, Pose(5, 2, 1, 4, None, 0, 1e-4, sighted_fids=(3,),
+                                             sighted_vectors=((-0.143, 0.0, 0.0),))))
+    out = primary.handle(MessageReceived(1.6, Notify(3, 2, 4, "inter")))
+    out = answer(primary, 1.6, out, {})
+    (follow,) = published(out, Follow)  # through member 5's target, not through edges (RSF members send none)
+    np.testing.assert_allclose(follow.vector, (-0.003, 0.0, 0.0), atol=1e-12)
+
+
+def test_rsf_primary_searching_for_its_anchor_says_so_at_every_round_of_its_swarm():
+    primary, _ = landed(PLAN, 4, RSF)
+    for fid in (5, 6, 7):
+        primary.handle(MessageReceived(1.2, Pose(fid, 1, 1, fid - 1, None, 0, 1e-4)))
+    answer(primary, 1.3, primary.handle(MessageReceived(1.3, Notify(3, 1, 4, "inter"))), {})  # the search starts
+    out = answer(primary, 2.0, primary.handle(MessageReceived(2.0, Notify(3, 2, 4, "inter"))), {})
+    (follow,) = published(out, Follow)  # 0.7 s on, still unseen: the swarm's next height
+    assert follow.vector[2] != 0.0 and not primary.notified
+    primary.handle(MoveFinished(2.2))
+    for fid in (5, 6, 7):  # its members took their turns after the move
+        primary.handle(MessageReceived(2.3, Pose(fid, 2, 1, fid - 1, None, 1, 1e-4)))
+    out = primary.handle(TimerFired(2.5, "tick"))
+    assert [p.looking_for for p in published(out, Pose)] == [3] and _notes(out, "internal") == [(4, 5)]
+
+
 def test_the_techniques_package_imports_first_in_a_fresh_interpreter():
     # agent.techniques needs agent.core's states, and agent.core's FlsCore makes techniques: a cycle that only a
     # deferred lookup breaks (before, `import agent.techniques` alone raised ImportError)
