@@ -40,7 +40,6 @@ if TYPE_CHECKING:
     from agent.core.fls import FlsCore
 
 
-
 class PlacedRounds:
     """One member's part in the rounds of `rsf_placed` (its `RandomSwarmFollower` holds one)."""
 
@@ -69,7 +68,7 @@ class PlacedRounds:
         above = tree.depth < tree.depth[me]
         shallower = ancestors + tuple(f for f in (members[k] for k in np.flatnonzero(placed & above))
                                       if f not in ancestors)
-        deeper = tuple(members[k] for k in np.flatnonzero(placed & ~above) if k != me)
+        deeper = tuple(members[k] for k in np.flatnonzero(placed & ~above))
         report: tuple[int, ...] = ()
         if core.config.sight_astray_mates:
             astray = view.heard & (view.landing <= now) & view.astray_mates
