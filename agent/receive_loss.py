@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agent.protocol import Follow, Message, Notify, Pose, RoundNotify
+from agent.protocol import Follow, Message, Notify, Pose
 
 # Spawn keys: FLS k's dead reckoning (k,), its camera (0, k), the simulator's bus (1, 0); a process's loss (2, lowest).
 LOSS_STREAM = 2
@@ -31,7 +31,7 @@ class ReceiveLoss:
     def keep(self, message: Message, receivers: list[int]) -> list[int]:
         """The `receivers` that get `message`: each loses an FLS-to-FLS message with the probability, one draw per
         receiver (as the simulator's bus); the other messages reach everybody."""
-        if self.probability <= 0.0 or type(message) not in (Pose, Follow, Notify, RoundNotify):
+        if self.probability <= 0.0 or not isinstance(message, (Pose, Follow, Notify)):
             return receivers
         kept = self._rng.random(len(receivers)) >= self.probability
         return [fid for fid, k in zip(receivers, kept, strict=True) if k]

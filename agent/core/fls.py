@@ -39,7 +39,7 @@ from agent.events import (
     StartTimer,
     TimerFired,
 )
-from agent.protocol import Assignment, Follow, Message, Notify, Pose, Role, RoundNotify, Status, Takeover
+from agent.protocol import Assignment, Follow, Message, Notify, Pose, Role, Status, Takeover
 from agent.rules.blind_members import swarm_settled
 from agent.rules.dead_band import DeadBand
 from agent.rules.derived_edge import derived_parent_edge
@@ -191,7 +191,7 @@ class FlsCore:
             return self._on_takeover(now, msg)
         if kind is Role:
             return self._on_role(msg)
-        if (kind is Notify or kind is RoundNotify) and msg.dest == self.fid:
+        if isinstance(msg, Notify) and msg.dest == self.fid:  # (RSF's `RoundNotify` too)
             if msg.scope == "internal":
                 return self.technique.on_internal_notify(self, now, msg)
             self.notified = True

@@ -12,7 +12,7 @@ import numpy as np
 
 from agent import keys
 from agent.events import MessageReceived
-from agent.protocol import Follow, Message, Notify, Pose, RoundNotify, World, encode
+from agent.protocol import Follow, Message, Notify, Pose, World, encode
 from agent.runtime.kernel import DELIVER, POSE, Kernel
 
 NS = 1_000_000_000
@@ -63,7 +63,7 @@ class InProcessBus:
         kind = type(message)
         if kind is Pose or kind is Follow:
             receivers = self.mates[fid]
-        elif kind is Notify or kind is RoundNotify:
+        elif isinstance(message, Notify):  # (RSF's `RoundNotify` too)
             n = len(self.mates)
             receivers = (message.dest,) if 0 <= message.dest < n and message.dest != fid else ()
         else:

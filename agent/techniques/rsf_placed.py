@@ -63,16 +63,17 @@ class PlacedRounds:
         of my primary's anchor (to report where they are)."""
         view, tree, members, me = core.view, core.tree, core.tree.members, core.me
         ancestors = tuple(f for f in ancestors_of(core) if f not in self.unplaced_above)
-        placed = view.heard & (view.landing <= now) & ~view.astray_mates
-        placed[me] = False
+        heard_at_rest = view.heard & (view.landing <= now)
+        heard_at_rest[me] = False
+        placed = heard_at_rest & ~view.astray_mates
         above = tree.depth < tree.depth[me]
         shallower = ancestors + tuple(f for f in (members[k] for k in np.flatnonzero(placed & above))
                                       if f not in ancestors)
         deeper = tuple(members[k] for k in np.flatnonzero(placed & ~above))
         report: tuple[int, ...] = ()
         if core.config.sight_astray_mates:
-            astray = view.heard & (view.landing <= now) & view.astray_mates
-            report = tuple(members[k] for k in np.flatnonzero(astray) if k != me and members[k] not in shallower)
+            report = tuple(members[k] for k in np.flatnonzero(heard_at_rest & view.astray_mates)
+                           if members[k] not in shallower)
             if core.find_fid >= 0:
                 report += (core.find_fid,)
         self.rows = (len(shallower), len(shallower) + len(deeper))
@@ -89,8 +90,11 @@ class PlacedRounds:
         tree, (n, m) = core.tree, self.rows
         depth, astray = tree.depth, core.view.astray_mates
         fids = core.measured_targets
-        above = [(vectors[i], tree.targets[tree.index[fids[i]]]) for i in range(n) if not math.isnan(vectors[i, 0])]
-        below = [(vectors[i], tree.targets[tree.index[fids[i]]]) for i in range(n, m) if not math.isnan(vectors[i, 0])]
+        above: list[tuple[np.ndarray, np.ndarray]] = []
+        below: list[tuple[np.ndarray, np.ndarray]] = []
+        for i in range(m):
+            if not math.isnan(vectors[i, 0]):
+                (above if i < n else below).append((vectors[i], tree.targets[tree.index[fids[i]]]))
         for k, vec in core.sightings.of_me.items():
             if not astray[k]:
                 (above if depth[k] < depth[core.me] else below).append((vec, tree.targets[k]))
