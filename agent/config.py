@@ -90,6 +90,10 @@ class CoreConfig:
     search_dwell_s            it believes it is (+step, -step, +2 step, ...), dwelling search_dwell_s at each, until
     search_reach              it relates itself to a swarm-mate again (step 0: off); the zigzag reaches search_reach
                               times the length of its deployment flight (tan 5°: as far as dead reckoning can err)
+    landmarks                 rule "landmarks" (orchestrator.landmarks): a primary that cannot see its anchor, nor
+                              reach it through its swarm, takes a frame of its landmarks (FLSs of the swarms above
+                              its own in the swarm-tree, placed before its anchor notified it, near its target) and
+                              localizes against the nearest it sees, through the planned vector from it to the anchor
     rsf_placed                RSF (agent.techniques.rsf_placed): on its turn a member localizes relative to the
                               swarm-mate placed in this round it sees along the shortest sight line (placed ancestors,
                               mates above it in the tree whose poses say they are placed, those that saw it), and the
@@ -147,6 +151,7 @@ class CoreConfig:
     search_step_m: float = 0.03
     search_dwell_s: float = 0.6
     search_reach: float = 0.0875
+    landmarks: bool = True
     rsf_placed: bool = True
     parent_flight: bool = True
     retries: int = 0
@@ -193,7 +198,7 @@ class CoreConfig:
                    settled_deadband_m=0.0, inter_deadband_m=0.0, quiet_tick_max_s=0.5,
                    pose_change_m=0.0, fallback_mates=0, ping_invisible_anchor=True, sight_astray_mates=False,
                    derive_edges=False, search_step_m=0.0, debounce_per_latency=0.0, latency_damping_s=0.0,
-                   lossy_above=0.0, rsf_placed=False)
+                   lossy_above=0.0, rsf_placed=False, landmarks=False)
 
 
 def with_options(config: CoreConfig, options: list[str]) -> CoreConfig:

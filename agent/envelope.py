@@ -104,7 +104,8 @@ def envelope_for(assignments: Iterable[Assignment], range_m: float = CAMERA_RANG
     longest_deploy = 0.0
     longest_link = 0.0  # the longest planned vector a measurement is compared with (to a parent, to an anchor)
     for a in assignments:
-        points += [*a.member_targets, a.dispatcher, *(() if a.anchor_target is None else (a.anchor_target,))]
+        points += [*a.member_targets, *a.landmark_targets, a.dispatcher,
+                   *(() if a.anchor_target is None else (a.anchor_target,))]
         longest_deploy = max(longest_deploy, length(np.subtract(a.target, a.dispatcher)))
         targets = dict(zip(a.members, a.member_targets, strict=True))
         pairs = [(targets[m], targets[p]) for m, p in zip(a.members, a.member_parents, strict=True) if p >= 0]

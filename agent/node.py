@@ -106,7 +106,7 @@ def subscription_keys(show: str, assignments: list[Assignment]) -> list[str]:
     hosts, not with the show: control; everything of each swarm it hosts (poses, FOLLOWs); the notifies that can come
     from another process (to a primary from its anchor, to an anchor from a primary it anchors, to a child whose parent
     is elsewhere); and the truth of every FLS its cameras may frame that it does not host (swarm-mates, a primary's
-    anchor, the anchor a member may be asked to look for)."""
+    anchor and landmarks, the anchor a member may be asked to look for)."""
     hosted = {a.fid for a in assignments}
     out = [f"{keys.show_prefix(show)}/control/*"]
     out += [keys.swarm_everything(show, sid) for sid in sorted({a.sid for a in assignments})]
@@ -116,6 +116,7 @@ def subscription_keys(show: str, assignments: list[Assignment]) -> list[str]:
     for a in assignments:
         framed.update(a.members)
         framed.update(f for f in (a.anchor, a.swarm_anchor) if f >= 0)
+        framed.update(a.landmarks)
     out += [keys.world(show, fid) for fid in sorted(framed - hosted)]
     # the hub's word that a standby takes a role, and on an FLS's role as it stands after takeovers (issue 11)
     return [*out, f"{keys.show_prefix(show)}/takeover/*", keys.role(show, "*")]

@@ -185,7 +185,7 @@ class Takeover(Message):
     """The hub's word that reserve standby `standby` of swarm `sid` takes the role of the failed FLS `failed` (issue
     11): its target and its place in the swarm's FLS-tree (which every member's assignment holds already), and what
     only the role's own assignment says: its anchor (`anchor`, -1 if none, at `anchor_target`), the primaries anchored
-    on it (`anchored`) and its camera type. Every FLS whose assignment names `failed` adopts the change
+    on it (`anchored`), its camera type and its landmarks. Every FLS whose assignment names `failed` adopts the change
     (agent.standby_takeover). Published by the hub (src -1) on `takeover/<failed>`.
 
     When swarm `sid` has no reserve left, a reserve of another swarm crosses over: then `members`, `member_targets`,
@@ -207,6 +207,8 @@ class Takeover(Message):
     member_targets: tuple[Vec3, ...] = ()
     member_parents: tuple[int, ...] = ()
     swarm_anchor: int = -1
+    landmarks: tuple[int, ...] = ()  # the role's (rule "landmarks"), as planned
+    landmark_targets: tuple[Vec3, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -235,6 +237,8 @@ class Assignment(Message):
     dispatcher: Vec3
     dispatch_index: int
     swarm_anchor: int = -1  # the anchor of this swarm's primary (whom a member may be asked to look for), -1: none
+    landmarks: tuple[int, ...] = ()  # primary: FLSs of its ancestor swarms near its target, nearest first (rule
+    landmark_targets: tuple[Vec3, ...] = ()  # "landmarks": it localizes against them when it cannot see its anchor)
 
 
 @dataclass(frozen=True)
@@ -451,6 +455,8 @@ def _check_semantics(message: Message) -> None:
             raise ProtocolError("assignment: members, member_targets and member_parents differ in length")
         if message.fid not in message.members:
             raise ProtocolError("assignment: fid is not among its swarm's members")
+        if len(message.landmarks) != len(message.landmark_targets):
+            raise ProtocolError("assignment: landmarks and landmark_targets differ in length")
     if isinstance(message, Role) and not set(message.vacant) <= set(message.members) - {message.fid}:
         raise ProtocolError("role: a vacant member is not among its swarm's other members")
 

@@ -40,7 +40,7 @@ def reassigned(a: Assignment, t: Takeover) -> Assignment | None:
                        target=t.member_targets[k], parent=t.member_parents[k],
                        children=tuple(m for m, p in zip(t.members, t.member_parents, strict=True) if p == s),
                        anchor=t.anchor, anchor_target=t.anchor_target, anchored=t.anchored, camera=t.camera,
-                       swarm_anchor=t.swarm_anchor)
+                       swarm_anchor=t.swarm_anchor, landmarks=t.landmarks, landmark_targets=t.landmark_targets)
     elif a.sid == t.sid and f in a.members and (s in a.members or crosses(t)):
         members = tuple(swap(m) for m in a.members)
         parents = tuple(swap(p) for p in a.member_parents)  # (a relay standing in leaves its children to the dead)
@@ -50,7 +50,8 @@ def reassigned(a: Assignment, t: Takeover) -> Assignment | None:
             k = members.index(s)
             changes.update(target=a.member_targets[k], parent=parents[k],
                            children=tuple(m for m, p in zip(members, parents, strict=True) if p == s),
-                           anchor=t.anchor, anchor_target=t.anchor_target, anchored=t.anchored, camera=t.camera)
+                           anchor=t.anchor, anchor_target=t.anchor_target, anchored=t.anchored, camera=t.camera,
+                           landmarks=t.landmarks, landmark_targets=t.landmark_targets)
     if a.anchor == f:
         changes["anchor"] = s
     if f in a.anchored:

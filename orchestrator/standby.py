@@ -24,6 +24,7 @@ from collections.abc import Callable, Iterable
 import numpy as np
 
 from agent.protocol import HUB_ID, Takeover
+from orchestrator.assignments import assignment_for
 from planner.plan import CAMERA_TYPES, NO_FLS, Plan
 
 
@@ -120,6 +121,7 @@ class StandbyPool:
         plan = self.plan
         sid = int(plan.swarm[role])
         anchor = int(plan.anchor[role])
+        base = assignment_for(plan, role)
         tree: dict = {}
         if self.swarm_of[standby] != sid:  # crossing over: the role's swarm's tree, the standby in its slot
             slots = plan.members(sid)
@@ -136,7 +138,8 @@ class StandbyPool:
             anchor=int(self.in_slot[anchor]) if anchor != NO_FLS else NO_FLS,
             anchor_target=tuple(float(x) for x in plan.positions[anchor]) if anchor != NO_FLS else None,
             anchored=tuple(int(self.in_slot[p]) for p in plan.anchored(role)),
-            camera=CAMERA_TYPES[int(plan.camera[role])], **tree)
+            camera=CAMERA_TYPES[int(plan.camera[role])], landmarks=base.landmarks,
+            landmark_targets=base.landmark_targets, **tree)
 
 
 def hand_over(pool: StandbyPool, failed: list[int], publish: Callable[[Takeover], None],

@@ -47,6 +47,7 @@ def role_of(pool: StandbyPool, fid: int, dispatchers: Sequence[Vec3] = ORIGIN, s
                 anchored=tuple(map(now, base.anchored)), camera=base.camera, members=tuple(map(now, base.members)),
                 member_targets=base.member_targets, member_parents=tuple(map(now, base.member_parents)),
                 dispatcher=own.dispatcher, dispatch_index=own.dispatch_index, swarm_anchor=now(base.swarm_anchor),
+                landmarks=base.landmarks, landmark_targets=base.landmark_targets,
                 vacant=tuple(now(m) for m in base.members
                              if pool.role[held[m]] != m or (plan.standby[m] and held[m] in pool.failed)))
 

@@ -46,6 +46,7 @@ from agent.rules.derived_edge import derived_parent_edge
 from agent.rules.fallback_mates import fallback_mates
 from agent.rules.frame_average import FrameAverager
 from agent.rules.heard_loss import HeardLoss
+from agent.rules.landmarks import landmark_correction
 from agent.rules.latency_damping import latency_gain
 from agent.rules.latency_debounce import LatencyWatch
 from agent.rules.quiet_backoff import next_tick
@@ -501,6 +502,9 @@ class FlsCore:
             return self._intra_reference(now, vectors)
         if look is Look.INTER:
             return self._inter(now, vectors[0])
+        if look is Look.LANDMARKS:  # rule "landmarks": my anchor, through the nearest landmark I see
+            v = landmark_correction(vectors, np.array(self.assignment.landmark_targets), self.target)
+            return self._inter(now, np.full(3, np.nan) if v is None else v + self.anchor_offset, looked_around=True)
         return self.technique.on_own_frame(self, now, look, vectors)
 
     def _sort_frame(self, now: float, vectors: np.ndarray) -> tuple[Mates, Sighted]:
@@ -655,12 +659,15 @@ class FlsCore:
             heard = [h or k in self.vacated for k, h in enumerate(heard)]
         return swarm_settled(heard, self.view.corrections, c.threshold_m, c.blind_members_block)
 
-    def _inter(self, now: float, m: np.ndarray) -> list[Action]:
-        """A primary measured its anchor: move the whole swarm by the correction (paper HC/ISR, reference HC/ISR)."""
+    def _inter(self, now: float, m: np.ndarray, looked_around: bool = False) -> list[Action]:
+        """A primary measured its anchor: move the whole swarm by the correction (paper HC/ISR, reference HC/ISR).
+        `looked_around`: `m` came through my landmarks (NaN: I saw none of them either)."""
         c = self.config
         search = None
         if math.isnan(m[0]) and c.sight_astray_mates:
             via = self.technique.anchor_via_mates(self, now)
+            if via is None and c.landmarks and self.assignment.landmarks and not looked_around:
+                return self.measure(Look.LANDMARKS, self.assignment.landmarks)
             if via is not None:
                 m = via
             else:  # nobody sees my anchor: ask my swarm to look, and move the swarm to the next height of a search

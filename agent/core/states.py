@@ -37,6 +37,7 @@ class Look(Enum):
     INTRA_TREE = "intra_tree"  # paper: my edge to my parent, fallback mates, astray mates, my primary's anchor
     INTRA_REF = "intra_ref"  # reference: every swarm-mate heard
     INTER = "inter"  # primary: my anchor
+    LANDMARKS = "landmarks"  # primary: FLSs of the swarms above mine near me, my anchor out of sight (rule "landmarks")
     RSF_PARENT = "rsf_parent"  # RSF: my turn: my parent (`rsf_placed`: placed swarm-mates, then astray ones to tell)
     RSF_SIGHT = "rsf_sight"  # RSF: a primary's frame of its astray swarm-mates, to tell them where it sees them
 

@@ -19,6 +19,7 @@ RULES: dict[str, tuple[tuple[str, ...], dict[str, object]]] = {
     "edge before the parent's flight": (("parent_flight",), {"parent_flight": False}),
     "fallback mates": (("fallback_mates", "descendant_fallbacks"), {"fallback_mates": 0}),
     "heard loss": (("lossy_above", "lossy_retries", "lossy_gain"), {"lossy_above": 0.0}),
+    "landmarks": (("landmarks",), {"landmarks": False}),
     "quiet back-off": (("quiet_tick_max_s",), {"quiet_tick_max_s": 0.5}),
     "retries": (("retries", "retry_s"), {"retries": 0}),
     "search": (("search_step_m", "search_dwell_s", "search_reach"), {"search_step_m": 0.0}),

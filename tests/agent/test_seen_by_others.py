@@ -68,7 +68,8 @@ def _settled_swarm_1_primary() -> FlsCore:
 def test_a_primary_that_cannot_see_its_anchor_asks_its_swarm_and_localizes_through_the_mate_that_sees_it():
     primary = _settled_swarm_1_primary()
     out = _frame(primary, 1.2, {})  # settled, notified: it measures its anchor, which it cannot see
-    out += primary.handle(MeasuredBatch(1.2, (3,), np.full((1, 3), np.nan)))
+    assert [a.targets for a in out if isinstance(a, MeasureBatch)][-1] == (2, 1, 0)  # rule "landmarks"
+    out += primary.handle(MeasuredBatch(1.2, (2, 1, 0), np.full((3, 3), np.nan)))  # it sees none of them either
     assert _published(out)[-1].looking_for == 3 and not _published(out, Follow)
     member, _ = _landed(5)
     member.handle(MessageReceived(1.25, _published(out)[-1]))

@@ -6,7 +6,7 @@ froze whole swarms 1.6-3 mm off, docs/REPRODUCTION.md). Swarm 1 of the chain pla
 
 from dataclasses import replace
 
-from tiny_plans import answer, batches, chain_plan, landed
+from tiny_plans import batches, chain_plan, landed
 
 from agent.config import CoreConfig
 from agent.events import MessageReceived
@@ -31,8 +31,7 @@ def test_a_primary_whose_relay_stood_in_below_it_still_places_its_swarm_against_
     primary.handle(MessageReceived(1.1, Pose(6, 1, 1, 7, None, 0, 1e-5)))  # it cannot see its (dead) parent
     primary.handle(MessageReceived(1.1, Pose(5, 1, 1, 6, EDGE, 0, 1e-5)))
     out = primary.handle(MessageReceived(1.2, Notify(3, 1, 4, "inter")))
-    out = answer(primary, 1.2, out, {})  # the frame of the mates it may fall back on: none in sight
-    assert batches(out)[-1:] == [(3,)]  # its anchor: the swarm is whole but for what it cannot relate itself to
+    assert batches(out) == [(3,)]  # its anchor: the swarm is whole but for what it cannot relate itself to
 
 
 def test_a_vacated_leaf_cuts_off_itself_alone():

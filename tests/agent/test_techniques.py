@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 import pytest
-from tiny_plans import answer, batches, chain_plan, landed, published, reference_converge
+from tiny_plans import answer, answer_each, batches, chain_plan, landed, published, reference_converge
 
 from agent.config import CoreConfig
 from agent.core import FlsCore, Phase
@@ -192,12 +192,13 @@ def test_rsf_primary_that_cannot_see_its_anchor_still_starts_its_swarms_round():
         primary, _ = landed(PLAN, 4, config)
         out = primary.handle(MessageReceived(1.6, Notify(3, 1, 4, "inter")))
         assert batches(out) == [(3,)]
-        out = primary.handle(MeasuredBatch(1.6, (3,), nan))
+        out = answer_each(primary, 1.6, primary.handle(MeasuredBatch(1.6, (3,), nan)), {})  # nor a landmark
         assert _notes(out, "internal") == [(4, 5)] and not _moves(out) and not published(out, Follow)
         assert primary.notified  # the next notify-valid localization looks for the anchor again
         out = primary.handle(TimerFired(2.1, "tick"))
         assert batches(out) == [(3,)]
-        assert _notes(primary.handle(MeasuredBatch(2.1, (3,), nan)), "internal") == [(4, 5)]
+        assert _notes(answer_each(primary, 2.1, primary.handle(MeasuredBatch(2.1, (3,), nan)), {}),
+                      "internal") == [(4, 5)]
 
 
 def test_rsf_member_blind_to_its_parent_localizes_relative_to_an_ancestor_it_sees_and_passes_the_round_on():
@@ -284,7 +285,7 @@ def test_rsf_primary_that_cannot_see_its_anchor_asks_its_swarm_and_reaches_it_th
     for fid in (5, 6, 7):
         primary.handle(MessageReceived(1.2, Pose(fid, 1, 1, fid - 1, None, 0, 1e-4)))
     out = primary.handle(MessageReceived(1.3, Notify(3, 1, 4, "inter")))
-    out = answer(primary, 1.3, out, {})  # it cannot see its anchor
+    out = answer_each(primary, 1.3, out, {})  # it cannot see its anchor (nor a landmark)
     assert not published(out, Follow) and [p.looking_for for p in published(out, Pose)] == [3]
     # member 5, placed, saw the anchor 3 mm farther than planned (planned: 14 cm back along X)
     primary.handle(MessageReceived(1.5, Pose(5, 2, 1, 4, None, 0, 1e-4, sighted_fids=(3,),
@@ -299,8 +300,8 @@ def test_rsf_primary_searching_for_its_anchor_says_so_at_every_round_of_its_swar
     primary, _ = landed(PLAN, 4, RSF)
     for fid in (5, 6, 7):
         primary.handle(MessageReceived(1.2, Pose(fid, 1, 1, fid - 1, None, 0, 1e-4)))
-    answer(primary, 1.3, primary.handle(MessageReceived(1.3, Notify(3, 1, 4, "inter"))), {})  # the search starts
-    out = answer(primary, 2.0, primary.handle(MessageReceived(2.0, Notify(3, 2, 4, "inter"))), {})
+    answer_each(primary, 1.3, primary.handle(MessageReceived(1.3, Notify(3, 1, 4, "inter"))), {})  # search starts
+    out = answer_each(primary, 2.0, primary.handle(MessageReceived(2.0, Notify(3, 2, 4, "inter"))), {})
     (follow,) = published(out, Follow)  # 0.7 s on, still unseen: the swarm's next height
     assert follow.vector[2] != 0.0 and not primary.notified
     primary.handle(MoveFinished(2.2))

@@ -71,6 +71,17 @@ def answer(core, now: float, actions: list, seen: dict) -> list:
     return actions + core.handle(MeasuredBatch(now, frames[-1], vectors))
 
 
+def answer_each(core, now: float, actions: list, seen: dict, frames: int = 3) -> list:
+    """`answer`, then the same for each further frame the answer asks for (a primary that cannot see its anchor
+    looks at its landmarks next), up to `frames` frames in all."""
+    for _ in range(frames):
+        asked = len(batches(actions))
+        actions = answer(core, now, actions, seen)
+        if len(batches(actions)) == asked:
+            break
+    return actions
+
+
 def reference_converge(core, now: float, seen: dict, step_s: float = 0.5) -> tuple[float, list]:
     """Reference mode: tick, answer the frame and land the move until `core` is no longer LOCALIZING (the 5-move
     count); returns the time and every action on the way."""

@@ -40,7 +40,8 @@ SAMPLES = [
     Assignment(src=-1, seq=0, fid=4, sid=1, target=(0.1, 0.2, 0.3), dark=False, parent=3, children=(5, 6), anchor=-1,
                anchor_target=None, anchored=(9,), camera="side", members=(3, 4, 5, 6),
                member_targets=((0, 0, 0), (0.1, 0.2, 0.3), (0.2, 0.2, 0.3), (0.1, 0.3, 0.3)),
-               member_parents=(-1, 3, 4, 4), dispatcher=(0.0, 0.0, 0.0), dispatch_index=4),
+               member_parents=(-1, 3, 4, 4), dispatcher=(0.0, 0.0, 0.0), dispatch_index=4, landmarks=(1, 2),
+               landmark_targets=((0.0, 0.1, 0.3), (0.0, 0.2, 0.3))),
     Role(src=-1, seq=7, fid=4, sid=1, target=(0.1, 0.2, 0.3), dark=False, parent=3, children=(), anchor=-1,
          anchor_target=None, anchored=(), camera="side", members=(3, 4, 5), member_targets=((0, 0, 0), (0.1, 0.2, 0.3),
          (0.2, 0.2, 0.3)), member_parents=(-1, 3, 4), dispatcher=(0.0, 0.0, 0.0), dispatch_index=4, vacant=(5,)),
@@ -75,6 +76,7 @@ def _body(message) -> dict:
         ([1, 2, 3], "not a map"),
         ({**_body(SAMPLES[-1]), "vacant": [4]}, "role: a vacant member"),  # itself, or not of its swarm
         ({**_body(SAMPLES[-1]), "vacant": [9]}, "role: a vacant member"),
+        ({**_body(SAMPLES[-2]), "landmarks": [1]}, "landmarks and landmark_targets differ"),
     ],
 )
 def test_malformed_payloads_are_rejected_with_a_reason(body, reason):

@@ -23,10 +23,11 @@ def test_a_process_subscribes_to_its_swarms_its_cross_process_notifies_and_the_t
     assert keys.notify(SHOW, primary.fid) in got
     assert not any(k.startswith(f"swarical/{SHOW}/swarm/") and k != keys.swarm_everything(SHOW, 1) for k in got)
     worlds = {int(k.rsplit("/", 1)[1]) for k in got if "/world/" in k}
-    assert worlds == {primary.anchor}  # the whole swarm is here: only its anchor, in another swarm, is framed remotely
+    # The whole swarm is here: only its anchor and its landmarks, in the swarms above, are framed remotely.
+    assert primary.landmarks and worlds == {primary.anchor, *primary.landmarks}
     half = swarm[: len(swarm) // 2]
     worlds_half = {int(k.rsplit("/", 1)[1]) for k in subscription_keys(SHOW, half) if "/world/" in k}
-    assert worlds_half == {a.fid for a in swarm[len(swarm) // 2:]} | ({primary.anchor} if primary in half else set())
+    assert worlds_half == {a.fid for a in swarm[len(swarm) // 2:]} | (worlds if primary in half else set())
 
 
 def test_agents_placed_by_swarm_fly_the_show_and_each_hears_a_fraction_of_it(tmp_path, port, chess):
