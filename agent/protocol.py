@@ -449,14 +449,14 @@ def _check_semantics(message: Message) -> None:
         raise ProtocolError("swarmer_sids: fids and sids differ in length, are empty, or src is not the smallest fid")
     if isinstance(message, Pose) and len(message.sighted_fids) != len(message.sighted_vectors):
         raise ProtocolError("pose: sighted_fids and sighted_vectors differ in length")
-    if isinstance(message, Assignment):
+    if isinstance(message, (Assignment, Takeover)):  # a takeover carries the same tree and landmarks (or none)
         n = len(message.members)
         if len(message.member_targets) != n or len(message.member_parents) != n:
-            raise ProtocolError("assignment: members, member_targets and member_parents differ in length")
-        if message.fid not in message.members:
-            raise ProtocolError("assignment: fid is not among its swarm's members")
+            raise ProtocolError(f"{message.KIND}: members, member_targets and member_parents differ in length")
         if len(message.landmarks) != len(message.landmark_targets):
-            raise ProtocolError("assignment: landmarks and landmark_targets differ in length")
+            raise ProtocolError(f"{message.KIND}: landmarks and landmark_targets differ in length")
+    if isinstance(message, Assignment) and message.fid not in message.members:
+        raise ProtocolError("assignment: fid is not among its swarm's members")
     if isinstance(message, Role) and not set(message.vacant) <= set(message.members) - {message.fid}:
         raise ProtocolError("role: a vacant member is not among its swarm's other members")
 

@@ -21,6 +21,7 @@ from agent.protocol import (
     Role,
     RoundNotify,
     Status,
+    Takeover,
     World,
     decode,
     encode,
@@ -57,6 +58,10 @@ def _body(message) -> dict:
     return {"v": SCHEMA_VERSION, "k": message.KIND, **{f.name: getattr(message, f.name) for f in fields(message)}}
 
 
+_TAKEOVER = Takeover(src=-1, seq=3, failed=4, standby=6, sid=1, anchor=2, anchor_target=(0.0, 0.1, 0.3), anchored=(),
+                     camera="side", landmarks=(1, 2), landmark_targets=((0.0, 0.1, 0.3), (0.0, 0.2, 0.3)))
+
+
 @pytest.mark.parametrize(
     ("body", "reason"),
     [
@@ -76,7 +81,9 @@ def _body(message) -> dict:
         ([1, 2, 3], "not a map"),
         ({**_body(SAMPLES[-1]), "vacant": [4]}, "role: a vacant member"),  # itself, or not of its swarm
         ({**_body(SAMPLES[-1]), "vacant": [9]}, "role: a vacant member"),
-        ({**_body(SAMPLES[-2]), "landmarks": [1]}, "landmarks and landmark_targets differ"),
+        ({**_body(SAMPLES[-2]), "landmarks": [1]}, "assignment: landmarks and landmark_targets differ"),
+        ({**_body(_TAKEOVER), "landmarks": [1]}, "takeover: landmarks and landmark_targets differ"),
+        ({**_body(_TAKEOVER), "members": [5, 6]}, "takeover: members, member_targets and member_parents differ"),
     ],
 )
 def test_malformed_payloads_are_rejected_with_a_reason(body, reason):
