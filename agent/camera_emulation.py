@@ -13,18 +13,22 @@ from dataclasses import replace
 import numpy as np
 
 from agent.body import distance_flown
+from agent.compiled_camera import CompiledMarkerSensor
 from agent.config import WorldConfig
-from sensing.error_models import SensorModel, make_sensor
+from sensing.error_models import MarkerSensor, SensorModel, make_sensor
 from swarical.portable import length as vector_length
 
 
 def sensor_for(world: WorldConfig, lens: str) -> SensorModel:
     """The sensor model of `world` for a plan made for camera `lens` (e.g. "wide"): the one rule the simulator and the
-    networked agents share (it lives here because the agent may not import the orchestrator)."""
-    if world.sensor == "model":
-        return make_sensor("model", camera=lens)
-    return make_sensor(world.sensor, camera=lens, visibility="camera" if world.camera_fov else "unlimited",
-                       max_range_m=world.visibility_m)
+    networked agents share (it lives here because the agent may not import the orchestrator); the distance-dependent
+    models measure through their compiled frame."""
+    if world.sensor == "model":  # the world's cap as the sensor's own: no second pass over the frame
+        sensor = make_sensor("model", camera=lens, max_range_m=world.visibility_m)
+    else:
+        sensor = make_sensor(world.sensor, camera=lens, visibility="camera" if world.camera_fov else "unlimited",
+                             max_range_m=world.visibility_m)
+    return CompiledMarkerSensor(sensor) if isinstance(sensor, MarkerSensor) else sensor
 
 
 def camera_for(world: WorldConfig, lens: str, seed: int) -> EmulatedCamera:

@@ -94,7 +94,7 @@ def camera_sees(camera_types, vectors: np.ndarray, lens: str | Lens | Camera) ->
     cos_up, nonzero = cosine_from_up(v)
     cos_half_h = math.cos(math.radians(lens.hfov_deg / 2))
     sin_half_v = math.sin(math.radians(lens.vfov_deg / 2))
-    code = _one_code(camera_types)
+    code = single_code(camera_types)
     if code == TOP:
         sees = cos_up >= cos_half_h
     elif code == BOTTOM:
@@ -112,7 +112,7 @@ def depth_along_axis(camera_types, vectors: np.ndarray) -> np.ndarray:
     """(n,) distance along the optical axis of each row's camera (for a side camera yawed toward the target: the
     horizontal distance), metres; negative when the target is behind the camera."""
     v = np.asarray(vectors, dtype=float).reshape(-1, 3)
-    code = _one_code(camera_types)
+    code = single_code(camera_types)
     if code == TOP:
         return v[:, 2].copy()
     if code == BOTTOM:
@@ -123,7 +123,7 @@ def depth_along_axis(camera_types, vectors: np.ndarray) -> np.ndarray:
     return np.where(codes == TOP, v[:, 2], np.where(codes == BOTTOM, -v[:, 2], np.hypot(v[:, 0], v[:, 1])))
 
 
-def _one_code(camera_types) -> int | None:
+def single_code(camera_types) -> int | None:
     """The code of a single camera type given as a string or an integer code (the emulated camera's case, once per
     frame: the per-row selection is then not needed; the simulator passes the plan's int8 codes), else None."""
     if isinstance(camera_types, str):
