@@ -4,7 +4,7 @@ second through one agent host and through the recorder, and whether the skateboa
 Every run is a real show over Zenoh on 127.0.0.1 (a free port each), with our commands as processes:
   per-process   one agent process hosting K FLSs of the skateboard plan (K = 100, 400, 1412), hub without recording
   skateboard    all 1412 FLSs: hub recording + 2 agent processes placed by swarm (`agent --swarms`, half the swarms
-                each), the whole machine (2 cores here)
+                each), the whole machine (2 cores here); `--sensor model`: our plan of the raw cloud, the model sensor
   traffic       all 1412 FLSs, hub recording, N = 2 and 4 agent processes placed by swarm and, for comparison, by id
                 range: the messages and bytes into each process against the messages in the recording
   recorder      `hub record` under a publisher blasting small messages as fast as Zenoh takes them (BLOCK)
@@ -29,6 +29,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 DATA = REPO / ".." / "shared" / "data"
 SKATEBOARD = DATA / "reference-plans" / "skateboard_1372_50_spanning_2_sb.txt"
+RAW_SKATEBOARD = DATA / "pointclouds" / "skateboard_1372.xyz"
 HUB = [sys.executable, "-m", "orchestrator.cli"]
 AGENT = [sys.executable, "-m", "agent.cli"]
 TICKS = os.sysconf("SC_CLK_TCK")
@@ -63,9 +64,13 @@ def wait_for(log: Path, text: str, timeout_s: float) -> None:
         time.sleep(0.1)
 
 
-def plan_skateboard(work: Path) -> Path:
-    path = work / "skateboard.npz"
-    subprocess.run([*HUB, "plan", str(SKATEBOARD), "-o", str(path)], cwd=REPO, check=True, capture_output=True)
+def plan_skateboard(work: Path, sensor: str = "none") -> Path:
+    """The reference plan for the exact sensor; for the model sensor our line-of-sight plan of the raw cloud (on the
+    reference plan children cannot see their parents; bench_simulator.py uses the same two)."""
+    path = work / f"skateboard-{sensor}.npz"
+    source = [str(SKATEBOARD)] if sensor == "none" else [str(RAW_SKATEBOARD), "--axes", "zxy", "--scale", "3.4",
+                                                          "--group", "50"]
+    subprocess.run([*HUB, "plan", *source, "-o", str(path)], cwd=REPO, check=True, capture_output=True)
     return path
 
 
@@ -84,10 +89,10 @@ def by_ids(fls: int, n: int) -> list[tuple[str, str]]:
 
 
 def show(work: Path, plan: Path, placement: list[tuple[str, str]], duration_s: float, record: bool,
-         dispatch_rate_hz: float = 0.0) -> dict:
+         dispatch_rate_hz: float = 0.0, sensor: str = "none") -> dict:
     """One show; returns per-agent-process CPU/memory/rates and the hub's and recorder's figures. `placement`: one
     (flag, value) per agent process, `--ids RANGES` or `--swarms RANGES`; `dispatch_rate_hz`: the hub's
-    `--dispatch-rate` (0: every FLS launched at once)."""
+    `--dispatch-rate` (0: every FLS launched at once); `sensor`: the hub's `--sensor`."""
     from planner.plan_file import load_plan
 
     port = free_port()
@@ -97,7 +102,8 @@ def show(work: Path, plan: Path, placement: list[tuple[str, str]], duration_s: f
     ranges = [r for _f, r in placement]
     hub_log = work / f"hub-{port}.log"
     hub_cmd = [*HUB, "serve", str(plan), "--show", "bench", "--listen", endpoint, "--duration", str(duration_s),
-               "--expect", str(fls), "--join-timeout", "120", "--dispatch-rate", str(dispatch_rate_hz)]
+               "--expect", str(fls), "--join-timeout", "120", "--dispatch-rate", str(dispatch_rate_hz),
+               "--sensor", sensor]
     if record:
         hub_cmd += ["--record", str(work / f"bench-{port}.mcap")]
     hub = spawn(hub_cmd, hub_log)
@@ -129,7 +135,8 @@ def show(work: Path, plan: Path, placement: list[tuple[str, str]], duration_s: f
     last = [line for line in hub_text.splitlines() if line.startswith("[")][-1]
     recorded = re.search(r"recorded (\d+) of (\d+) messages", hub_text)
     return {
-        "fls": fls, "processes": len(ranges), "duration_s": duration_s, "load_average_1min_at_end": os.getloadavg()[0],
+        "fls": fls, "processes": len(ranges), "duration_s": duration_s, "sensor": sensor,
+        "load_average_1min_at_end": os.getloadavg()[0],
         "hub": {"cpu_pct": round(100 * (cpu1[0] - cpu0[0]) / elapsed, 1), "uss_mib": round(memory[0], 1),
                 "last_progress": last, "recorded": recorded.group(0) if recorded else None},
         "agents": [{"placement": f"{flag} {r}", "fls": rep["fids"], "cpu_pct": round(100 * (c1 - c0) / elapsed, 1),
@@ -156,9 +163,10 @@ def per_process(work: Path, duration_s: float) -> None:
           f"{(b['cpu_pct'] - a['cpu_pct']) / span:.3f} % of a core")
 
 
-def skateboard(work: Path, duration_s: float, record: bool, dispatch_rate_hz: float) -> None:
-    plan = plan_skateboard(work)
-    run = show(work, plan, by_swarm(plan, 2), duration_s, record=record, dispatch_rate_hz=dispatch_rate_hz)
+def skateboard(work: Path, duration_s: float, record: bool, dispatch_rate_hz: float, sensor: str) -> None:
+    plan = plan_skateboard(work, sensor)
+    run = show(work, plan, by_swarm(plan, 2), duration_s, record=record, dispatch_rate_hz=dispatch_rate_hz,
+               sensor=sensor)
     print(json.dumps(run))
 
 
@@ -226,6 +234,9 @@ def main() -> int:
     parser.add_argument("--dispatch-rate", type=float, default=0.0, metavar="HZ",
                         help="skateboard: FLSs the dispatcher launches a second (hub serve --dispatch-rate; default 0: "
                         "all at once)")
+    parser.add_argument("--sensor", choices=("none", "model"), default="none",
+                        help="skateboard: the cameras' sensor (hub serve --sensor): none, exact, on the reference plan "
+                        "(default); model, on our plan of the raw cloud")
     parser.add_argument("--count", type=int, default=200_000, help="messages for the recorder scenario")
     args = parser.parse_args()
     work = Path(tempfile.mkdtemp(prefix="bench-network-"))  # kept: the processes' logs are there
@@ -233,7 +244,8 @@ def main() -> int:
     if args.scenario == "per-process":
         per_process(work, args.duration)
     elif args.scenario == "skateboard":
-        skateboard(work, args.duration, record=not args.no_record, dispatch_rate_hz=args.dispatch_rate)
+        skateboard(work, args.duration, record=not args.no_record, dispatch_rate_hz=args.dispatch_rate,
+                   sensor=args.sensor)
     elif args.scenario == "traffic":
         traffic(work, args.duration)
     else:
