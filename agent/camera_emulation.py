@@ -96,14 +96,14 @@ class EmulatedCamera:
         """
         sensor, visibility_m = self._looks[anchor]
         true_vectors = np.asarray(targets, dtype=float).reshape(-1, 3) - own_position
-        known = ~np.isnan(true_vectors).any(axis=1)
-        everyone = known.all()
-        if not everyone and not known.any():
+        unknown = np.isnan(true_vectors)
+        known = ~unknown.any(axis=1) if unknown.any() else None  # None: every truth known (the simulator's case)
+        if known is not None and not known.any():
             return np.full(true_vectors.shape, np.nan)
         rng = self._rngs.get(fid)
         if rng is None:
             rng = self._rngs[fid] = camera_rng(self._seed, fid)
-        if everyone:  # the simulator's case: every truth known; sensors leave NaN where they do not see
+        if known is None:  # sensors leave NaN where they do not see
             vectors, _visible = sensor.measure(true_vectors, camera, rng)
             if visibility_m is not None:
                 far = np.einsum("ij,ij->i", true_vectors, true_vectors) > visibility_m ** 2

@@ -473,9 +473,10 @@ class FlsCore:
             slots = self.fallback_slots
             targets += tuple(self.fallback_fids[view.heard[slots] & (view.landing[slots] <= now)].tolist())
         if self.config.sight_astray_mates:
-            members = self.tree.members
-            targets += tuple(members[k] for k in np.flatnonzero(view.astray_mates & (view.landing <= now)).tolist()
-                             if k != self.me and members[k] not in targets)
+            if view.astray_mates.any():  # (a settled swarm has none)
+                members = self.tree.members
+                targets += tuple(members[k] for k in np.flatnonzero(view.astray_mates & (view.landing <= now)).tolist()
+                                 if k != self.me and members[k] not in targets)
             if self.find_fid >= 0 and self.find_fid not in targets:
                 targets += (self.find_fid,)
         if not targets:
@@ -535,16 +536,16 @@ class FlsCore:
             else:
                 slots.append(k)
                 rows.append(i)
-        found = vectors[rows]
+        mates, found = np.array(slots, dtype=np.int64), vectors[rows]
         of_me = self.sightings.of_me
         if of_me:
-            slots += of_me.keys()
-            found = np.concatenate([found, np.array(list(of_me.values()))])
-        if len(slots) <= 1:
-            return (np.array(slots, dtype=np.int64), found), sighted
+            more_mates, more = of_me.stacked()
+            mates, found = np.concatenate([mates, more_mates]), np.concatenate([found, more])
+        if len(mates) <= 1:
+            return (mates, found), sighted
         # the nearest first: shortest, most accurate sight line
         order = np.argsort(np.einsum("ij,ij->i", found, found), kind="stable")
-        return (np.array(slots, dtype=np.int64)[order], found[order]), sighted
+        return (mates[order], found[order]), sighted
 
     def _intra_tree(self, now: float, vectors: np.ndarray) -> list[Action]:
         """Paper: tree-path sums, then (primaries, anchors) the technique's inter-swarm step."""

@@ -20,11 +20,52 @@ from swarical.portable import length
 Sighted = list[tuple[int, Vec]]
 
 
+class VectorsOfMates:
+    """Vectors by member slot, in the order each slot was first set (a dict's order), kept in one array: a frame takes
+    them all at once (`stacked`), where building an array from a dict's values cost a settled swarm's every frame
+    some 40 of them (docs/BENCHMARKS.md "Sightings of me in one array")."""
+
+    def __init__(self) -> None:
+        self._at: dict[int, int] = {}  # slot -> row
+        self._slots = np.empty(8, dtype=np.int64)
+        self._vectors = np.empty((8, 3))
+
+    def __len__(self) -> int:
+        return len(self._at)
+
+    def __contains__(self, k: int) -> bool:
+        return k in self._at
+
+    def __getitem__(self, k: int) -> np.ndarray:
+        return self._vectors[self._at[k]].copy()
+
+    def __setitem__(self, k: int, vector: np.ndarray) -> None:
+        row = self._at.get(k)
+        if row is None:
+            row = self._at[k] = len(self._at)
+            if row == len(self._slots):
+                self._slots = np.concatenate([self._slots, np.empty(row, dtype=np.int64)])
+                self._vectors = np.concatenate([self._vectors, np.empty((row, 3))])
+            self._slots[row] = k
+        self._vectors[row] = vector
+
+    def items(self) -> list[tuple[int, np.ndarray]]:
+        return [(k, self._vectors[row].copy()) for k, row in self._at.items()]
+
+    def clear(self) -> None:
+        self._at.clear()
+
+    def stacked(self) -> tuple[np.ndarray, np.ndarray]:
+        """(m,) slots and (m, 3) vectors, in order: views, valid until the next change."""
+        m = len(self._at)
+        return self._slots[:m], self._vectors[:m]
+
+
 class Sightings:
     """What swarm-mates' camera frames said about me and (primary) about my anchor."""
 
     def __init__(self) -> None:
-        self.of_me: dict[int, np.ndarray] = {}  # member k -> vector from me to k, from k's camera frame
+        self.of_me = VectorsOfMates()  # member k -> vector from me to k, from k's camera frame
         self.of_anchor: dict[int, tuple[np.ndarray, float]] = {}  # member k -> (vector k -> anchor, when)
 
     def take(self, now: float, k: int, msg: Pose, me_fid: int, mine_valid: bool, anchor: int) -> None:

@@ -26,7 +26,7 @@ from agent.rules.latency_debounce import RISE_S_PER_S, LatencyWatch
 from agent.rules.parent_flight import take_edge
 from agent.rules.quiet_backoff import next_tick
 from agent.rules.search import HeightSearch
-from agent.rules.seen_by_others import Sightings, same_sightings
+from agent.rules.seen_by_others import Sightings, VectorsOfMates, same_sightings
 from agent.tree_poses import SwarmTree, TreeLayouts
 
 PLAN = two_swarm_plan(4)
@@ -293,6 +293,28 @@ def test_sightings_follow_the_announced_move_of_the_mate_that_took_them():
     np.testing.assert_allclose(s.of_anchor[1][0], (0.0, 0.1, -0.01))
     s.follow_move(2, np.array([1.0, 1.0, 1.0]))  # a mate that saw nothing: nothing changes
     np.testing.assert_allclose(s.of_me[1], (-0.07, 0.0, 0.01))
+
+
+def test_vectors_of_mates_keep_a_dicts_order_in_one_array():
+    """Rows in the order each slot was first set (a dict's: overwriting keeps the place), beyond the first array's 8
+    rows; what the frame stacks is what was set; cleared, it starts afresh."""
+    mates = VectorsOfMates()
+    reference: dict[int, np.ndarray] = {}
+    rng = np.random.default_rng(3)
+    for k in [5, 1, 9, 1, *range(10, 30), 5]:
+        v = rng.normal(size=3)
+        mates[k] = reference[k] = v
+    slots, vectors = mates.stacked()
+    assert slots.tolist() == list(reference) and len(mates) == len(reference) == 23
+    np.testing.assert_array_equal(vectors, np.array(list(reference.values())))
+    assert [k for k, _ in mates.items()] == list(reference) and 9 in mates and 2 not in mates
+    np.testing.assert_array_equal(mates[1], reference[1])
+    mates[1][0] = 7.0  # a copy: the stored vector does not change
+    np.testing.assert_array_equal(mates[1], reference[1])
+    mates.clear()
+    assert not mates and len(mates.stacked()[0]) == 0
+    mates[4] = np.ones(3)
+    assert mates.stacked()[0].tolist() == [4]
 
 
 def test_the_anchor_through_mates_uses_the_nearest_fresh_sighting_of_my_part():

@@ -54,7 +54,7 @@ def test_a_sighting_taken_before_the_astray_fls_landed_is_ignored():
     lost, _ = _landed(2)
     stale = Pose(0, 5, 0, -1, None, 0, 0.0, sighted_fids=(2,), sighted_vectors=((0.15, 0.0, 0.0),))
     lost.handle(MessageReceived(1.005, stale))  # within the landing margin: measured while it was still flying
-    assert lost.sightings.of_me == {}
+    assert not lost.sightings.of_me
 
 
 def _settled_swarm_1_primary() -> FlsCore:
