@@ -14,24 +14,38 @@ from numba import njit
 
 
 @njit(cache=True)
-def part_positions(inside: np.ndarray, rel: np.ndarray) -> np.ndarray:
-    """p[j] = −(sum of the known edges between j and its part's root), `inside[j, m]` saying which edges those are
-    (bool, n × n; every such edge is known); rel (n, 3). Member order, as `einsum("ij,jk->ik")` adds."""
-    n = inside.shape[0]
+def known_parts(parent: np.ndarray, known: np.ndarray, rel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The parts of a swarm's tree that the known edges connect: part[j], the root of j's part (the first member up
+    from j, j itself included, whose edge is unknown, or the tree's root); p[j] = −(the sum of the edges rel (n, 3)
+    between j and that root). The edges are added in member order, as `einsum("ij,jk->ik")` over the (n × n) mask of
+    those edges added them, so the bits are numpy's; walking up instead of scanning the mask is O(n × depth)."""
+    n = parent.shape[0]
+    part = np.empty(n, dtype=np.int64)
     p = np.empty((n, 3))
+    path = np.empty(n, dtype=np.int64)
     for j in range(n):
+        count = 0
+        m = j
+        while known[m] and parent[m] >= 0:  # (insertion-sorted: member order)
+            at = count
+            while at > 0 and path[at - 1] > m:
+                path[at] = path[at - 1]
+                at -= 1
+            path[at] = m
+            count += 1
+            m = parent[m]
+        part[j] = m
         a0 = 0.0
         a1 = 0.0
         a2 = 0.0
-        for m in range(n):
-            if inside[j, m]:
-                a0 += rel[m, 0]
-                a1 += rel[m, 1]
-                a2 += rel[m, 2]
+        for t in range(count):
+            a0 += rel[path[t], 0]
+            a1 += rel[path[t], 1]
+            a2 += rel[path[t], 2]
         p[j, 0] = -a0
         p[j, 1] = -a1
         p[j, 2] = -a2
-    return p
+    return part, p
 
 
 @njit(cache=True)

@@ -15,9 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from agent.compiled import part_positions, path_correction
+from agent.compiled import known_parts, path_correction
 
-LAYOUT_CACHE = 256  # known-edge patterns remembered per swarm tree (each a few kB for a 50-FLS swarm)
 # Swarm-mates an FLS measured: their local indices (c,) and the measured vectors to them (c, 3), nearest first
 Mates = tuple[np.ndarray, np.ndarray]
 NO_MATES: Mates = (np.empty(0, dtype=np.int64), np.empty((0, 3)))
@@ -56,14 +55,14 @@ class SwarmTree:
 
 
 class TreeLayouts:
-    """A swarm tree with a memo of its layouts: which part each member is in for a pattern of known edges. The memo is
-    a pure function of the pattern, so the cores of one swarm may share one `TreeLayouts` (the runtime owns it and
-    passes it in, `SwarmTrees`); nothing else in it changes. It also carries the block of rows in which the hosted
-    members' views keep their arrays (`view_rows`, agent.core.swarm_view.SwarmRows: one row per core, never shared)."""
+    """A swarm tree and its layouts: which part each member is in for a pattern of known edges, and where in it (a pure
+    function of the tree and the edges, compiled; until session 14 memoised per pattern). The cores of one swarm share
+    one `TreeLayouts` (the runtime owns it and passes it in, `SwarmTrees`). It also carries the block of rows in which
+    the hosted members' views keep their arrays (`view_rows`, agent.core.swarm_view.SwarmRows: one row per core, never
+    shared)."""
 
     def __init__(self, tree: SwarmTree) -> None:
         self.tree = tree
-        self._layouts: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
         self.view_rows = None  # agent.core.swarm_view.SwarmRows, made by the swarm's first view
 
     def parts(self, rel: np.ndarray, known: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -74,26 +73,9 @@ class TreeLayouts:
         Returns (part, p): part[j] = local index of the root of j's part; p[j] = estimated position of j relative
         to that root (metres).
         """
-        part, inside = self._layout(known)
         # compiled, adding member by member (not @: BLAS's kernels, chosen by CPU, round differently, and a run must
         # be one run per seed)
-        return part, part_positions(inside, rel)
-
-    def _layout(self, known: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(part, inside): which part each member is in and which known edges lie between it and its part's root.
-        They depend on the known edges only, which repeat from one localization to the next (a settled swarm knows
-        them all), so they are cached per pattern (bounded: cleared when full)."""
-        key = known.tobytes()
-        layout = self._layouts.get(key)
-        if layout is None:
-            if len(self._layouts) >= LAYOUT_CACHE:
-                self._layouts.clear()
-            t = self.tree
-            cut_depth = np.where(known & (t.parent >= 0), -1, t.depth)
-            part = np.where(t.ancestor, cut_depth[None, :], -1).argmax(axis=1)
-            inside = t.ancestor & (t.depth[None, :] > t.depth[part][:, None])
-            layout = self._layouts[key] = (part, inside)
-        return layout
+        return known_parts(self.tree.parent, known, rel)
 
 
 class SwarmTrees:

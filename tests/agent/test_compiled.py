@@ -3,7 +3,7 @@ with the argument types a show gives them (so a show compiles or loads nothing i
 
 import numpy as np
 
-from agent.compiled import part_positions, path_correction
+from agent.compiled import known_parts, path_correction
 from agent.config import CoreConfig, WorldConfig
 from agent.core.pose_delivery import _screen, _take, warm_up
 from agent.core.swarm_view import dead_reckon_row
@@ -12,23 +12,29 @@ from orchestrator.simulate import SimConfig, Simulation
 from planner.pipeline import PlanRequest, plan_from_input
 
 
-def test_the_compiled_part_positions_are_the_bits_of_numpys_einsum():
+def test_the_compiled_parts_are_the_bits_of_numpys_einsum_over_the_ancestor_mask():
+    """The definition in numpy: j's part is rooted at its deepest ancestor (j included) whose edge is unknown, or the
+    root; p[j] is minus the sum of the edges between, added in member order by einsum over the mask of those edges."""
     rng = np.random.default_rng(11)
-    for _ in range(200):
+    for _ in range(300):
         n = int(rng.integers(2, 60))
         parents = [-1] + [int(rng.integers(0, j)) for j in range(1, n)]
-        layouts = TreeLayouts(SwarmTree(tuple(range(n)), tuple(parents), rng.normal(size=(n, 3))))
-        known = rng.random(n) < 0.8
+        tree = SwarmTree(tuple(range(n)), tuple(parents), rng.normal(size=(n, 3)))
+        known = rng.random(n) < rng.choice([0.3, 0.8, 1.0])
         rel = rng.normal(size=(n, 3)) * 0.05
         rel[~known] = np.nan  # unknown edges are never read
-        _part, inside = layouts._layout(known)
+        cut_depth = np.where(known & (tree.parent >= 0), -1, tree.depth)
+        part = np.where(tree.ancestor, cut_depth[None, :], -1).argmax(axis=1)
+        inside = tree.ancestor & (tree.depth[None, :] > tree.depth[part][:, None])
         expect = -np.einsum("ij,jk->ik", inside.astype(float), np.where(known[:, None], rel, 0.0))
-        assert part_positions(inside, rel).tobytes() == expect.tobytes()
+        got_part, got_p = TreeLayouts(tree).parts(rel, known)
+        assert got_part.tolist() == part.tolist()
+        assert got_p.tobytes() == expect.tobytes()
 
 
 def test_the_warm_up_leaves_a_show_nothing_to_compile_or_load():
     warm_up()
-    loops = (_screen, _take, part_positions, path_correction, dead_reckon_row)
+    loops = (_screen, _take, known_parts, path_correction, dead_reckon_row)
     before = [len(f.signatures) for f in loops]
     plan = plan_from_input(PlanRequest(input="builtin:chess")).plan
     for sensor in ("none", "model"):
