@@ -28,6 +28,7 @@ class SwarmTree:
 
     def __init__(self, members: tuple[int, ...], parents: tuple[int, ...], targets: np.ndarray) -> None:
         self.members = members
+        self.member_fids = np.array(members, dtype=np.int64)
         self.index = {fid: k for k, fid in enumerate(members)}
         n = len(members)
         self.size = n
@@ -46,8 +47,8 @@ class SwarmTree:
                 self.ancestor[j, m] = True
                 m, steps = int(self.parent[m]), steps + 1
             self.depth[j] = steps
-        self.ancestor.setflags(write=False)
-        self.targets.setflags(write=False)
+        for read_only in (self.ancestor, self.targets, self.member_fids):
+            read_only.setflags(write=False)
 
     def subtree(self, k: int) -> np.ndarray:
         """Local indices of k and its descendants."""

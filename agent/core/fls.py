@@ -54,7 +54,7 @@ from agent.rules.retries import Retry
 from agent.rules.search import HeightSearch
 from agent.rules.seen_by_others import Sighted, Sightings, same_sightings
 from agent.standby_takeover import crosses, cut_off, forget_slots, reassigned
-from agent.tree_poses import CorrectionMemo, Mates, SwarmTrees, neighbour_correction, tree_path_correction
+from agent.tree_poses import CorrectionMemo, Mates, SwarmTree, SwarmTrees, neighbour_correction, tree_path_correction
 from agent.vectors import Vec, close
 from swarical.portable import length as vector_length
 
@@ -90,6 +90,7 @@ class FlsCore:
         # What I know of my swarm in this epoch, and what others' frames said of me (rule "seen by others").
         self.epoch = 0
         self.view = self._join_view()
+        self._mark_block()
         self.view.anchored_on(a.anchor if self.is_primary else -1)
         self.sightings = Sightings()
         self.astray = False  # nothing I see relates me to my primary
@@ -147,6 +148,8 @@ class FlsCore:
         self.fid, self.sid = a.fid, a.sid
         self.layouts = self.trees.get(a.members, a.member_parents, a.member_targets)
         self.tree = self.layouts.tree
+        if hasattr(self, "view"):  # a takeover: my tree changed under my view (a new core's block waits for its view)
+            self._mark_block()
         self.me = self.tree.index[a.fid]
         self.memo = CorrectionMemo()
         self.target = np.array(a.target, dtype=float)
@@ -263,14 +266,12 @@ class FlsCore:
             actions = receivers[0]._on_pose(now, msg)
             return [(0, actions)] if actions else []
         delivery = PoseDelivery(now, msg, FlsCore._pose_news(now, msg))
-        first = receivers[0]
-        rows, tree, rule = first.view.rows, first.tree, first.tree_rule
-        if all(core.view.rows is rows and core.tree is tree and core.tree_rule is rule for core in receivers):
+        if _one_block(receivers, receivers[0].block):
             return delivery.to(receivers, list(range(len(receivers))))  # one swarm's block (the usual case)
         # (a takeover gives the cores of a swarm their new tree one by one: meanwhile they look members up in two)
-        blocks: dict[tuple[int, int, bool], list[int]] = {}
+        blocks: dict[int, list[int]] = {}
         for i, core in enumerate(receivers):
-            blocks.setdefault((id(core.view.rows), id(core.tree), core.tree_rule), []).append(i)
+            blocks.setdefault(id(core.block), []).append(i)
         out: list[tuple[int, list[Action]]] = []
         for which in blocks.values():
             out += delivery.to([receivers[i] for i in which], which)
@@ -401,9 +402,15 @@ class FlsCore:
         return SwarmView(self.tree, self.me, SwarmRows.join(self.layouts), self.fid,
                          parent_flight=self.config.parent_flight, watches_latency=self.watches_latency)
 
+    def _mark_block(self) -> None:
+        """My token of (my view's rows, my tree, my rule): the cores that hold the same one take a broadcast pose in
+        one batch (`deliver_pose`). Marked whenever my view or my tree changes."""
+        self.block = self.view.rows.block(self.tree, self.tree_rule)
+
     def _new_swarm(self) -> None:
         """I crossed over to another swarm (or another slot of it): nothing I knew of my old one holds here."""
         self.view = self._join_view()
+        self._mark_block()
         self.latency = LatencyWatch(self.tree.size, self.view.rows.latency, self.view.row)
         self.sightings = Sightings()
         self.vacated = frozenset()
@@ -474,9 +481,9 @@ class FlsCore:
             targets += tuple(self.fallback_fids[view.heard[slots] & (view.landing[slots] <= now)].tolist())
         if self.config.sight_astray_mates:
             if view.astray_mates.any():  # (a settled swarm has none)
-                members = self.tree.members
-                targets += tuple(members[k] for k in np.flatnonzero(view.astray_mates & (view.landing <= now)).tolist()
-                                 if k != self.me and members[k] not in targets)
+                looked = view.astray_mates & (view.landing <= now)
+                looked[self.me] = False
+                targets += tuple(f for f in self.tree.member_fids[looked].tolist() if f not in targets)
             if self.find_fid >= 0 and self.find_fid not in targets:
                 targets += (self.find_fid,)
         if not targets:
@@ -625,7 +632,8 @@ class FlsCore:
     def _quiet_backoff(self, v: np.ndarray | None, move: bool, settled: bool) -> None:
         """Rule "quiet back-off": settled, and this frame gave exactly the last one's answer: look again later. Not for
         primaries and anchors, whose ticks pace the inter-swarm rounds (ISR's root swarm notifies every 500 ms)."""
-        same = v is not None and not move and self.last_v is not None and np.array_equal(v, self.last_v)
+        same = v is not None and not move and self.last_v is not None and v.tolist() == self.last_v.tolist()  # (as
+        # np.array_equal: -0.0 equals 0.0, NaN nothing; 10× cheaper for a 3-vector)
         quiet = settled and same and not self.is_primary and not self.assignment.anchored
         self.tick_delay = next_tick(self.config.tick_s, self.config.quiet_tick_max_s, self.tick_delay, quiet)
         self.last_v = v
@@ -804,3 +812,12 @@ class FlsCore:
     def _next_seq(self) -> int:
         self.seq += 1
         return self.seq
+
+
+def _one_block(receivers: list[FlsCore], block: tuple[SwarmTree, bool]) -> bool:
+    """Every receiver holds `block` (`FlsCore._mark_block`). A loop over one attribute, not `all` over a generator of
+    three: 0.5 µs instead of 3.0 for a swarm of 53, on every pose delivered."""
+    for core in receivers:  # noqa: SIM110 (all() over a generator costs twice as much here)
+        if core.block is not block:
+            return False
+    return True

@@ -18,6 +18,7 @@ from agent.protocol import Pose
 from agent.rules.heard_loss import count_heard
 from agent.rules.latency_debounce import saw_row
 from agent.rules.parent_flight import take_edge
+from agent.rules.seen_by_others import SightedIn
 from agent.tree_poses import NO_MATES, SwarmTree, TreeLayouts, tree_path_correction
 
 if TYPE_CHECKING:
@@ -104,13 +105,14 @@ class PoseDelivery:
             concerned.update(rows.anchor_rows.get(f, ()))
         if not concerned:
             return
+        seen = SightedIn(msg)
         for i, r in enumerate(every.tolist()):
             if r not in concerned or not takes[i]:
                 continue
             core = cores[i]
             anchor = core.assignment.anchor if core.is_primary else -1
             mine_valid = not core.moving and now >= core.landed_at + LANDING_MARGIN_S
-            core.sightings.take(now, k, msg, core.fid, mine_valid, anchor)
+            core.sightings.take(now, k, seen, core.fid, mine_valid, anchor)
 
 
 NO_ROWS = np.empty(0, dtype=np.int64)

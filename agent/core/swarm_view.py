@@ -53,12 +53,23 @@ class SwarmRows:
         self.loss = LossRows(capacity, n)
         self.row_of_fid: dict[int, int] = {}
         self.anchor_rows: dict[int, list[int]] = {}
+        self._blocks: dict[tuple[int, bool], tuple[SwarmTree, bool]] = {}
         # The arrays the compiled pose delivery reads and writes, in its arguments' order (agent.core.pose_delivery)
         self.screen_arrays = (self.member, self.epoch, self.mate_seq, self.loss.last, self.loss.heard, self.loss.missed)
         self.take_arrays = (self.mate_seq, self.heard, self.corrections, self.astray_mates, self.derived, self.known,
                             self.landing, self.rel, self.measured_at, self.has_motion, self.motion, self.landed,
                             self.parent_flight, self.watches, self.child_start, self.child_index, self.latency.floor,
                             self.latency.when, self.latency.latest)
+
+    def block(self, tree: SwarmTree, tree_rule: bool) -> tuple[SwarmTree, bool]:
+        """One token per (these rows, `tree`, `tree_rule`): cores holding the same token may take a pose in one batch
+        (`FlsCore.deliver_pose` tests identity, not three attributes per receiver). It holds `tree`, so the id in
+        its key is never reused while it is kept."""
+        key = (id(tree), tree_rule)
+        token = self._blocks.get(key)
+        if token is None:
+            token = self._blocks[key] = (tree, tree_rule)
+        return token
 
     @staticmethod
     def join(layouts: TreeLayouts) -> tuple[SwarmRows, int]:

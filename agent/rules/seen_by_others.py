@@ -61,6 +61,20 @@ class VectorsOfMates:
         return self._slots[:m], self._vectors[:m]
 
 
+class SightedIn:
+    """The sightings one pose carries, read once for all the receivers they concern (a landing swarm's pose names
+    some 20 astray mates, each a receiver): each sighted FLS's first place in it (as `tuple.index` finds) and the
+    vectors in one array."""
+
+    __slots__ = ("at", "vectors")
+
+    def __init__(self, msg: Pose) -> None:
+        self.at: dict[int, int] = {}
+        for j, fid in enumerate(msg.sighted_fids):
+            self.at.setdefault(fid, j)
+        self.vectors = np.array(msg.sighted_vectors, dtype=float)
+
+
 class Sightings:
     """What swarm-mates' camera frames said about me and (primary) about my anchor."""
 
@@ -68,15 +82,16 @@ class Sightings:
         self.of_me = VectorsOfMates()  # member k -> vector from me to k, from k's camera frame
         self.of_anchor: dict[int, tuple[np.ndarray, float]] = {}  # member k -> (vector k -> anchor, when)
 
-    def take(self, now: float, k: int, msg: Pose, me_fid: int, mine_valid: bool, anchor: int) -> None:
-        """Member k's pose `msg` carries sightings. Of me: the reverse of its vector relates me to k's part of the tree
-        (kept only when `mine_valid`: a frame taken after I landed); of `anchor` (my anchor if I am a primary, else
-        -1)."""
-        fids = msg.sighted_fids  # as of the frame: the receiver then applies the move k announced with it, if any
-        if me_fid in fids and mine_valid:
-            self.of_me[k] = -np.array(msg.sighted_vectors[fids.index(me_fid)])
-        if anchor >= 0 and anchor in fids:
-            self.of_anchor[k] = (np.array(msg.sighted_vectors[fids.index(anchor)]), now)
+    def take(self, now: float, k: int, seen: SightedIn, me_fid: int, mine_valid: bool, anchor: int) -> None:
+        """Member k's pose carries sightings (`seen`). Of me: the reverse of its vector relates me to k's part of the
+        tree (kept only when `mine_valid`: a frame taken after I landed); of `anchor` (my anchor if I am a primary,
+        else -1)."""
+        j = seen.at.get(me_fid)  # as of the frame: the receiver then applies the move k announced with it, if any
+        if j is not None and mine_valid:
+            self.of_me[k] = -seen.vectors[j]
+        a = seen.at.get(anchor) if anchor >= 0 else None
+        if a is not None:
+            self.of_anchor[k] = (seen.vectors[a].copy(), now)
 
     def follow_move(self, k: int, shift: np.ndarray) -> None:
         """Member k starts an announced move `shift`: it moves away from where its frame put me and its anchor."""

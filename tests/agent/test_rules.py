@@ -26,7 +26,7 @@ from agent.rules.latency_debounce import RISE_S_PER_S, LatencyWatch
 from agent.rules.parent_flight import take_edge
 from agent.rules.quiet_backoff import next_tick
 from agent.rules.search import HeightSearch
-from agent.rules.seen_by_others import Sightings, VectorsOfMates, same_sightings
+from agent.rules.seen_by_others import SightedIn, Sightings, VectorsOfMates, same_sightings
 from agent.tree_poses import SwarmTree, TreeLayouts
 
 PLAN = two_swarm_plan(4)
@@ -270,24 +270,35 @@ def test_a_derived_edge_goes_through_the_first_mate_connected_to_my_parent():
 
 
 # ---- seen by others -------------------------------------------------------------------------------------------------
-def _sighting(src: int, seen: dict[int, tuple[float, float, float]]) -> Pose:
-    return Pose(src, 1, 0, src - 1, EDGE, 0, 0.0, sighted_fids=tuple(seen), sighted_vectors=tuple(seen.values()))
+def _seen(src: int, seen: dict[int, tuple[float, float, float]]) -> SightedIn:
+    return SightedIn(Pose(src, 1, 0, src - 1, EDGE, 0, 0.0, sighted_fids=tuple(seen),
+                          sighted_vectors=tuple(seen.values())))
 
 
 def test_sightings_take_the_reverse_vector_of_me_and_the_vector_to_my_anchor():
     s = Sightings()
-    s.take(2.0, 1, _sighting(101, {102: (0.07, 0.0, 0.0), 900: (0.0, 0.1, 0.0)}), 102, True, 900)
+    s.take(2.0, 1, _seen(101, {102: (0.07, 0.0, 0.0), 900: (0.0, 0.1, 0.0)}), 102, True, 900)
     np.testing.assert_allclose(s.of_me[1], (-0.07, 0.0, 0.0))  # k sees me at +v: I see k at -v
     vec, when = s.of_anchor[1]
     np.testing.assert_allclose(vec, (0.0, 0.1, 0.0))
     assert when == 2.0
-    s.take(2.5, 3, _sighting(103, {102: (0.07, 0.0, 0.0), 900: (0.0, 0.1, 0.0)}), 102, False, -1)
+    s.take(2.5, 3, _seen(103, {102: (0.07, 0.0, 0.0), 900: (0.0, 0.1, 0.0)}), 102, False, -1)
     assert 3 not in s.of_me and 3 not in s.of_anchor  # a frame from before I landed; not a primary: no anchor
+
+
+def test_a_pose_that_names_an_fls_twice_gives_its_first_sighting():
+    """As `tuple.index` found it when each receiver searched the pose itself."""
+    pose = Pose(101, 1, 0, 100, EDGE, 0, 0.0, sighted_fids=(102, 900, 102),
+                sighted_vectors=((0.07, 0.0, 0.0), (0.0, 0.1, 0.0), (9.0, 9.0, 9.0)))
+    s = Sightings()
+    s.take(2.0, 1, SightedIn(pose), 102, True, -1)
+    np.testing.assert_array_equal(s.of_me[1], (-0.07, 0.0, 0.0))
+    assert not s.of_anchor
 
 
 def test_sightings_follow_the_announced_move_of_the_mate_that_took_them():
     s = Sightings()
-    s.take(2.0, 1, _sighting(101, {102: (0.07, 0.0, 0.0), 900: (0.0, 0.1, 0.0)}), 102, True, 900)
+    s.take(2.0, 1, _seen(101, {102: (0.07, 0.0, 0.0), 900: (0.0, 0.1, 0.0)}), 102, True, 900)
     s.follow_move(1, np.array([0.0, 0.0, 0.01]))  # k flies 1 cm up: farther from me by that, nearer the anchor
     np.testing.assert_allclose(s.of_me[1], (-0.07, 0.0, 0.01))
     np.testing.assert_allclose(s.of_anchor[1][0], (0.0, 0.1, -0.01))
