@@ -14,37 +14,51 @@ from numba import njit
 
 
 @njit(cache=True)
-def known_parts(parent: np.ndarray, known: np.ndarray, rel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def known_parts(parent: np.ndarray, order: np.ndarray, known: np.ndarray,
+                rel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The parts of a swarm's tree that the known edges connect: part[j], the root of j's part (the first member up
     from j, j itself included, whose edge is unknown, or the tree's root); p[j] = −(the sum of the edges rel (n, 3)
     between j and that root). The edges are added in member order, as `einsum("ij,jk->ik")` over the (n × n) mask of
-    those edges added them, so the bits are numpy's; walking up instead of scanning the mask is O(n × depth)."""
+    those edges added them, so the bits are numpy's. `order` lists parents before children (`SwarmTree.order`): where
+    j's index is above every index on its parent's path, j's sum is its parent's plus its own edge, the same additions
+    in the same order; otherwise j walks up and sorts its path (insertion sort: paths are short)."""
     n = parent.shape[0]
     part = np.empty(n, dtype=np.int64)
     p = np.empty((n, 3))
+    s = np.empty((n, 3))  # the sums
+    top = np.empty(n, dtype=np.int64)  # the largest index among the edges summed (-1: none)
     path = np.empty(n, dtype=np.int64)
-    for j in range(n):
-        count = 0
-        m = j
-        while known[m] and parent[m] >= 0:  # (insertion-sorted: member order)
-            at = count
-            while at > 0 and path[at - 1] > m:
-                path[at] = path[at - 1]
-                at -= 1
-            path[at] = m
-            count += 1
-            m = parent[m]
-        part[j] = m
-        a0 = 0.0
-        a1 = 0.0
-        a2 = 0.0
-        for t in range(count):
-            a0 += rel[path[t], 0]
-            a1 += rel[path[t], 1]
-            a2 += rel[path[t], 2]
-        p[j, 0] = -a0
-        p[j, 1] = -a1
-        p[j, 2] = -a2
+    for j in order:
+        up = parent[j]
+        if not known[j] or up < 0:
+            part[j], top[j] = j, -1
+            s[j, 0] = s[j, 1] = s[j, 2] = 0.0
+        elif top[up] < j:
+            part[j], top[j] = part[up], j
+            for i in range(3):
+                s[j, i] = s[up, i] + rel[j, i]  # (0.0 + the edge when the parent roots the part, as the walk adds)
+        else:
+            part[j], top[j] = part[up], top[up]
+            count = 0
+            m = j
+            while known[m] and parent[m] >= 0:
+                at = count
+                while at > 0 and path[at - 1] > m:
+                    path[at] = path[at - 1]
+                    at -= 1
+                path[at] = m
+                count += 1
+                m = parent[m]
+            a0 = 0.0
+            a1 = 0.0
+            a2 = 0.0
+            for t in range(count):
+                a0 += rel[path[t], 0]
+                a1 += rel[path[t], 1]
+                a2 += rel[path[t], 2]
+            s[j, 0], s[j, 1], s[j, 2] = a0, a1, a2
+        for i in range(3):
+            p[j, i] = -s[j, i]
     return part, p
 
 

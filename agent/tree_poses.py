@@ -47,7 +47,8 @@ class SwarmTree:
                 self.ancestor[j, m] = True
                 m, steps = int(self.parent[m]), steps + 1
             self.depth[j] = steps
-        for read_only in (self.ancestor, self.targets, self.member_fids):
+        self.order = np.argsort(self.depth, kind="stable")  # parents before children
+        for read_only in (self.ancestor, self.targets, self.member_fids, self.order):
             read_only.setflags(write=False)
 
     def subtree(self, k: int) -> np.ndarray:
@@ -76,7 +77,7 @@ class TreeLayouts:
         """
         # compiled, adding member by member (not @: BLAS's kernels, chosen by CPU, round differently, and a run must
         # be one run per seed)
-        return known_parts(self.tree.parent, known, rel)
+        return known_parts(self.tree.parent, self.tree.order, known, rel)
 
 
 class SwarmTrees:

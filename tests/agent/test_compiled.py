@@ -16,9 +16,15 @@ def test_the_compiled_parts_are_the_bits_of_numpys_einsum_over_the_ancestor_mask
     """The definition in numpy: j's part is rooted at its deepest ancestor (j included) whose edge is unknown, or the
     root; p[j] is minus the sum of the edges between, added in member order by einsum over the mask of those edges."""
     rng = np.random.default_rng(11)
-    for _ in range(300):
+    for trial in range(300):
         n = int(rng.integers(2, 60))
         parents = [-1] + [int(rng.integers(0, j)) for j in range(1, n)]
+        if trial % 2:  # members not in the tree's order (a parent after its child), as most planned swarms are
+            label = rng.permutation(n)
+            relabelled = [-1] * n
+            for j in range(n):
+                relabelled[label[j]] = -1 if parents[j] < 0 else int(label[parents[j]])
+            parents = relabelled
         tree = SwarmTree(tuple(range(n)), tuple(parents), rng.normal(size=(n, 3)))
         known = rng.random(n) < rng.choice([0.3, 0.8, 1.0])
         rel = rng.normal(size=(n, 3)) * 0.05
