@@ -88,16 +88,20 @@ class EmulatedCamera:
         return sensor, None if getattr(sensor, "max_range_m", None) == visibility_m else visibility_m
 
     def measure(self, fid: int, own_position: np.ndarray, targets: np.ndarray, camera: str,
-                anchor: bool = False) -> np.ndarray:
+                anchor: bool = False, all_known: bool = False) -> np.ndarray:
         """Measured vectors (n, 3) seen by FLS `fid` from `own_position` to the true `targets` positions (n, 3; NaN
-        rows: unknown); `anchor`: the frame is a primary's look at its anchor.
+        rows: unknown); `anchor`: the frame is a primary's look at its anchor; `all_known`: the caller knows there
+        is no NaN row (the simulator's kernel: every body is its own), so none is searched for.
 
         Rows the camera cannot see (or whose truth is unknown) are NaN.
         """
         sensor, visibility_m = self._looks[anchor]
         true_vectors = np.asarray(targets, dtype=float).reshape(-1, 3) - own_position
-        unknown = np.isnan(true_vectors)
-        known = ~unknown.any(axis=1) if unknown.any() else None  # None: every truth known (the simulator's case)
+        if all_known:
+            known = None  # None: every truth known (the simulator's case)
+        else:
+            unknown = np.isnan(true_vectors)
+            known = ~unknown.any(axis=1) if unknown.any() else None
         if known is not None and not known.any():
             return np.full(true_vectors.shape, np.nan)
         rng = self._rngs.get(fid)

@@ -120,12 +120,18 @@ class CompiledMarkerSensor:
         self.name = sensor.name
         self.max_range_m = sensor.max_range_m
         self._limits, self._terms = _terms(sensor)
+        self._codes: dict[tuple[int, int], np.ndarray] = {}  # (n, camera code) -> n codes (read by `_frame` only)
 
     def measure(self, true_vectors: np.ndarray, cameras, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         true = np.ascontiguousarray(true_vectors, dtype=float).reshape(-1, 3)
         n = true.shape[0]
         code = single_code(cameras)
-        codes = np.full(n, code, dtype=np.int8) if code is not None else np.ascontiguousarray(camera_codes(cameras, n))
+        if code is None:
+            codes = np.ascontiguousarray(camera_codes(cameras, n))
+        else:
+            codes = self._codes.get((n, code))
+            if codes is None:
+                codes = self._codes[(n, code)] = np.full(n, code, dtype=np.int8)
         if self.model.mean:
             draws, noise = np.empty(0), np.empty((0, 4))
         else:

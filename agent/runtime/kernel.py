@@ -96,6 +96,7 @@ class Kernel:
         self.bodies: list[Body | None] = [None] * fls_count
         self.camera_types: list[object] = [None] * fls_count
         self.positions = np.full((fls_count, 3), np.nan)  # resting positions of hosted bodies
+        self.unhosted = fls_count  # FLSs with no body here (their rows of `positions` are NaN)
         self.truth_seq = [0] * fls_count
         self.flight_log = flight_log
         self.lateness = lateness
@@ -114,6 +115,8 @@ class Kernel:
     # ---- hosting ------------------------------------------------------------------------------------------------
     def host(self, fid: int, body: Body, camera_type: object) -> None:
         """Give FLS `fid` a body (and a camera of `camera_type`); its core comes later (`add_core`)."""
+        if self.bodies[fid] is None:
+            self.unhosted -= 1
         self.bodies[fid] = body
         self.camera_types[fid] = camera_type
         self.positions[fid] = body.position
@@ -289,7 +292,8 @@ class Kernel:
     def measure(self, fid: int, targets: tuple[int, ...], now: float) -> np.ndarray:
         """One camera frame of FLS `fid`: (n, 3) measured vectors to `targets`, NaN rows for those not seen."""
         truth = np.take(self.positions, targets, axis=0)
-        if self.interpolating or np.isnan(truth[:, 0]).any():
+        looked_up = self.interpolating or (self.unhosted and np.isnan(truth[:, 0]).any())
+        if looked_up:
             for k, target in enumerate(targets):
                 body = self.bodies[target]
                 if body is not None:
@@ -301,7 +305,9 @@ class Kernel:
         if self.failed:  # [fault hook, issue 11] a failed FLS is dark
             truth[[k for k, target in enumerate(targets) if target in self.failed]] = np.nan
         anchor = self.camera.anchor_reaches_farther and targets == (self.cores[fid].assignment.anchor,)
-        return self.camera.measure(fid, np.asarray(own, dtype=float), truth, self.camera_types[fid], anchor)
+        all_known = not looked_up and not self.failed  # (the simulator's case: every body is its own, none failed)
+        return self.camera.measure(fid, np.asarray(own, dtype=float), truth, self.camera_types[fid], anchor,
+                                   all_known)
 
     def _start_move(self, fid: int, vector: np.ndarray, now: float) -> None:
         body = self.bodies[fid]
