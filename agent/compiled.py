@@ -1,4 +1,5 @@
-"""The hot path's numeric loops, compiled with numba: the tree-path sums of every localization (agent.tree_poses).
+"""The hot path's numeric loops, compiled with numba: the tree-path sums of every localization (agent.tree_poses)
+and the order of a frame's mates (`nearest_first`).
 
 In numpy these were a dozen small array operations per camera frame, each costing more to call than to compute for a
 50-member swarm (docs/BENCHMARKS.md, "Compiled tree-path sums"). Each loop here adds in the order numpy's own operations
@@ -11,6 +12,25 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+
+@njit(cache=True, inline="always")
+def dot3(x0: float, x1: float, x2: float, y0: float, y1: float, y2: float) -> float:
+    """A three-term dot product in the order of numpy's `einsum("ij,ij->i")` (lanes of two: (x0·y0 + x2·y2) +
+    x1·y1, the same with or without AVX: tests/sim/test_golden_logs.py's other-machine runs)."""
+    return ((x0 * y0 + x2 * y2) + x1 * y1) + 0.0
+
+
+@njit(cache=True)
+def nearest_first(mates: np.ndarray, found: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mates (m,) and their measured vectors (m, 3, no NaN), the shortest sight line first, ties in their order:
+    `np.argsort(einsum("ij,ij->i", found, found), kind="stable")`, the same order, in one call."""
+    m = found.shape[0]
+    lengths = np.empty(m)
+    for i in range(m):
+        lengths[i] = dot3(found[i, 0], found[i, 1], found[i, 2], found[i, 0], found[i, 1], found[i, 2])
+    order = np.argsort(lengths, kind="mergesort")
+    return mates[order], found[order]
 
 
 @njit(cache=True)

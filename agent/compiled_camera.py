@@ -17,13 +17,9 @@ import math
 import numpy as np
 from numba import njit
 
+from agent.compiled import dot3
 from sensing.error_models import REFERENCE_MARKER_M, MarkerSensor
 from sensing.visibility import BOTTOM, TOP, camera_codes, get_lens, single_code
-
-
-@njit(cache=True, inline="always")
-def _dot(x0: float, x1: float, x2: float, y0: float, y1: float, y2: float) -> float:
-    return ((x0 * y0 + x2 * y2) + x1 * y1) + 0.0
 
 
 @njit(cache=True, inline="always")
@@ -45,7 +41,7 @@ def _frame(true: np.ndarray, codes: np.ndarray, limits: np.ndarray, terms: np.nd
     visible = np.zeros(n, dtype=np.bool_)
     for i in range(n):
         v0, v1, v2 = true[i, 0], true[i, 1], true[i, 2]
-        dot = _dot(v0, v1, v2, v0, v1, v2)
+        dot = dot3(v0, v1, v2, v0, v1, v2)
         if not math.isnan(cap) and not dot <= cap * cap:
             continue
         if use_fov:
@@ -85,7 +81,7 @@ def _frame(true: np.ndarray, codes: np.ndarray, limits: np.ndarray, terms: np.nd
             u0, u1, u2 = (v0 / length, v1 / length, v2 / length) if length > 0 else (0.0, 0.0, 0.0)
             s = lateral if math.isfinite(lateral) else 0.0
             g0, g1, g2 = s * noise[i, 1], s * noise[i, 2], s * noise[i, 3]
-            along = _dot(g0, g1, g2, u0, u1, u2)
+            along = dot3(g0, g1, g2, u0, u1, u2)
             a0, a1, a2 = g0 - along * u0, g1 - along * u1, g2 - along * u2
         measured[i, 0] = v0 * factor + a0
         measured[i, 1] = v1 * factor + a1

@@ -21,6 +21,7 @@ import numpy as np
 
 from agent import techniques  # (the module: agent.techniques imports agent.core for its states)
 from agent.body import flight_time
+from agent.compiled import nearest_first
 from agent.config import CoreConfig
 from agent.core.pose_delivery import DEBOUNCE, LANDING_MARGIN_S, PoseDelivery
 from agent.core.states import IN_SHOW, UNKNOWN_CORRECTION, Look, Phase, transition
@@ -550,9 +551,7 @@ class FlsCore:
             mates, found = np.concatenate([mates, more_mates]), np.concatenate([found, more])
         if len(mates) <= 1:
             return (mates, found), sighted
-        # the nearest first: shortest, most accurate sight line
-        order = np.argsort(np.einsum("ij,ij->i", found, found), kind="stable")
-        return (mates[order], found[order]), sighted
+        return nearest_first(mates, found), sighted  # the shortest, most accurate sight line first
 
     def _intra_tree(self, now: float, vectors: np.ndarray) -> list[Action]:
         """Paper: tree-path sums, then (primaries, anchors) the technique's inter-swarm step."""

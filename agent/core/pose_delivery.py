@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numba import njit
 
+from agent.compiled import nearest_first
 from agent.core.states import IN_SHOW
 from agent.core.swarm_view import SwarmRows, SwarmView, dead_reckon_row
 from agent.events import Action, StartTimer
@@ -52,13 +53,11 @@ class PoseDelivery:
         rows = first.view.rows
         epoch, rel, motion = msg.epoch, msg.rel, msg.motion
         every = np.array([core.view.row for core in cores])
-        takes, renew = _screen(*rows.screen_arrays, every, k, msg.nth, msg.resent, epoch, msg.seq)
-        if not takes.any():
+        takes, positions, which, renew = _screen(*rows.screen_arrays, every, k, msg.nth, msg.resent, epoch, msg.seq)
+        if not len(positions):
             return []
-        for i in np.flatnonzero(renew).tolist():
+        for i in renew.tolist():
             cores[i]._new_epoch(epoch)  # we missed our primary's FOLLOW; start this epoch's tree afresh
-        positions = np.flatnonzero(takes)
-        which = every[positions]
         taking = [cores[i] for i in positions.tolist()]
         if k == first.tree.root:
             for core in taking:
@@ -135,18 +134,25 @@ def warm_up() -> None:
     known = np.ones(2, dtype=bool)
     for mates in (NO_MATES, (np.array([0], dtype=np.int64), np.zeros((1, 3)))):
         tree_path_correction(layouts, 1, rows.rel[0], known, mates)
+    nearest_first(every, np.zeros((2, 3)))
 
 
 @njit(cache=True)
 def _screen(member: np.ndarray, epochs: np.ndarray, mate_seq: np.ndarray, last: np.ndarray, heard: np.ndarray,
             missed: np.ndarray, every: np.ndarray, k: int, nth: int, resent: int, epoch: int,
-            seq: int) -> tuple[np.ndarray, np.ndarray]:
+            seq: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Which of rows `every` take member k's pose (not from myself, not stale, not a copy, rule "retries", of what I
     heard), and which of those learn of a newer epoch from it (they missed their primary's FOLLOW). Every row but the
-    sender's counts it first (rule "heard loss": a sender that started again begins its seq anew too)."""
-    takes = np.zeros(every.shape[0], dtype=np.bool_)
-    renew = np.zeros(every.shape[0], dtype=np.bool_)
-    for i in range(every.shape[0]):
+    sender's counts it first (rule "heard loss": a sender that started again begins its seq anew too). Returns the
+    mask over `every`, the positions in `every` and the rows of those that take it, and the positions that renew."""
+    n = every.shape[0]
+    takes = np.zeros(n, dtype=np.bool_)
+    taken = np.empty(n, dtype=np.int64)
+    rows = np.empty(n, dtype=np.int64)
+    renew = np.empty(n, dtype=np.int64)
+    t = 0
+    u = 0
+    for i in range(n):
         r = every[i]
         if member[r] == k:
             continue
@@ -154,8 +160,13 @@ def _screen(member: np.ndarray, epochs: np.ndarray, mate_seq: np.ndarray, last: 
             mate_seq[r, k] = -1
         if epochs[r] <= epoch and mate_seq[r, k] < seq:
             takes[i] = True
-            renew[i] = epochs[r] < epoch
-    return takes, renew
+            taken[t] = i
+            rows[t] = r
+            t += 1
+            if epochs[r] < epoch:
+                renew[u] = i
+                u += 1
+    return takes, taken[:t], rows[:t], renew[:u]
 
 
 @njit(cache=True)

@@ -3,7 +3,7 @@ with the argument types a show gives them (so a show compiles or loads nothing i
 
 import numpy as np
 
-from agent.compiled import known_parts, path_correction
+from agent.compiled import known_parts, nearest_first, path_correction
 from agent.config import CoreConfig, WorldConfig
 from agent.core.pose_delivery import _screen, _take, warm_up
 from agent.core.swarm_view import dead_reckon_row
@@ -38,9 +38,25 @@ def test_the_compiled_parts_are_the_bits_of_numpys_einsum_over_the_ancestor_mask
         assert got_p.tobytes() == expect.tobytes()
 
 
+def test_the_nearest_mates_come_first_in_numpys_order():
+    """As `np.argsort(einsum("ij,ij->i", found, found), kind="stable")`: equal lengths (a mate seen twice, mirrored
+    vectors) keep their order."""
+    rng = np.random.default_rng(3)
+    for _ in range(500):
+        m = int(rng.integers(2, 40))
+        found = rng.normal(size=(m, 3)) * rng.choice([0.01, 0.3, 2.0])
+        twins = rng.random(m) < 0.2
+        found[twins] = -found[0]  # the same length as row 0
+        mates = rng.permutation(m).astype(np.int64)
+        order = np.argsort(np.einsum("ij,ij->i", found, found), kind="stable")
+        got_mates, got_found = nearest_first(mates, found)
+        assert got_mates.tolist() == mates[order].tolist()
+        assert got_found.tobytes() == found[order].tobytes()
+
+
 def test_the_warm_up_leaves_a_show_nothing_to_compile_or_load():
     warm_up()
-    loops = (_screen, _take, known_parts, path_correction, dead_reckon_row)
+    loops = (_screen, _take, known_parts, path_correction, dead_reckon_row, nearest_first)
     before = [len(f.signatures) for f in loops]
     plan = plan_from_input(PlanRequest(input="builtin:chess")).plan
     for sensor in ("none", "model"):
