@@ -9,7 +9,9 @@ Every run is a real show over Zenoh on 127.0.0.1 (a free port each), with our co
                 range: the messages and bytes into each process against the messages in the recording
   recorder      `hub record` under a publisher blasting small messages as fast as Zenoh takes them (BLOCK)
 "Keeps real time" is read off the agents' timer lateness (how late their timers fire: p50/p99/max) and the timer
-count. CPU is user+system time from /proc over the steady part of the show; memory is USS (private pages).
+count. CPU is user+system time from /proc over the steady part of the show; memory is USS (private pages). Each show
+also reports `speed_probe_ms` before and after it (bench/speed_probe.py): this machine's speed changes by 1.7× from
+minute to minute, so compare shows with similar probes.
 Run: .venv/bin/python bench/bench_network.py SCENARIO [--duration S]; prints one JSON object per run and a summary.
 """
 
@@ -25,6 +27,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from speed_probe import probe_ms
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = REPO / ".." / "shared" / "data"
@@ -106,6 +110,7 @@ def show(work: Path, plan: Path, placement: list[tuple[str, str]], duration_s: f
                "--sensor", sensor]
     if record:
         hub_cmd += ["--record", str(work / f"bench-{port}.mcap")]
+    probe_before = probe_ms()  # (bench/speed_probe.py: this machine's speed changes from minute to minute)
     hub = spawn(hub_cmd, hub_log)
     procs = [hub]
     try:
@@ -137,6 +142,7 @@ def show(work: Path, plan: Path, placement: list[tuple[str, str]], duration_s: f
     return {
         "fls": fls, "processes": len(ranges), "duration_s": duration_s, "sensor": sensor,
         "load_average_1min_at_end": os.getloadavg()[0],
+        "speed_probe_ms": {"before": round(probe_before, 1), "after": round(probe_ms(), 1)},
         "hub": {"cpu_pct": round(100 * (cpu1[0] - cpu0[0]) / elapsed, 1), "uss_mib": round(memory[0], 1),
                 "last_progress": last, "recorded": recorded.group(0) if recorded else None},
         "agents": [{"placement": f"{flag} {r}", "fls": rep["fids"], "cpu_pct": round(100 * (c1 - c0) / elapsed, 1),

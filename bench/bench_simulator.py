@@ -20,6 +20,8 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from speed_probe import probe_ms
+
 from agent.config import CoreConfig, WorldConfig
 from orchestrator.simulate import SimConfig, Simulation
 from planner.pipeline import PlanRequest, plan_from_input
@@ -79,6 +81,12 @@ def main() -> None:
     parser.add_argument("--skip-growth", action="store_true")
     parser.add_argument("--skip-skateboard", action="store_true")
     args = parser.parse_args()
+    print(f"speed probe before: {probe_ms():.1f} ms (bench/speed_probe.py)", flush=True)
+    runs(args)
+    print(f"speed probe after: {probe_ms():.1f} ms", flush=True)
+
+
+def runs(args: argparse.Namespace) -> None:
     if not args.skip_skateboard:
         plan = skateboard()
         for technique in args.techniques:
