@@ -53,7 +53,7 @@ class PoseDelivery:
         rows = first.view.rows
         epoch, rel, motion = msg.epoch, msg.rel, msg.motion
         every = np.array([core.view.row for core in cores])
-        takes, positions, which, renew = _screen(*rows.screen_arrays, every, k, msg.nth, msg.resent, epoch, msg.seq)
+        positions, which, renew = _screen(*rows.screen_arrays, every, k, msg.nth, msg.resent, epoch, msg.seq)
         if not len(positions):
             return []
         for i in renew.tolist():
@@ -64,7 +64,7 @@ class PoseDelivery:
                 core.find_fid = msg.looking_for
                 core.find_asked = core.find_asked or msg.looking_for >= 0
         if msg.sighted_fids:
-            self._sightings(rows, k, cores, every, takes)
+            self._sightings(rows, k, taking, which)
         landing, shift, landed = self.news
         up = int(first.tree.parent[k])
         # k's parent itself, if it receives and is in flight (rule "edge before the parent's flight")
@@ -92,9 +92,9 @@ class PoseDelivery:
                                                                                       c.debounce_per_latency))]))
         return out
 
-    def _sightings(self, rows: SwarmRows, k: int, cores: list[FlsCore], every: np.ndarray, takes: np.ndarray) -> None:
-        """Rule "seen by others": the receivers the pose's sightings concern (the sighted FLS itself, the primaries
-        whose anchor it is) take them."""
+    def _sightings(self, rows: SwarmRows, k: int, taking: list[FlsCore], which: np.ndarray) -> None:
+        """Rule "seen by others": of the receivers that take the pose (`taking`, their rows `which`), those its
+        sightings concern (the sighted FLS itself, the primaries whose anchor it is) take them."""
         now, msg = self.now, self.msg
         concerned: set[int] = set()
         for f in set(msg.sighted_fids):
@@ -105,10 +105,9 @@ class PoseDelivery:
         if not concerned:
             return
         seen = SightedIn(msg)
-        for i, r in enumerate(every.tolist()):
-            if r not in concerned or not takes[i]:
+        for core, r in zip(taking, which.tolist(), strict=True):
+            if r not in concerned:
                 continue
-            core = cores[i]
             anchor = core.assignment.anchor if core.is_primary else -1
             mine_valid = not core.moving and now >= core.landed_at + LANDING_MARGIN_S
             core.sightings.take(now, k, seen, core.fid, mine_valid, anchor)
@@ -140,13 +139,12 @@ def warm_up() -> None:
 @njit(cache=True)
 def _screen(member: np.ndarray, epochs: np.ndarray, mate_seq: np.ndarray, last: np.ndarray, heard: np.ndarray,
             missed: np.ndarray, every: np.ndarray, k: int, nth: int, resent: int, epoch: int,
-            seq: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+            seq: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Which of rows `every` take member k's pose (not from myself, not stale, not a copy, rule "retries", of what I
     heard), and which of those learn of a newer epoch from it (they missed their primary's FOLLOW). Every row but the
     sender's counts it first (rule "heard loss": a sender that started again begins its seq anew too). Returns the
-    mask over `every`, the positions in `every` and the rows of those that take it, and the positions that renew."""
+    positions in `every` and the rows of those that take it, and the positions that renew."""
     n = every.shape[0]
-    takes = np.zeros(n, dtype=np.bool_)
     taken = np.empty(n, dtype=np.int64)
     rows = np.empty(n, dtype=np.int64)
     renew = np.empty(n, dtype=np.int64)
@@ -159,14 +157,13 @@ def _screen(member: np.ndarray, epochs: np.ndarray, mate_seq: np.ndarray, last: 
         if count_heard(last, heard, missed, r, k, nth, resent):
             mate_seq[r, k] = -1
         if epochs[r] <= epoch and mate_seq[r, k] < seq:
-            takes[i] = True
             taken[t] = i
             rows[t] = r
             t += 1
             if epochs[r] < epoch:
                 renew[u] = i
                 u += 1
-    return takes, taken[:t], rows[:t], renew[:u]
+    return taken[:t], rows[:t], renew[:u]
 
 
 @njit(cache=True)
