@@ -55,7 +55,7 @@ from agent.protocol import (
 )
 from agent.receive_loss import DROPPED as LOSS_DROPPED
 from agent.receive_loss import ReceiveLoss
-from agent.runtime.kernel import FlightLogWriter, Kernel
+from agent.runtime.kernel import FlightLogWriter, Kernel, lateness_ms
 from agent.swarmer.network import SwarmerPlug
 from agent.tree_poses import SwarmTree, SwarmTrees
 from agent.wire import publish_time_attachment
@@ -91,14 +91,11 @@ class NodeCounts:
     received_bytes: int = 0  # payload bytes of every sample from other processes, valid or not
 
     def as_dict(self) -> dict[str, object]:
-        late = np.array(self.lateness_s) if self.lateness_s else np.zeros(1)
         return {"sent": sum(self.sent.values()), "sent_by_kind": dict(self.sent),
                 "received": sum(self.received.values()), "received_bytes": self.received_bytes,
                 "dropped": sum(self.dropped.values()),
                 "dropped_by_reason": dict(self.dropped),
-                "timer_lateness_ms": {"p50": round(float(np.percentile(late, 50)) * 1e3, 2),
-                                      "p99": round(float(np.percentile(late, 99)) * 1e3, 2),
-                                      "max": round(float(late.max()) * 1e3, 2)}}
+                "timer_lateness_ms": lateness_ms(self.lateness_s)}
 
 
 def subscription_keys(show: str, assignments: list[Assignment]) -> list[str]:

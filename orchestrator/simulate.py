@@ -1,18 +1,19 @@
 """The discrete-event simulator: the real FLS cores on a virtual clock, with bodies, cameras and an in-memory bus.
 
 One heap of timed entries drives everything: a broadcast is one entry that fans out to its receivers when it is
-delivered (after `latency_s`, each receiver losing it with probability `loss`; a Pose is handed to all its receivers
-in one `FlsCore.deliver_pose` call), timers and flight ends are one entry each. With `hosts` > 1 the FLSs are placed on
+delivered (after `latency_s`, each receiver losing it with probability `loss`; a Pose is handed to all its receivers in
+one `FlsCore.deliver_pose` call), timers and flight ends are one entry each. With `hosts` > 1 the FLSs are placed on
 that many emulated agent processes (whole swarms each, as `hub demo` and `agent --swarms` place them, or contiguous id
 ranges, as `agent --ids` splits a show) and `latency_s` applies only between processes: a process's own FLSs hear each
-other at once, as `agent.node` hands local messages over. A camera frame (`MeasureBatch`) is
-answered at once with one vectorised sensor call, FLS k's noise drawn from `camera_rng(seed, k)` as the networked
-agents draw it. Every message is encoded with the protocol codec and logged on its Zenoh key in the one MCAP layout
-(`swarical.mcap_log`), together with the bodies' `World` truth at the start and end of every move, so metrics read
-simulated and recorded runs alike. Same inputs and seed, same file contents. Injected failures
-(orchestrator.fault_injection) happen between the entries due at their time and the later ones, each logged as a
-`Fault` record; with reserve standbys in the plan the hub's takeovers (orchestrator.standby) follow at once. FLSs
-that come back (`--back-ids`) are re-hosted as by a restarted agent process, told their slot by the hub's `Role`.
+other at once, as `agent.node` hands local messages over. With `host_cost_s` > 0 each process is also loaded: it handles
+one entry at a time at that cost per event, and what falls due while it is busy waits (agent.runtime.host_load). A
+camera frame (`MeasureBatch`) is answered at once with one vectorised sensor call, FLS k's noise drawn from
+`camera_rng(seed, k)` as the networked agents draw it. Every message is encoded with the protocol codec and logged on
+its Zenoh key in the one MCAP layout (`swarical.mcap_log`), together with the bodies' `World` truth at the start and end
+of every move, so metrics read simulated and recorded runs alike. Same inputs and seed, same file contents. Injected
+failures (orchestrator.fault_injection) happen between the entries due at their time and the later ones, each logged as
+a `Fault` record; with reserve standbys in the plan the hub's takeovers (orchestrator.standby) follow at once. FLSs that
+come back (`--back-ids`) are re-hosted as by a restarted agent process, told their slot by the hub's `Role`.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ from agent.events import MessageReceived
 from agent.protocol import HUB_ID, Fault, Role, Takeover, Vec3, encode
 from agent.runtime.bus import NS, InProcessBus, MessageLog
 from agent.runtime.flight_log import FlightLog
+from agent.runtime.host_load import HostLoad
 from agent.runtime.kernel import DELIVER, Kernel, VirtualClock
 from agent.swarmer.config import SWARMER, config_for
 from agent.swarmer.runner import SwarmerShow, swarmer_cores
@@ -61,6 +63,7 @@ class SimConfig:
     dispatch_rate_hz: float = 0.0  # FLSs each dispatcher launches a second, one after another (0: all at once)
     hosts: int = 1
     placement: str = "swarms"
+    host_cost_s: float = 0.0  # each kernel event costs this much of its process's time (0: no load model)
     failures: tuple[tuple[float, tuple[int, ...]], ...] = ()  # (virtual time, FLS ids that fail then)
     returns: tuple[tuple[float, tuple[int, ...]], ...] = ()  # (virtual time, failed FLS ids that come back then)
 
@@ -77,6 +80,11 @@ class SimConfig:
             raise ValueError(f"hosts {self.hosts}: expected at least 1 emulated agent process")
         if self.placement not in PLACEMENTS:
             raise ValueError(f"placement {self.placement!r}: expected one of {', '.join(PLACEMENTS)}")
+        if not (self.host_cost_s >= 0 and math.isfinite(self.host_cost_s)):
+            raise ValueError(f"host cost {self.host_cost_s}: expected a non-negative number of seconds per event")
+        if self.host_cost_s > 0 and self.returns:
+            raise ValueError("host cost: FLSs cannot come back into a loaded run (their waiting entries are out of "
+                             "the heap)")
 
 
 PLACEMENTS = ("swarms", "ids")
@@ -123,8 +131,12 @@ class Simulation:
         self.kernel = Kernel(n, self.clock, camera, flight_log=flight_log)
         self.draws, self.core_config, self.world = make_draws(world.dr_rng, sim.seed, n), core, world
         cameras = plan.camera.astype(np.int8)
+        # A loaded process handles a flight's end late, but the body lands on time: cameras then find bodies along
+        # their flights, as on a wall-clock agent.
+        loaded = sim.host_cost_s > 0
         for fid, a in enumerate(self.assignments):
-            self.kernel.host(fid, Body(fid, a.dispatcher, self.draws, world.dr_angle_deg), cameras[fid])
+            self.kernel.host(fid, Body(fid, a.dispatcher, self.draws, world.dr_angle_deg, interpolate=loaded),
+                             cameras[fid])
         trees = self.trees = SwarmTrees()
         swarmer = config_for(world) if core.technique == SWARMER else None  # issue 9: its own core, same kernel
         self.cores = (swarmer_cores(self.assignments, swarmer, sim.seed) if swarmer is not None
@@ -134,8 +146,11 @@ class Simulation:
                 flight_log.header(a, core)
         mates = [tuple(int(f) for f in plan.members(a.sid) if f != a.fid) for a in self.assignments]
         loss_rng = np.random.default_rng(np.random.SeedSequence(sim.seed, spawn_key=LOSS_STREAM))
-        self.bus = InProcessBus(self.kernel, sim.show, mates, sim.latency_s, sim.loss, loss_rng, log,
-                                host_of(plan, sim.hosts, sim.placement))
+        hosts = host_of(plan, sim.hosts, sim.placement)
+        self.bus = InProcessBus(self.kernel, sim.show, mates, sim.latency_s, sim.loss, loss_rng, log, hosts)
+        if sim.host_cost_s > 0 and swarmer is not None:
+            raise ValueError("host cost: not for --technique swarmer (its runner has a loop of its own)")
+        self.load = HostLoad(sim.host_cost_s, hosts) if sim.host_cost_s > 0 else None
         self.kernel.transport = self.bus
         self.log = log
         self.fault_seq = 0
@@ -185,7 +200,10 @@ class Simulation:
 
     def advance(self, t: float, progress: Callable[[float], None] | None = None) -> None:
         """Handle everything due by virtual time `t` (`run` calls it once; `hub compare` in steps, to sample HD)."""
-        (self.kernel.run_virtual if self.swarmer is None else self.swarmer.run_virtual)(t, progress)
+        if self.load is not None:
+            self.load.run(self.kernel, t, progress)
+        else:
+            (self.kernel.run_virtual if self.swarmer is None else self.swarmer.run_virtual)(t, progress)
 
 
     def _fail(self, now: float, fids: tuple[int, ...]) -> None:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import heapq
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import Protocol
 
 import numpy as np
@@ -47,6 +47,16 @@ from agent.protocol import Message, Pose, World
 
 # Heap entry kinds. DELIVER: an event to FLSs `who`; POSE: one Pose to all its receivers at once.
 DELIVER, POSE, TIMER, MOVE_DONE, START = range(5)
+
+
+def lateness_ms(samples_s: Iterable[float]) -> dict[str, float]:
+    """p50, p99 and max of how late entries were handled (`samples_s`, seconds), in milliseconds (0 without any)."""
+    late = np.fromiter(samples_s, dtype=float)
+    if late.size == 0:
+        late = np.zeros(1)
+    return {"p50": round(float(np.percentile(late, 50)) * 1e3, 2),
+            "p99": round(float(np.percentile(late, 99)) * 1e3, 2),
+            "max": round(float(late.max()) * 1e3, 2)}
 
 
 class Transport(Protocol):
@@ -168,7 +178,7 @@ class Kernel:
         clock = self.clock
         heap = self.heap
         pop = heapq.heappop
-        dispatch = self._dispatch
+        dispatch = self.dispatch
         next_report = 1.0 if progress is not None else float("inf")
         while heap and heap[0][0] <= end:
             entry = pop(heap)
@@ -188,11 +198,12 @@ class Kernel:
             entry = heapq.heappop(heap)
             if self.lateness is not None:
                 self.lateness.append(self.clock() - entry[0])
-            self._dispatch(entry)
+            self.dispatch(entry)
             handled += 1
         return handled
 
-    def _dispatch(self, entry: tuple) -> None:
+    def dispatch(self, entry: tuple) -> None:
+        """Handle one heap entry at the clock's time (the runtimes' loops, and agent.runtime.host_load's)."""
         t, _, kind, who, what = entry
         if kind == POSE:
             self.events += len(who)

@@ -31,6 +31,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--placement", choices=("swarms", "ids"), default="swarms",
                         help="with --hosts: whole swarms per process (as agent --swarms) or contiguous id ranges "
                         "(as agent --ids, which splits swarms); default swarms")
+    parser.add_argument("--host-cost", metavar="S", type=float, default=0.0,
+                        help="emulate loaded agent processes (one, or --hosts): each kernel event costs S seconds of "
+                        "its process's time and what falls due while it is busy waits, as on a wall-clock agent that "
+                        "cannot keep up; the summary gains the timer lateness (default 0: every entry on time)")
     parser.add_argument("--flight-log", metavar="DIR",
                         help="also write every input of every FLS core, with its answer, to DIR/sim.mcap "
                         "(for `hub replay --redrive DIR`)")
@@ -48,6 +52,7 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from agent.runtime.flight_log import FlightLog
+    from agent.runtime.kernel import lateness_ms
     from agent.show_config import from_args
     from orchestrator.fault_injection import fraction_failure, ids_failure
     from orchestrator.simulate import SimConfig, Simulation, manifest
@@ -66,10 +71,12 @@ def run(args: argparse.Namespace) -> int:
     try:
         sim = SimConfig(duration_s=args.duration, seed=args.seed, latency_s=args.latency, loss=args.loss,
                         show=args.show, hosts=args.hosts, placement=args.placement, dispatch_rate_hz=args.dispatch_rate,
-                        failures=tuple(failures), returns=returns)
+                        host_cost_s=args.host_cost, failures=tuple(failures), returns=returns)
     except ValueError as exc:
         raise UserError(str(exc)) from None
     core, world = config.core_config(), config.world()
+    if sim.host_cost_s > 0 and core.technique == "swarmer":
+        raise UserError("--host-cost: not for --technique swarmer yet (its runner has a loop of its own)")
     if args.flight_log and core.technique == "swarmer":  # issue 9: `hub replay --redrive` re-drives FlsCore only
         raise UserError("--flight-log: not for --technique swarmer yet (hub replay --redrive re-drives FlsCore only)")
     flight_log = FlightLog(Path(args.flight_log) / "sim.mcap") if args.flight_log else None
@@ -87,5 +94,6 @@ def run(args: argparse.Namespace) -> int:
         raise
     if flight_log is not None:
         flight_log.close()
-    print(json.dumps({"output": args.output, **dataclasses.asdict(summary)}))
+    loaded = {} if simulation.load is None else {"timer_lateness_ms": lateness_ms(simulation.load.lateness_s)}
+    print(json.dumps({"output": args.output, **dataclasses.asdict(summary), **loaded}))
     return 0
