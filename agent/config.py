@@ -46,6 +46,10 @@ class CoreConfig:
     debounce_per_latency      rule "debounce by latency": that debounce lasts at least this many times the latest
                               swarm-mate's pose delay (`Pose.at` to arrival of a first copy; 0: off, debounce_s
                               only). Within one process the delay is 0 and nothing changes (REPRODUCTION.md section 7)
+    debounce_per_lateness     rule "debounce by lateness": an FLS whose last debounce fired late (its process is loaded)
+                              waits at least this many times that lateness before its next frame (0: off; off with a
+                              noisy camera, `for_sensor`). Timers of the simulator fire on time and nothing changes
+                              (BENCHMARKS.md "A loaded process")
     latency_damping_s         rule "damp by latency": above this delay of the latest swarm-mate an FLS flies only
     latency_gain              latency_gain of its intra-swarm correction (0: off); with debounce_per_latency = 3 a
                               swarm split over two processes 0.4 s apart converges (REPRODUCTION.md section 7)
@@ -132,6 +136,7 @@ class CoreConfig:
     relocalize_on_pose: bool = True
     debounce_s: float = 0.1
     debounce_per_latency: float = 3.0
+    debounce_per_lateness: float = 4.0
     min_move_m: float = 1e-4
     settled_deadband_m: float = 5e-4
     inter_deadband_m: float = 5e-4
@@ -169,8 +174,10 @@ class CoreConfig:
         _one_of("convergence", self.convergence, CONVERGENCE_TESTS)
         if self.quiet_tick_max_s < self.tick_s:
             raise ValueError("quiet_tick_max_s must be ≥ tick_s")
-        if self.debounce_per_latency < 0 or self.latency_damping_s < 0 or not 0.0 < self.latency_gain <= 1.0:
-            raise ValueError("debounce_per_latency and latency_damping_s must be ≥ 0, latency_gain in (0, 1]")
+        if min(self.debounce_per_latency, self.debounce_per_lateness, self.latency_damping_s) < 0 or not (
+                0.0 < self.latency_gain <= 1.0):
+            raise ValueError("debounce_per_latency, debounce_per_lateness and latency_damping_s must be ≥ 0, "
+                             "latency_gain in (0, 1]")
         if self.tick_s <= 0 or self.debounce_s < 0 or self.hc_inter_rounds < 1 or self.converge_moves < 1:
             raise ValueError("tick_s must be > 0, debounce_s ≥ 0, hc_inter_rounds and converge_moves ≥ 1")
         if self.average_frames < 1 or self.settle_sigmas < 0 or not 0.0 < self.inter_min_related <= 1.0:
@@ -181,9 +188,13 @@ class CoreConfig:
     @classmethod
     def for_sensor(cls, sensor: str, technique: str = "isr") -> CoreConfig:
         """Our rules for `technique` with cameras of `sensor` (agent.config.SENSORS): rule "quiet poses" where the
-        camera is noisy (docs/BENCHMARKS.md "The model sensor's pose storm", docs/REPRODUCTION.md section 4)."""
+        camera is noisy (docs/BENCHMARKS.md "The model sensor's pose storm", docs/REPRODUCTION.md section 4), and
+        rule "debounce by lateness" only where it is exact: with the model sensor a loaded show ended 1-5 mm worse with
+        it (docs/BENCHMARKS.md "A loaded process")."""
         config = cls(technique=technique)
-        return replace(config, pose_change_m=config.settled_deadband_m) if sensor in NOISY_SENSORS else config
+        if sensor not in NOISY_SENSORS:
+            return config
+        return replace(config, pose_change_m=config.settled_deadband_m, debounce_per_lateness=0.0)
 
     @classmethod
     def reference(cls, technique: str, sensor_error: bool) -> CoreConfig:
@@ -197,7 +208,8 @@ class CoreConfig:
                    hc_inter_rounds=3, tick_s=0.5, periodic_tick=True, relocalize_on_pose=False, min_move_m=0.0,
                    settled_deadband_m=0.0, inter_deadband_m=0.0, quiet_tick_max_s=0.5,
                    pose_change_m=0.0, fallback_mates=0, ping_invisible_anchor=True, sight_astray_mates=False,
-                   derive_edges=False, search_step_m=0.0, debounce_per_latency=0.0, latency_damping_s=0.0,
+                   derive_edges=False, search_step_m=0.0, debounce_per_latency=0.0, debounce_per_lateness=0.0,
+                   latency_damping_s=0.0,
                    lossy_above=0.0, rsf_placed=False, landmarks=False)
 
 

@@ -4,7 +4,8 @@ second through one agent host and through the recorder, and whether the skateboa
 Every run is a real show over Zenoh on 127.0.0.1 (a free port each), with our commands as processes:
   per-process   one agent process hosting K FLSs of the skateboard plan (K = 100, 400, 1412), hub without recording
   skateboard    all 1412 FLSs: hub recording + 2 agent processes placed by swarm (`agent --swarms`, half the swarms
-                each), the whole machine (2 cores here); `--sensor model`: our plan of the raw cloud, the model sensor
+                each), the whole machine (2 cores here); `--sensor model`: our plan of the raw cloud, the model sensor;
+                `--core NAME=VALUE`: a core option served; `--busy N`: N processes spinning on the CPU meanwhile
   traffic       all 1412 FLSs, hub recording, N = 2 and 4 agent processes placed by swarm and, for comparison, by id
                 range: the messages and bytes into each process against the messages in the recording
   recorder      `hub record` under a publisher blasting small messages as fast as Zenoh takes them (BLOCK)
@@ -92,11 +93,19 @@ def by_ids(fls: int, n: int) -> list[tuple[str, str]]:
     return [("--ids", f"{bounds[k]}-{bounds[k + 1] - 1}") for k in range(n)]
 
 
+def spinners(count: int, seconds: float) -> list[subprocess.Popen]:
+    """`count` processes that keep a core busy for `seconds` at most (each ends by itself, whatever happens here)."""
+    loop = f"import time\nend = time.monotonic() + {seconds}\nwhile time.monotonic() < end:\n    pass\n"
+    return [subprocess.Popen([sys.executable, "-c", loop]) for _ in range(count)]
+
+
 def show(work: Path, plan: Path, placement: list[tuple[str, str]], duration_s: float, record: bool,
-         dispatch_rate_hz: float = 0.0, sensor: str = "none") -> dict:
+         dispatch_rate_hz: float = 0.0, sensor: str = "none", core: tuple[str, ...] = (), busy: int = 0) -> dict:
     """One show; returns per-agent-process CPU/memory/rates and the hub's and recorder's figures. `placement`: one
     (flag, value) per agent process, `--ids RANGES` or `--swarms RANGES`; `dispatch_rate_hz`: the hub's
-    `--dispatch-rate` (0: every FLS launched at once); `sensor`: the hub's `--sensor`."""
+    `--dispatch-rate` (0: every FLS launched at once); `sensor`: the hub's `--sensor`; `core`: `--core NAME=VALUE`
+    options for the hub to serve; `busy`: processes spinning on the CPU throughout the show (a slower machine, made
+    on purpose: this one's slow minutes, reproducibly)."""
     from planner.plan_file import load_plan
 
     port = free_port()
@@ -110,7 +119,10 @@ def show(work: Path, plan: Path, placement: list[tuple[str, str]], duration_s: f
                "--sensor", sensor]
     if record:
         hub_cmd += ["--record", str(work / f"bench-{port}.mcap")]
+    for option in core:
+        hub_cmd += ["--core", option]
     probe_before = probe_ms()  # (bench/speed_probe.py: this machine's speed changes from minute to minute)
+    spinning = spinners(busy, duration_s + 300)
     hub = spawn(hub_cmd, hub_log)
     procs = [hub]
     try:
@@ -129,7 +141,7 @@ def show(work: Path, plan: Path, placement: list[tuple[str, str]], duration_s: f
         elapsed = time.monotonic() - t0
         codes = [p.wait(timeout=duration_s + 60) for p in procs]
     finally:
-        for p in procs:  # never leave a process behind, whatever happened
+        for p in procs + spinning:  # never leave a process behind, whatever happened
             if p.poll() is None:
                 p.kill()
                 p.wait()
@@ -140,7 +152,8 @@ def show(work: Path, plan: Path, placement: list[tuple[str, str]], duration_s: f
     last = [line for line in hub_text.splitlines() if line.startswith("[")][-1]
     recorded = re.search(r"recorded (\d+) of (\d+) messages", hub_text)
     return {
-        "fls": fls, "processes": len(ranges), "duration_s": duration_s, "sensor": sensor,
+        "fls": fls, "processes": len(ranges), "duration_s": duration_s, "sensor": sensor, "core": list(core),
+        "busy_processes": busy,
         "load_average_1min_at_end": os.getloadavg()[0],
         "speed_probe_ms": {"before": round(probe_before, 1), "after": round(probe_ms(), 1)},
         "hub": {"cpu_pct": round(100 * (cpu1[0] - cpu0[0]) / elapsed, 1), "uss_mib": round(memory[0], 1),
@@ -169,10 +182,11 @@ def per_process(work: Path, duration_s: float) -> None:
           f"{(b['cpu_pct'] - a['cpu_pct']) / span:.3f} % of a core")
 
 
-def skateboard(work: Path, duration_s: float, record: bool, dispatch_rate_hz: float, sensor: str) -> None:
+def skateboard(work: Path, duration_s: float, record: bool, dispatch_rate_hz: float, sensor: str,
+               core: tuple[str, ...], busy: int) -> None:
     plan = plan_skateboard(work, sensor)
     run = show(work, plan, by_swarm(plan, 2), duration_s, record=record, dispatch_rate_hz=dispatch_rate_hz,
-               sensor=sensor)
+               sensor=sensor, core=core, busy=busy)
     print(json.dumps(run))
 
 
@@ -243,6 +257,12 @@ def main() -> int:
     parser.add_argument("--sensor", choices=("none", "model"), default="none",
                         help="skateboard: the cameras' sensor (hub serve --sensor): none, exact, on the reference plan "
                         "(default); model, on our plan of the raw cloud")
+    parser.add_argument("--core", metavar="NAME=VALUE", action="append", default=[],
+                        help="skateboard: a core option for the hub to serve (hub serve --core), e.g. "
+                        "debounce_per_lateness=0; repeatable")
+    parser.add_argument("--busy", type=int, default=0, metavar="N",
+                        help="skateboard: N processes spinning on the CPU throughout the show, a slower machine on "
+                        "purpose (default 0)")
     parser.add_argument("--count", type=int, default=200_000, help="messages for the recorder scenario")
     args = parser.parse_args()
     work = Path(tempfile.mkdtemp(prefix="bench-network-"))  # kept: the processes' logs are there
@@ -251,7 +271,7 @@ def main() -> int:
         per_process(work, args.duration)
     elif args.scenario == "skateboard":
         skateboard(work, args.duration, record=not args.no_record, dispatch_rate_hz=args.dispatch_rate,
-                   sensor=args.sensor)
+                   sensor=args.sensor, core=tuple(args.core), busy=args.busy)
     elif args.scenario == "traffic":
         traffic(work, args.duration)
     else:

@@ -50,6 +50,7 @@ from agent.rules.heard_loss import HeardLoss
 from agent.rules.landmarks import landmark_correction
 from agent.rules.latency_damping import latency_gain
 from agent.rules.latency_debounce import LatencyWatch
+from agent.rules.lateness_debounce import TimerLateness
 from agent.rules.quiet_backoff import next_tick
 from agent.rules.retries import Retry
 from agent.rules.search import HeightSearch
@@ -86,6 +87,7 @@ class FlsCore:
         # The phase and the two facets of the hardware (states.py).
         self.phase = Phase.IDLE
         self.moving = False
+        self.flight_ends = 0.0  # when my last flight's body lands (`moving` ends only when I hear that it has)
         self.looking: Look | None = None
         self.measured_targets: tuple[int, ...] = ()
         # What I know of my swarm in this epoch, and what others' frames said of me (rule "seen by others").
@@ -123,6 +125,7 @@ class FlsCore:
         self.tick_delay = config.tick_s  # rule "quiet back-off"
         # rules "debounce by latency" and "damp by latency"
         self.latency = LatencyWatch(self.tree.size, self.view.rows.latency, self.view.row)
+        self.lateness = TimerLateness()  # rule "debounce by lateness"
         self.last_v: np.ndarray | None = None
         # What I last broadcast (a pose that says nothing new is not sent).
         self.last_pose: Vec | None = None
@@ -195,7 +198,7 @@ class FlsCore:
         if kind is Takeover:
             return self._on_takeover(now, msg)
         if kind is Role:
-            return self._on_role(msg)
+            return self._on_role(now, msg)
         if isinstance(msg, Notify) and msg.dest == self.fid:  # (RSF's `RoundNotify` too)
             if msg.scope == "internal":
                 return self.technique.on_internal_notify(self, now, msg)
@@ -210,7 +213,7 @@ class FlsCore:
             return []
         self.phase = transition(self.phase, "started")
         out: list[Action] = [self._status()]
-        out += self.move(self.target - np.array(self.assignment.dispatcher, dtype=float))
+        out += self.move(self.target - np.array(self.assignment.dispatcher, dtype=float), now)
         return out
 
     def _on_move_finished(self, now: float) -> list[Action]:
@@ -227,7 +230,7 @@ class FlsCore:
             v = np.sum(self.pending_follow, axis=0)
             self.pending_follow.clear()
             self.pending_localize = True
-            return out + self.move(v)
+            return out + self.move(v, now)
         if self.after_move_notify:
             self.after_move_notify = False
             out += self.notify_down(now, internal=True, force=True)
@@ -244,6 +247,7 @@ class FlsCore:
     def _on_timer(self, now: float, name: str) -> list[Action]:
         if name == DEBOUNCE:
             self.debounce_armed = False
+            self.lateness.fired(now)
             return self._localize(now)
         if name == RETRY_POSE:
             return self.pose_retry.fire()
@@ -324,7 +328,7 @@ class FlsCore:
             self.pending_follow.append(v)
             return out
         self.pending_localize = starts_round
-        return out + self.move(v)
+        return out + self.move(v, now)
 
     def _on_takeover(self, now: float, msg: Takeover) -> list[Action]:
         """Hot standbys (agent.standby_takeover): a standby takes a failed FLS's role. Whoever's assignment
@@ -357,7 +361,7 @@ class FlsCore:
         if self.fid != msg.standby:
             self.need_fallback = True
             return []
-        return self._fly_to_new_target(old_target)
+        return self._fly_to_new_target(now, old_target)
 
     def _vacate(self, fid: int) -> None:
         """FLS `fid`'s slot in my swarm stays empty: it no longer counts, and what I knew of it is forgotten."""
@@ -365,7 +369,7 @@ class FlsCore:
         self.vacated |= {k}
         self._forget((k,))
 
-    def _on_role(self, msg: Role) -> list[Action]:
+    def _on_role(self, now: float, msg: Role) -> list[Action]:
         """The hub's word on my assignment as it stands after takeovers (orchestrator.standby_roles): I came back
         after a standby took my role and stand down to the slot my id holds now (a reserve's: I fly there and
         localize as reserves do), or a mate came back and its slot counts again, or I joined after takeovers. The
@@ -388,7 +392,7 @@ class FlsCore:
         self.vacated = self._slots(msg.vacant)
         if np.array_equal(self.target, old_target):
             return []
-        return self._fly_to_new_target(old_target)
+        return self._fly_to_new_target(now, old_target)
 
     def role(self) -> Role:
         """My assignment as it stands and my swarm's vacant members (what a restarted hub asks every FLS)."""
@@ -417,7 +421,7 @@ class FlsCore:
         self.vacated = frozenset()
         self.epoch = self.followed_epoch = 0  # its swarm's poses tell me its epoch
 
-    def _fly_to_new_target(self, old_target: np.ndarray) -> list[Action]:
+    def _fly_to_new_target(self, now: float, old_target: np.ndarray) -> list[Action]:
         """A standby (or an FLS standing down) flies the planned way from its old target to its new one (once
         landed, if in flight), then localizes; one not deployed yet deploys to its new target."""
         if self.phase is Phase.IDLE:
@@ -430,7 +434,7 @@ class FlsCore:
         if self.moving or self.phase not in IN_SHOW:
             self.pending_follow.append(v)
             return []
-        return self.move(v)
+        return self.move(v, now)
 
     def _forget(self, slots: tuple[int, ...]) -> None:
         """What my view held of swarm slots `slots` described FLSs that hold them no more."""
@@ -472,6 +476,7 @@ class FlsCore:
             wait = float(view.landing[up]) - now
             if wait > 0:
                 self.debounce_armed = True
+                self.lateness.armed(now, wait)
                 return [StartTimer(DEBOUNCE, wait)]
             if view.heard[up]:  # heard in this epoch: it has reached the show and flown its swarm's last FOLLOW
                 targets = (self.assignment.parent,)
@@ -570,6 +575,7 @@ class FlsCore:
             averaged = self.averager.add(v)
             if averaged is None:  # rule "average before moving": look again, do not move yet
                 self.debounce_armed = True
+                self.lateness.armed(now, c.debounce_s)
                 return [StartTimer(DEBOUNCE, c.debounce_s)]
             v, noise = averaged
         length = vector_length(v) if v is not None else UNKNOWN_CORRECTION
@@ -598,7 +604,7 @@ class FlsCore:
         view.set_motion(me, motion)
         if move:
             view.dead_reckon(me, v)
-            out += self.move(v)
+            out += self.move(v, now)
         return out
 
     def _gain_under_loss(self) -> float:
@@ -716,7 +722,7 @@ class FlsCore:
         if moving:
             self._new_epoch(epoch)
             self.pending_localize = self.technique.follow_starts_round
-            out += self.move(v)
+            out += self.move(v, now)
         return out
 
     # ---- reference mode (visible-neighbour averaging, waiting mode) -------------------------------------------------
@@ -736,7 +742,7 @@ class FlsCore:
                 out.append(self._status())
             else:
                 self.intra_moves += 1
-                out += self.move(v)
+                out += self.move(v, now)
         return self._pose(now, None, force=True) + out
 
     # ---- acting -------------------------------------------------------------------------------------------------
@@ -782,9 +788,10 @@ class FlsCore:
                     nth=self.poses_sent)
         return [Publish(pose), *self.pose_retry.arm(pose)]
 
-    def move(self, v: np.ndarray) -> list[Action]:
-        """Fly `v`: what was seen before no longer describes where I am."""
+    def move(self, v: np.ndarray, now: float) -> list[Action]:
+        """Fly `v` from `now`: what was seen before no longer describes where I am."""
         self.moving = True
+        self.flight_ends = now + flight_time(vector_length(v))  # my body lands then, whenever I hear of it
         self.band.frame = None
         self.averager.clear()
         self.sightings.of_me.clear()

@@ -67,13 +67,16 @@ class PoseDelivery:
             self._sightings(rows, k, taking, which)
         landing, shift, landed = self.news
         up = int(first.tree.parent[k])
-        # k's parent itself, if it receives and is in flight (rule "edge before the parent's flight")
+        at = now if msg.at is None else msg.at
+        # k's parent itself, if it receives and k's edge was measured before its body landed (rule "edge before the
+        # parent's flight"; a loaded process hears of the landing late, so `moving` alone would say so of edges
+        # measured after it)
         moving_up = NO_ROWS
         if rel is not None and up >= 0:
-            flying = [r for r, core in zip(which.tolist(), taking, strict=True) if core.moving]
+            flying = [r for r, core in zip(which.tolist(), taking, strict=True)
+                      if core.moving and at < core.flight_ends]
             if flying:
                 moving_up = np.array([r for r in flying if rows.member[r] == up], dtype=np.int64)
-        at = now if msg.at is None else msg.at
         _take(*rows.take_arrays, which, k, up, msg.seq, msg.correction_m, msg.astray, msg.derived, rel is not None,
               NO_VECTOR if rel is None else np.array(rel, dtype=float), at, moving_up, motion is not None,
               NO_VECTOR if shift is None else shift, landing, landed,
@@ -88,8 +91,10 @@ class PoseDelivery:
             if core.relocalizes and not core.debounce_armed and core.phase in IN_SHOW:
                 core.debounce_armed = True
                 c = core.config
-                out.append((indices[i], [StartTimer(DEBOUNCE, core.latency.debounce_s(c.debounce_s,
-                                                                                      c.debounce_per_latency))]))
+                wait = core.lateness.debounce_s(core.latency.debounce_s(c.debounce_s, c.debounce_per_latency),
+                                                c.debounce_per_lateness)
+                core.lateness.armed(self.now, wait)
+                out.append((indices[i], [StartTimer(DEBOUNCE, wait)]))
         return out
 
     def _sightings(self, rows: SwarmRows, k: int, taking: list[FlsCore], which: np.ndarray) -> None:

@@ -13,6 +13,7 @@ RULES: dict[str, tuple[tuple[str, ...], dict[str, object]]] = {
     "blind members do not block": (("blind_members_block",), {"blind_members_block": True}),
     "damp by latency": (("latency_damping_s", "latency_gain"), {"latency_damping_s": 0.0}),
     "debounce by latency": (("debounce_per_latency",), {"debounce_per_latency": 0.0}),
+    "debounce by lateness": (("debounce_per_lateness",), {"debounce_per_lateness": 0.0}),
     "dead band": (("settled_deadband_m", "inter_deadband_m", "deadband_moves"),
                   {"settled_deadband_m": 0.0, "inter_deadband_m": 0.0}),
     "derived edge": (("derive_edges",), {"derive_edges": False}),

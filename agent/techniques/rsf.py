@@ -121,4 +121,4 @@ class RandomSwarmFollower(Technique):
         v = m - core.parent_offset
         core.last_correction = length(v)
         core.after_move_notify = True
-        return core.move(v)
+        return core.move(v, now)

@@ -106,7 +106,7 @@ class PlacedRounds:
             core.last_correction = UNKNOWN_CORRECTION
             out = core._pose(now, None) + core.notify_down(now, internal=True, force=True)
             step = core.search.step(now)
-            return out if step is None else out + core.move(step)
+            return out if step is None else out + core.move(step, now)
         core.search.reset()
         vec, target = min(seen, key=lambda row: float(row[0] @ row[0]))
         v = vec - (target - core.target)
@@ -117,7 +117,7 @@ class PlacedRounds:
             return core._pose(now, None, sighted=sighted) + core.notify_down(now, internal=True, force=True)
         core.after_move_notify = True  # my round passes on once I rest again
         motion = (float(v[0]), float(v[1]), float(v[2]))
-        return core._pose(now, None, motion=motion, sighted=sighted) + core.move(v)
+        return core._pose(now, None, motion=motion, sighted=sighted) + core.move(v, now)
 
     @staticmethod
     def anchor_via_mates(core: FlsCore, since: float) -> np.ndarray | None:

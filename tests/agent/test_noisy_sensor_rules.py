@@ -127,5 +127,7 @@ def test_with_a_noisy_camera_a_pose_that_wobbles_within_the_dead_band_is_not_new
     assert ShowConfig(sensor="model").core_config() == CoreConfig.for_sensor("model")
     assert ShowConfig(sensor="model").core_config().pose_change_m == CoreConfig().settled_deadband_m
     assert ShowConfig(sensor="none").core_config() == ShowConfig(sensor="reference").core_config() == CoreConfig()
-    assert ShowConfig(sensor="model", core=("pose_change_m=1e-4",)).core_config() == CoreConfig()  # --core wins
+    # --core wins (and rule "debounce by lateness" stays off for the noisy camera)
+    assert ShowConfig(sensor="model", core=("pose_change_m=1e-4",)).core_config() == replace(
+        CoreConfig(), debounce_per_lateness=0.0)
     assert ShowConfig(sensor="model", reference_mode=True).core_config().pose_change_m == 0.0  # the reference's

@@ -12,6 +12,7 @@ import pytest
 from tiny_plans import answer, batches, landed, published, two_swarm_plan
 
 import agent.rules
+from agent.body import flight_time
 from agent.config import CoreConfig
 from agent.events import MessageReceived, Move, MoveFinished, StartTimer, TimerFired
 from agent.protocol import Pose
@@ -210,6 +211,24 @@ def test_switched_off_parent_flight_takes_an_edge_as_reported_while_the_parent_f
     np.testing.assert_allclose(edge_of_2(replace(CoreConfig(), **RULES["edge before the parent's flight"][1])), EDGE)
 
 
+def test_a_parent_that_has_not_yet_heard_its_body_land_takes_an_edge_measured_after_the_landing_as_it_is():
+    # FLS 1 flies a correction at 2.0 s (its body lands 0.1 s later); its process is loaded and has not handled the
+    # flight's end when child 2's edges arrive at 2.5 s, so the core still says it is moving.
+    core, _ = landed(PLAN, 1, CoreConfig())
+    core.handle(MessageReceived(1.9, Pose(0, 1, 0, -1, None, 0, 0.0, at=1.9)))
+    out = answer(core, 2.0, core.handle(TimerFired(2.0, "debounce")), {0: (-0.08, 0.0, 0.0)})
+    (move,) = [a for a in out if isinstance(a, Move)]
+    assert core.moving and core.flight_ends == 2.0 + flight_time(float(np.linalg.norm(move.vector))) < 2.3
+    k = core.tree.index[2]
+
+    def edge_measured_at(at: float, seq: int) -> np.ndarray:
+        core.handle(MessageReceived(2.5, Pose(2, seq, 0, 1, EDGE, 0, 0.0, at=at)))
+        return core.view.rel[k]
+
+    np.testing.assert_allclose(edge_measured_at(2.05, 1), np.add(EDGE, move.vector), atol=1e-12)  # in my flight
+    np.testing.assert_allclose(edge_measured_at(2.3, 2), EDGE, atol=1e-12)  # after my body landed: as it is
+
+
 # ---- blind members do not block -------------------------------------------------------------------------------------
 def test_swarm_settled_leaves_out_blind_members_unless_they_block():
     heard = [True, True, True]
@@ -400,6 +419,32 @@ def test_a_swarm_mate_far_away_halves_the_correction_and_a_copys_back_off_is_not
     np.testing.assert_allclose(_move_of_2_after_a_mates_pose(CoreConfig(), 0.2, resent=1), near, atol=1e-12)
     off = replace(CoreConfig(), **RULES["damp by latency"][1])
     np.testing.assert_allclose(_move_of_2_after_a_mates_pose(off, 0.2), near, atol=1e-12)
+
+
+# ---- debounce by lateness --------------------------------------------------------------------------------------------
+def _debounce_after(config: CoreConfig, fired_at: float) -> tuple[float, float]:
+    """FLS 2 hears its parent at 1.2 s, which arms a debounce due at 1.3 s that fires at `fired_at` (its process
+    loaded); after that frame, the debounces that its parent's next pose arms, and the one after that."""
+    core, _ = landed(PLAN, 2, config)
+    waits = []
+    for k, at in enumerate((1.2, fired_at + 0.01, 10.0)):
+        out = core.handle(MessageReceived(at, Pose(1, k + 1, 0, 0, EDGE, 0, 0.0, at=at)))
+        (timer,) = [a for a in out if isinstance(a, StartTimer) and a.name == "debounce"]
+        waits.append(timer.delay)
+        fired = fired_at if k == 0 else at + timer.delay  # then on time
+        answer(core, fired, core.handle(TimerFired(fired, "debounce")), {1: (-0.07, 0.0, 0.0)})
+    assert waits[0] == config.debounce_s
+    return waits[1], waits[2]
+
+
+def test_a_debounce_that_fired_late_stretches_the_next_one_and_one_on_time_restores_it():
+    config = CoreConfig()
+    assert _debounce_after(config, 1.3) == (0.1, 0.1)  # on time: nothing changes
+    late, after = _debounce_after(config, 1.6)  # 0.3 s late
+    assert late == pytest.approx(config.debounce_per_lateness * 0.3) and after == 0.1
+    assert _debounce_after(replace(config, **RULES["debounce by lateness"][1]), 1.6) == (0.1, 0.1)  # off
+    assert CoreConfig.for_sensor("model").debounce_per_lateness == 0.0  # and off with a noisy camera
+    assert CoreConfig.for_sensor("none").debounce_per_lateness == config.debounce_per_lateness > 0.0
 
 
 def test_a_parents_move_heard_after_the_childs_edge_already_saw_it_is_not_added_again():
