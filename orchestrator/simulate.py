@@ -148,9 +148,9 @@ class Simulation:
         loss_rng = np.random.default_rng(np.random.SeedSequence(sim.seed, spawn_key=LOSS_STREAM))
         hosts = host_of(plan, sim.hosts, sim.placement)
         self.bus = InProcessBus(self.kernel, sim.show, mates, sim.latency_s, sim.loss, loss_rng, log, hosts)
-        if sim.host_cost_s > 0 and swarmer is not None:
+        if loaded and swarmer is not None:
             raise ValueError("host cost: not for --technique swarmer (its runner has a loop of its own)")
-        self.load = HostLoad(sim.host_cost_s, hosts) if sim.host_cost_s > 0 else None
+        self.load = HostLoad(sim.host_cost_s, hosts) if loaded else None
         self.kernel.transport = self.bus
         self.log = log
         self.fault_seq = 0
