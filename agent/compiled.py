@@ -1,5 +1,5 @@
 """The hot path's numeric loops, compiled with numba: the tree-path sums of every localization (agent.tree_poses)
-and the order of a frame's mates (`nearest_first`).
+and the sorting of a camera frame into its uses (`frame_rows`, `nearest_first`).
 
 In numpy these were a dozen small array operations per camera frame, each costing more to call than to compute for a
 50-member swarm (docs/BENCHMARKS.md, "Compiled tree-path sums"). Each loop here adds in the order numpy's own operations
@@ -31,6 +31,58 @@ def nearest_first(mates: np.ndarray, found: np.ndarray) -> tuple[np.ndarray, np.
         lengths[i] = dot3(found[i, 0], found[i, 1], found[i, 2], found[i, 0], found[i, 1], found[i, 2])
     order = np.argsort(lengths, kind="mergesort")
     return mates[order], found[order]
+
+
+@njit(cache=True)
+def frame_rows(targets: np.ndarray, vectors: np.ndarray, fids: np.ndarray, slots: np.ndarray, parent: int, find: int,
+               astray: np.ndarray, more_mates: np.ndarray, more_found: np.ndarray) -> tuple[int, int, int, np.ndarray,
+                                                                                             np.ndarray, np.ndarray]:
+    """A camera frame of FLSs `targets` (vectors (m, 3), NaN rows unseen) sorted into its uses, in one call
+    (`FlsCore._sort_frame`): returns whether my parent `parent` was among them (-1: no, 0: unseen, 1: seen, as its last
+    occurrence says), the last row that saw it (-1: none), the first target that is neither `find` nor a swarm-mate
+    (-1: none; the rest is then not sorted), the rows to pass on (`find` and astray swarm-mates, seen), and the seen
+    swarm-mates I relate myself through: their slots and vectors, then `more_mates` and `more_found` (others'
+    sightings of me), nearest first as `nearest_first` orders them. `fids` lists the swarm's members in ascending order
+    and `slots` their slots."""
+    m, extra = targets.shape[0], more_mates.shape[0]
+    sighted = np.empty(m, dtype=np.int64)
+    mates = np.empty(m + extra, dtype=np.int64)
+    found = np.empty((m + extra, 3))
+    parent_state, parent_row, missing, s, c = -1, -1, -1, 0, 0
+    for i in range(m):
+        target = targets[i]
+        unseen = np.isnan(vectors[i, 0])
+        if target == find:  # my primary's anchor, not a swarm-mate
+            if not unseen:
+                sighted[s] = i
+                s += 1
+            continue
+        j = np.searchsorted(fids, target)
+        if j == fids.shape[0] or fids[j] != target:
+            missing = i
+            break
+        k = slots[j]
+        if target == parent:
+            parent_state = 0 if unseen else 1
+            if not unseen:
+                parent_row = i
+        elif unseen:
+            continue
+        elif astray[k]:  # astray: tell it where it is, but do not lean on it
+            sighted[s] = i
+            s += 1
+        else:
+            mates[c] = k
+            found[c, 0], found[c, 1], found[c, 2] = vectors[i, 0], vectors[i, 1], vectors[i, 2]
+            c += 1
+    for e in range(extra):
+        mates[c] = more_mates[e]
+        found[c, 0], found[c, 1], found[c, 2] = more_found[e, 0], more_found[e, 1], more_found[e, 2]
+        c += 1
+    if c > 1:
+        ordered, nearest = nearest_first(mates[:c], found[:c])
+        return parent_state, parent_row, missing, sighted[:s], ordered, nearest
+    return parent_state, parent_row, missing, sighted[:s], mates[:c], found[:c]
 
 
 @njit(cache=True)
@@ -123,3 +175,11 @@ def path_correction(part: np.ndarray, p: np.ndarray, targets: np.ndarray, me: in
         total = total + theirs + c * (mate_m[i] - p[k] + targets[me])
         count += c
     return total, own_part, count, bool(used[part[tree_root]])
+
+
+@njit(cache=True)
+def tree_correction(parent: np.ndarray, order: np.ndarray, known: np.ndarray, rel: np.ndarray, targets: np.ndarray,
+                    me: int, root: int, mate_k: np.ndarray, mate_m: np.ndarray) -> tuple[np.ndarray, int, int, bool]:
+    """`known_parts`, then `path_correction`: every localization's tree-path sums in one call."""
+    part, p = known_parts(parent, order, known, rel)
+    return path_correction(part, p, targets, me, root, mate_k, mate_m)

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agent.compiled import known_parts, path_correction
+from agent.compiled import known_parts, tree_correction
 
 # Swarm-mates an FLS measured: their local indices (c,) and the measured vectors to them (c, 3), nearest first
 Mates = tuple[np.ndarray, np.ndarray]
@@ -30,6 +30,8 @@ class SwarmTree:
         self.members = members
         self.member_fids = np.array(members, dtype=np.int64)
         self.index = {fid: k for k, fid in enumerate(members)}
+        self.fid_slots = np.argsort(self.member_fids, kind="stable")  # the slots by ascending fid, and those fids:
+        self.sorted_fids = self.member_fids[self.fid_slots]  # the index as arrays, for compiled loops (frame_rows)
         n = len(members)
         self.size = n
         self.targets = np.asarray(targets, dtype=float).reshape(n, 3)
@@ -48,7 +50,8 @@ class SwarmTree:
                 m, steps = int(self.parent[m]), steps + 1
             self.depth[j] = steps
         self.order = np.argsort(self.depth, kind="stable")  # parents before children
-        for read_only in (self.ancestor, self.targets, self.member_fids, self.order):
+        for read_only in (self.ancestor, self.targets, self.member_fids, self.order, self.fid_slots,
+                          self.sorted_fids):
             read_only.setflags(write=False)
 
     def subtree(self, k: int) -> np.ndarray:
@@ -133,8 +136,8 @@ def tree_path_correction(layouts: TreeLayouts, me: int, rel: np.ndarray, known: 
 def _tree_path_correction(layouts: TreeLayouts, me: int, rel: np.ndarray, known: np.ndarray, mate_k: np.ndarray,
                           mate_m: np.ndarray) -> tuple[np.ndarray | None, int, int, bool]:
     tree = layouts.tree
-    part, p = layouts.parts(rel, known)
-    total, own_part, count, with_root = path_correction(part, p, tree.targets, me, tree.root, mate_k, mate_m)
+    total, own_part, count, with_root = tree_correction(tree.parent, tree.order, known, rel, tree.targets, me,
+                                                        tree.root, mate_k, mate_m)  # (layouts.parts, then the sums)
     if count <= 1:
         return None, own_part, count, with_root
     return total / count, own_part, count, with_root

@@ -21,7 +21,7 @@ import numpy as np
 
 from agent import techniques  # (the module: agent.techniques imports agent.core for its states)
 from agent.body import flight_time
-from agent.compiled import nearest_first
+from agent.compiled import frame_rows
 from agent.config import CoreConfig
 from agent.core.pose_delivery import DEBOUNCE, LANDING_MARGIN_S, PoseDelivery
 from agent.core.states import IN_SHOW, UNKNOWN_CORRECTION, Look, Phase, transition
@@ -56,7 +56,15 @@ from agent.rules.retries import Retry
 from agent.rules.search import HeightSearch
 from agent.rules.seen_by_others import Sighted, Sightings, same_sightings
 from agent.standby_takeover import crosses, cut_off, forget_slots, reassigned
-from agent.tree_poses import CorrectionMemo, Mates, SwarmTree, SwarmTrees, neighbour_correction, tree_path_correction
+from agent.tree_poses import (
+    NO_MATES,
+    CorrectionMemo,
+    Mates,
+    SwarmTree,
+    SwarmTrees,
+    neighbour_correction,
+    tree_path_correction,
+)
 from agent.vectors import Vec, close
 from swarical.portable import length as vector_length
 
@@ -524,39 +532,22 @@ class FlsCore:
     def _sort_frame(self, now: float, vectors: np.ndarray) -> tuple[Mates, Sighted]:
         """A frame taken at `now`, its rows: my edge to my parent (into my view), the swarm-mates I relate myself
         through (nearest first, others' sightings of me included) and what I pass on to others (astray mates, my
-        primary's anchor)."""
-        me, parent, view = self.me, self.assignment.parent, self.view
-        index, astray, find = self.tree.index, view.astray_mates, self.find_fid
-        slots: list[int] = []
-        rows: list[int] = []
-        sighted: Sighted = []
-        for i, (target, unseen) in enumerate(zip(self.measured_targets, np.isnan(vectors[:, 0]).tolist(),
-                                                 strict=True)):
-            if target == find:  # my primary's anchor, not a swarm-mate
-                if not unseen:
-                    sighted.append((target, tuple(vectors[i].tolist())))
-                continue
-            k = index[target]
-            if target == parent:
-                view.known[me] = not unseen
-                if not unseen:
-                    view.rel[me] = vectors[i]
-                    view.measured_at[me] = now
-            elif unseen:
-                continue
-            elif astray[k]:  # astray: tell it where it is, but do not lean on it
-                sighted.append((target, tuple(vectors[i].tolist())))
-            else:
-                slots.append(k)
-                rows.append(i)
-        mates, found = np.array(slots, dtype=np.int64), vectors[rows]
+        primary's anchor). One compiled call (`frame_rows`)."""
+        me, view, tree, targets = self.me, self.view, self.tree, self.measured_targets
         of_me = self.sightings.of_me
-        if of_me:
-            more_mates, more = of_me.stacked()
-            mates, found = np.concatenate([mates, more_mates]), np.concatenate([found, more])
-        if len(mates) <= 1:
-            return (mates, found), sighted
-        return nearest_first(mates, found), sighted  # the shortest, most accurate sight line first
+        more_mates, more = of_me.stacked() if of_me else NO_MATES
+        parent_state, parent_row, missing, passed, mates, found = frame_rows(
+            np.array(targets, dtype=np.int64), vectors, tree.sorted_fids, tree.fid_slots, self.assignment.parent,
+            self.find_fid, view.astray_mates, more_mates, more)
+        if missing >= 0:
+            raise KeyError(f"FLS {targets[missing]} is not of swarm {self.sid}")
+        if parent_state >= 0:
+            view.known[me] = parent_state == 1
+        if parent_row >= 0:
+            view.rel[me] = vectors[parent_row]
+            view.measured_at[me] = now
+        passed_on = [(targets[i], tuple(vectors[i].tolist())) for i in passed.tolist()] if len(passed) else []
+        return (mates, found), passed_on
 
     def _intra_tree(self, now: float, vectors: np.ndarray) -> list[Action]:
         """Paper: tree-path sums, then (primaries, anchors) the technique's inter-swarm step."""

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numba import njit
 
-from agent.compiled import nearest_first
+from agent.compiled import frame_rows
 from agent.core.states import IN_SHOW
 from agent.core.swarm_view import SwarmRows, SwarmView, dead_reckon_row
 from agent.events import Action, StartTimer
@@ -73,10 +73,10 @@ class PoseDelivery:
         # measured after it)
         moving_up = NO_ROWS
         if rel is not None and up >= 0:
-            flying = [r for r, core in zip(which.tolist(), taking, strict=True)
-                      if core.moving and at < core.flight_ends]
+            parents = np.flatnonzero(rows.member[which] == up).tolist()  # (takers that are k's parent)
+            flying = [int(which[i]) for i in parents if taking[i].moving and at < taking[i].flight_ends]
             if flying:
-                moving_up = np.array([r for r in flying if rows.member[r] == up], dtype=np.int64)
+                moving_up = np.array(flying, dtype=np.int64)
         _take(*rows.take_arrays, which, k, up, msg.seq, msg.correction_m, msg.astray, msg.derived, rel is not None,
               NO_VECTOR if rel is None else np.array(rel, dtype=float), at, moving_up, motion is not None,
               NO_VECTOR if shift is None else shift, landing, landed,
@@ -138,7 +138,8 @@ def warm_up() -> None:
     known = np.ones(2, dtype=bool)
     for mates in (NO_MATES, (np.array([0], dtype=np.int64), np.zeros((1, 3)))):
         tree_path_correction(layouts, 1, rows.rel[0], known, mates)
-    nearest_first(every, np.zeros((2, 3)))
+    for targets in (np.array([1, 0]), np.array([0])):  # (sorted: two mates; one)
+        frame_rows(targets, np.zeros((len(targets), 3)), tree.sorted_fids, tree.fid_slots, 0, -1, known, *NO_MATES)
 
 
 @njit(cache=True)
