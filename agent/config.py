@@ -94,6 +94,10 @@ class CoreConfig:
     search_dwell_s            it believes it is (+step, -step, +2 step, ...), dwelling search_dwell_s at each, until
     search_reach              it relates itself to a swarm-mate again (step 0: off); the zigzag reaches search_reach
                               times the length of its deployment flight (tan 5°: as far as dead reckoning can err)
+    search_holds_at_parent    rule "hold at the parent": an astray member whose frame saw its parent flies the
+                              correction that frame gives instead of its search's next step (the height it searched
+                              to brought the parent into view; leaving it loses the parent again, and every search
+                              step adds dead-reckoning drift sideways)
     landmarks                 rule "landmarks" (orchestrator.landmarks): a primary that cannot see its anchor, nor
                               reach it through its swarm, takes a frame of its landmarks (FLSs of the swarms above
                               its own in the swarm-tree, placed before its anchor notified it, near its target) and
@@ -156,6 +160,7 @@ class CoreConfig:
     search_step_m: float = 0.03
     search_dwell_s: float = 0.6
     search_reach: float = 0.0875
+    search_holds_at_parent: bool = True
     landmarks: bool = True
     rsf_placed: bool = True
     parent_flight: bool = True

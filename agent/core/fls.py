@@ -47,6 +47,7 @@ from agent.rules.derived_edge import derived_parent_edge
 from agent.rules.fallback_mates import fallback_mates
 from agent.rules.frame_average import FrameAverager
 from agent.rules.heard_loss import HeardLoss
+from agent.rules.hold_at_parent import searches_on
 from agent.rules.landmarks import landmark_correction
 from agent.rules.latency_damping import latency_gain
 from agent.rules.latency_debounce import LatencyWatch
@@ -582,7 +583,8 @@ class FlsCore:
         if move and (gain := latency_gain(self.latency.latest_s(), c.latency_damping_s, c.latency_gain)) != 1.0:
             v = v * gain  # rule "damp by latency"
         self._quiet_backoff(v, move, settled)
-        step = self.search.step(now) if self.astray and not self.moving else None
+        searching = searches_on(self.astray, self.moving, bool(view.known[me]), c.search_holds_at_parent)
+        step = self.search.step(now) if searching else None
         if step is not None:
             v, move = step, True
         elif not self.astray:

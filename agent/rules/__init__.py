@@ -19,6 +19,7 @@ RULES: dict[str, tuple[tuple[str, ...], dict[str, object]]] = {
     "derived edge": (("derive_edges",), {"derive_edges": False}),
     "edge before the parent's flight": (("parent_flight",), {"parent_flight": False}),
     "fallback mates": (("fallback_mates", "descendant_fallbacks"), {"fallback_mates": 0}),
+    "hold at the parent": (("search_holds_at_parent",), {"search_holds_at_parent": False}),
     "heard loss": (("lossy_above", "lossy_retries", "lossy_gain"), {"lossy_above": 0.0}),
     "landmarks": (("landmarks",), {"landmarks": False}),
     "quiet back-off": (("quiet_tick_max_s",), {"quiet_tick_max_s": 0.5}),

@@ -131,6 +131,24 @@ def test_an_astray_fls_flies_the_height_search_only_while_the_rule_is_on():
     assert moves_while_lost(replace(CoreConfig(), **RULES["search"][1])) == []
 
 
+def test_an_astray_fls_that_sees_its_parent_flies_by_it_instead_of_searching_on_only_while_the_rule_is_on():
+    """FLS 2 sees nobody, then only its parent, whose own edge it has not heard of: still astray (nothing relates it
+    to the primary), but the frame gives it its place beside the parent."""
+    def move_on_sight(config: CoreConfig) -> np.ndarray:
+        lost, _ = landed(PLAN, 2, config)
+        lost.handle(MessageReceived(1.1, Pose(1, 1, 0, 0, None, 0, 0.0)))  # its parent is there, its edge unknown
+        answer(lost, 1.3, lost.handle(TimerFired(1.3, "debounce")), {})
+        out = answer(lost, 1.7, lost.handle(TimerFired(1.7, "debounce")), {1: (-0.07, 0.01, 0.0)})
+        assert lost.astray and bool(lost.view.known[lost.me])
+        (move,) = [a.vector for a in out if isinstance(a, Move)]
+        return move
+
+    by_parent = move_on_sight(CoreConfig())
+    assert by_parent[2] == 0.0 and by_parent[1] > 0.001  # towards where the parent says it should be
+    off = move_on_sight(replace(CoreConfig(), **RULES["hold at the parent"][1]))
+    np.testing.assert_allclose(off, (0.0, 0.0, CoreConfig().search_step_m))  # the search's next height
+
+
 # ---- quiet back-off -------------------------------------------------------------------------------------------------
 def test_quiet_backoff_doubles_while_quiet_up_to_its_cap_and_resets_at_once():
     tick = 0.5

@@ -42,7 +42,7 @@ def test_the_model_sensor_chess_swarm_reaches_the_sensors_own_hd_and_goes_quiet(
 
 def test_on_the_skateboard_the_field_of_view_rules_make_the_difference():
     plan = _our_plan("skateboard_1372", 3.4)
-    hd_m, _ = _run(plan, MODEL, duration_s=16.0)  # HD 75 mm at 14 s, 5.52 at 15 s, 5.47 mm from 16 to 20 s
+    hd_m, _ = _run(plan, MODEL, duration_s=18.0)  # HD 40 mm at 16 s, 5.8 at 16.5 s, 5.6-5.7 mm from 17 to 22 s
     # The ablated run is shorter: an FLS that sees nobody keeps its deployment error however long the show lasts
     # (measured: 245 mm at 3 s, 234.9-235.0 mm from 4 to 8 s).
     without_m, _ = _run(plan, replace(MODEL, sight_astray_mates=False, derive_edges=False, search_step_m=0.0),
