@@ -27,6 +27,7 @@ ABLATIONS = {
     "none of these three": {"sight_astray_mates": False, "derive_edges": False, "search_step_m": 0.0},
     "no 'dead band'": {"settled_deadband_m": 0.0, "inter_deadband_m": 0.0},
     "no 'landmarks'": {"landmarks": False},
+    "no 'hold at the parent'": {"search_holds_at_parent": False},
 }
 
 
