@@ -138,8 +138,7 @@ def warm_up() -> None:
     known = np.ones(2, dtype=bool)
     for mates in (NO_MATES, (np.array([0], dtype=np.int64), np.zeros((1, 3)))):
         tree_path_correction(layouts, 1, rows.rel[0], known, mates)
-    for targets in (np.array([1, 0]), np.array([0])):  # (sorted: two mates; one)
-        frame_rows(targets, np.zeros((len(targets), 3)), tree.sorted_fids, tree.fid_slots, 0, -1, known, *NO_MATES)
+    frame_rows(np.array([1, 0]), np.zeros((2, 3)), tree.sorted_fids, tree.fid_slots, 0, -1, ~known, *NO_MATES)
 
 
 @njit(cache=True)
