@@ -484,9 +484,7 @@ class FlsCore:
             up = self.tree.parent[self.me]
             wait = float(view.landing[up]) - now
             if wait > 0:
-                self.debounce_armed = True
-                self.lateness.armed(now, wait)
-                return [StartTimer(DEBOUNCE, wait)]
+                return [self.arm_debounce(now, wait)]
             if view.heard[up]:  # heard in this epoch: it has reached the show and flown its swarm's last FOLLOW
                 targets = (self.assignment.parent,)
             else:
@@ -566,9 +564,7 @@ class FlsCore:
         if v is not None and self.averager.active:
             averaged = self.averager.add(v)
             if averaged is None:  # rule "average before moving": look again, do not move yet
-                self.debounce_armed = True
-                self.lateness.armed(now, c.debounce_s)
-                return [StartTimer(DEBOUNCE, c.debounce_s)]
+                return [self.arm_debounce(now, c.debounce_s)]
             v, noise = averaged
         length = vector_length(v) if v is not None else UNKNOWN_CORRECTION
         self.last_correction = max(length - noise, 0.0) if v is not None else length
@@ -780,6 +776,13 @@ class FlsCore:
                     self.last_correction, motion, derived, self.astray, self.looking_for, fids, seen_at, now,
                     nth=self.poses_sent)
         return [Publish(pose), *self.pose_retry.arm(pose)]
+
+    def arm_debounce(self, now: float, wait: float) -> StartTimer:
+        """My debounce timer, due `wait` from `now`: noted as armed, and when it is due (rule "debounce by lateness"
+        measures how late it fires)."""
+        self.debounce_armed = True
+        self.lateness.armed(now, wait)
+        return StartTimer(DEBOUNCE, wait)
 
     def move(self, v: np.ndarray, now: float) -> list[Action]:
         """Fly `v` from `now`: what was seen before no longer describes where I am."""

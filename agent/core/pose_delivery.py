@@ -14,7 +14,7 @@ from numba import njit
 from agent.compiled import frame_rows
 from agent.core.states import IN_SHOW
 from agent.core.swarm_view import SwarmRows, SwarmView, dead_reckon_row
-from agent.events import Action, StartTimer
+from agent.events import Action
 from agent.protocol import Pose
 from agent.rules.heard_loss import count_heard
 from agent.rules.latency_debounce import saw_row
@@ -89,12 +89,10 @@ class PoseDelivery:
         out: list[tuple[int, list[Action]]] = []
         for i, core in zip(positions.tolist(), taking, strict=True):
             if core.relocalizes and not core.debounce_armed and core.phase in IN_SHOW:
-                core.debounce_armed = True
                 c = core.config
                 wait = core.lateness.debounce_s(core.latency.debounce_s(c.debounce_s, c.debounce_per_latency),
                                                 c.debounce_per_lateness)
-                core.lateness.armed(self.now, wait)
-                out.append((indices[i], [StartTimer(DEBOUNCE, wait)]))
+                out.append((indices[i], [core.arm_debounce(self.now, wait)]))
         return out
 
     def _sightings(self, rows: SwarmRows, k: int, taking: list[FlsCore], which: np.ndarray) -> None:
