@@ -54,6 +54,9 @@ class PlanRequest:
     # ours: "sighted" swarms and trees prefer links some camera type sees (trees.LineOfSight, and with connect_swarms
     # swarms.connect_swarms by seen links); "mst" the paper's plain MSTs
     trees: str = "sighted"
+    # ours (session 18): with connect_swarms, "shallow" the swarm-tree of fewest levels over adjacent swarms
+    # (planner.shallow_tree), "mst" their centre MST; without connect_swarms always the paper's centre MST
+    swarm_tree: str = "shallow"
     # ours (issue 11): reserve standbys per swarm, dark leaves that take a failed FLS's role (planner.standbys)
     standbys: int = 0
 
@@ -86,6 +89,8 @@ def check_request(request: PlanRequest) -> None:
         raise UserError(f"--cameras must be one of {', '.join(cameras.CAMERA_RULES)}, got {request.cameras!r}")
     if request.trees not in trees.TREE_RULES:
         raise UserError(f"--trees must be one of {', '.join(trees.TREE_RULES)}, got {request.trees!r}")
+    if request.swarm_tree not in trees.SWARM_TREE_RULES:
+        raise UserError(f"--swarm-tree must be one of {', '.join(trees.SWARM_TREE_RULES)}, got {request.swarm_tree!r}")
     if request.standbys < 0:
         raise UserError(f"--standbys must be ≥ 0, got {request.standbys}")
     if not request.fls_radius_m >= 0:
@@ -125,7 +130,8 @@ def plan_from_input(request: PlanRequest) -> PlanOutcome:
                 partition = swarms.connect_swarms(points, partition, request.tmax_m)
         clock.step("swarms")
         sight = trees.LineOfSight(request.tmax_m, request.lens) if request.trees == "sighted" else None
-        layout = trees.build_layout(points, partition, request.tmax_m if request.connect_swarms else None, sight)
+        layout = trees.build_layout(points, partition, request.tmax_m if request.connect_swarms else None, sight,
+                                    request.swarm_tree)
         clock.step("trees")
         source_kind = shape.kind
     layout, dark_report = dark.insert_dark(layout, request.dark, request.tmin_m, request.tmax_m,
@@ -160,6 +166,8 @@ def _plan(layout: Layout, camera: np.ndarray, standby: np.ndarray, sensor: Track
                "connect_swarms": str(request.connect_swarms and kind != "reference-plan").lower()}
     if kind != "reference-plan":
         options["trees"] = request.trees
+        if request.connect_swarms:
+            options["swarm_tree"] = request.swarm_tree
     if request.standbys:
         options["standbys"] = str(request.standbys)
     for key, value in (("size_m", request.size_m), ("scale", request.scale), ("axes", request.axes)):

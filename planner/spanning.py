@@ -56,13 +56,19 @@ def _shortest_edge_out(points: np.ndarray, inside: np.ndarray) -> tuple[int, int
 def lightest_spanning_tree(n: int, a: np.ndarray, b: np.ndarray,
                             weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """MST edges of the graph with edges (a, b, weights); of duplicate (a, b) entries the lightest counts."""
-    graph = coo_matrix((np.maximum(weights, TINY), (a, b)), shape=(n, n))
-    order = np.lexsort((graph.data, graph.col, graph.row))  # keep the lightest of duplicate (row, col) entries
-    row, col, data = graph.row[order], graph.col[order], graph.data[order]
-    first = np.ones(len(row), dtype=bool)
-    first[1:] = (row[1:] != row[:-1]) | (col[1:] != col[:-1])
-    tree = minimum_spanning_tree(coo_matrix((data[first], (row[first], col[first])), shape=(n, n)).tocsr()).tocoo()
+    row, col, data = lightest_links(a, b, np.maximum(weights, TINY))
+    tree = minimum_spanning_tree(coo_matrix((data, (row, col)), shape=(n, n)).tocsr()).tocoo()
     return tree.row.astype(np.int64), tree.col.astype(np.int64)
+
+
+def lightest_links(a: np.ndarray, b: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(a, b, weights) with only the lightest of duplicate (a, b) entries, sorted by (a, b): scipy's sparse graphs
+    would add duplicates up."""
+    order = np.lexsort((weights, b, a))
+    a, b, weights = a[order], b[order], weights[order]
+    first = np.ones(len(a), dtype=bool)
+    first[1:] = (a[1:] != a[:-1]) | (b[1:] != b[:-1])
+    return a[first], b[first], weights[first]
 
 
 

@@ -16,6 +16,7 @@ from planner.cameras import seen_by_some_camera
 from planner.forest import bfs_forest, forest_edges
 from planner.layout import Layout, layout_in_fid_order
 from planner.plan import NO_FLS
+from planner.shallow_tree import shallowest_tree
 from planner.spanning import (  # noqa: F401 (re-exported: trees.X is the planner's tree vocabulary)
     DENSE_LIMIT,
     LineOfSight,
@@ -27,6 +28,8 @@ from planner.swarms import Partition, members_of
 from swarical.portable import length
 
 TREE_RULES = ("sighted", "mst")
+SWARM_TREE_RULES = ("shallow", "mst")
+SEEN, UNSEEN, FALL_BACK = 0, 1, 2  # swarm-tree candidate link classes, in order of preference
 
 
 def bfs_tree(n: int, rows: np.ndarray, cols: np.ndarray, root: int) -> tuple[np.ndarray, np.ndarray]:
@@ -47,26 +50,36 @@ def closest_pair(a: np.ndarray, b: np.ndarray) -> tuple[int, int]:
 
 
 def swarm_tree_edges(points: np.ndarray, labels: np.ndarray, centres: np.ndarray, adjacency_m: float | None,
-                     sight_lens: str | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Swarm-tree edges: the MST over swarm centres (paper), or with `adjacency_m` the MST over centres of swarms
-    that have two FLSs within `adjacency_m` of each other, so each primary-anchor link can be that short (ours).
-    Swarms that are not adjacent are joined by penalised centre-MST edges, so the tree always spans. With
-    `sight_lens`, swarms adjacent only through links no camera type sees rank after visibly adjacent ones."""
+                     sight_lens: str | None = None, rule: str = "mst") -> tuple[np.ndarray, np.ndarray, int]:
+    """(rows, cols, root) of the swarm-tree: the MST over swarm centres rooted at its busiest swarm (paper), or with
+    `adjacency_m` a tree over swarms that have two FLSs within `adjacency_m` of each other, so each primary-anchor link
+    can be that short (ours): with `rule` "mst" their centre MST, with "shallow" the tree of fewest levels
+    (`planner.shallow_tree`). Swarms that are not adjacent are joined by centre-MST links, so the tree always spans.
+    With `sight_lens`, swarms adjacent only through links no camera type sees rank after visibly adjacent ones."""
     rows, cols = euclidean_mst(centres)
     if adjacency_m is None or len(centres) < 2:
-        return rows, cols
+        return rows, cols, _busiest(len(centres), rows, cols)
     pairs = cKDTree(points).query_pairs(adjacency_m, output_type="ndarray")
     cross = labels[pairs[:, 0]] != labels[pairs[:, 1]]
     a, b = labels[pairs[cross, 0]], labels[pairs[cross, 1]]
     a, b = np.minimum(a, b), np.maximum(a, b)
-    span = length(centres.max(axis=0) - centres.min(axis=0)) + 1.0
     all_a, all_b = np.concatenate([a, rows]), np.concatenate([b, cols])
-    weights = np.linalg.norm(centres[all_a] - centres[all_b], axis=1)
+    lengths = np.linalg.norm(centres[all_a] - centres[all_b], axis=1)
+    classes = np.full(len(all_a), FALL_BACK)  # fall-back links only where no adjacent swarm connects
+    classes[:len(a)] = SEEN
     if sight_lens is not None:  # adjacent only through links no camera type sees: after every visibly adjacent pair
         seen = seen_by_some_camera(points[pairs[cross, 1]] - points[pairs[cross, 0]], sight_lens)
-        weights[:len(a)] += np.where(seen, 0.0, span)
-    weights[len(a):] += 10 * span  # fall-back edges only where no adjacent swarm connects
-    return lightest_spanning_tree(len(centres), all_a, all_b, weights)
+        classes[:len(a)] = np.where(seen, SEEN, UNSEEN)
+    if rule == "shallow":
+        return shallowest_tree(len(centres), all_a, all_b, classes, lengths)
+    span = length(centres.max(axis=0) - centres.min(axis=0)) + 1.0
+    rows, cols = lightest_spanning_tree(len(centres), all_a, all_b, lengths + np.array([0.0, span, 10 * span])[classes])
+    return rows, cols, _busiest(len(centres), rows, cols)
+
+
+def _busiest(n: int, rows: np.ndarray, cols: np.ndarray) -> int:
+    """The swarm with the most swarm-tree links (the reference's root; ties: the lowest index)."""
+    return int(np.argmax(np.bincount(np.concatenate([rows, cols]), minlength=n)))
 
 
 def unseen_lower_bound(points: np.ndarray, sight: LineOfSight) -> int:
@@ -95,18 +108,19 @@ def closest_seen_pair(a: np.ndarray, b: np.ndarray, sight: LineOfSight) -> tuple
 
 
 def build_layout(points: np.ndarray, partition: Partition, adjacency_m: float | None = None,
-                 sight: LineOfSight | None = None) -> Layout:
-    """Swarm-tree, primaries/anchors and FLS-trees for a partition of `points` (metres); `adjacency_m`: see
-    `swarm_tree_edges`. Without `sight` the paper's trees (MSTs, closest pairs); with it ours: `sighted_mst` FLS-trees,
-    `closest_seen_pair` primaries/anchors and a swarm-tree preferring visibly adjacent swarms."""
+                 sight: LineOfSight | None = None, swarm_tree: str = "mst") -> Layout:
+    """Swarm-tree, primaries/anchors and FLS-trees for a partition of `points` (metres); `adjacency_m` and
+    `swarm_tree` (its rule): see `swarm_tree_edges`. Without `sight` the paper's trees (MSTs, closest pairs); with it
+    ours: `sighted_mst` FLS-trees, `closest_seen_pair` primaries/anchors and a swarm-tree preferring visibly adjacent
+    swarms."""
     used, labels = np.unique(partition.labels, return_inverse=True)  # k-means may leave a label empty
     centres = partition.centres[used]
     s = len(used)
     members = members_of(labels, s)
 
-    rows, cols = swarm_tree_edges(points, labels, centres, adjacency_m, None if sight is None else sight.lens)
-    degree = np.bincount(np.concatenate([rows, cols]), minlength=s)
-    swarm_order, swarm_pred = bfs_tree(s, rows, cols, int(np.argmax(degree)))
+    rows, cols, root = swarm_tree_edges(points, labels, centres, adjacency_m, None if sight is None else sight.lens,
+                                        swarm_tree)
+    swarm_order, swarm_pred = bfs_tree(s, rows, cols, root)
     new_sid = np.empty(s, dtype=np.int64)
     new_sid[swarm_order] = np.arange(s)
 

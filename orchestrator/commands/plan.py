@@ -40,6 +40,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--trees", choices=("sighted", "mst"), default="sighted",
                         help="sighted (default): FLS-trees, primaries/anchors and swarm-tree prefer links within TMAX "
                         "that some camera type sees (--lens); mst: the paper's plain minimum spanning trees")
+    parser.add_argument("--swarm-tree", choices=("shallow", "mst"), default="shallow",
+                        help="with --swarms connected: shallow (default) the swarm-tree of fewest levels over adjacent "
+                        "swarms, rooted at the central swarm; mst: their centre MST (before session 18)")
     parser.add_argument("--standbys", metavar="K", type=int, default=0,
                         help="hot standbys: K dark reserve FLSs per swarm, leaves of its FLS-tree, each taking a "
                         "failed FLS's role in the show (default 0)")
@@ -60,6 +63,7 @@ def run(args: argparse.Namespace) -> int:
         input=args.input, group=args.group, size_m=args.size, scale=args.scale, axes=args.axes,
         tmin_m=tmin_m, tmax_m=tmax_m, seed=args.seed, dark=args.dark, cameras=args.cameras,
         lens=args.lens, connect_swarms=args.swarms == "connected", trees=args.trees,
+        swarm_tree=args.swarm_tree,
         error_pct=args.max_error_pct, standbys=args.standbys))
     stats = plan_statistics(outcome.plan)
     if outcome.sampling is not None:

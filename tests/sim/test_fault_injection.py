@@ -33,7 +33,8 @@ def _hub(*args: str) -> subprocess.CompletedProcess:
 @pytest.fixture(scope="module")
 def grid(tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("plans") / "grid121.npz"
-    assert _hub("plan", "builtin:grid", "--size", "0.7", "-o", str(path)).returncode == 0
+    # the swarm-tree of before session 18: the restart below was found, and its FOLLOW after 7 s measured, on it
+    assert _hub("plan", "builtin:grid", "--size", "0.7", "--swarm-tree", "mst", "-o", str(path)).returncode == 0
     return path
 
 

@@ -128,8 +128,10 @@ def test_a_takeover_swaps_two_ids_and_leaves_the_tree_shape_alone(plans):
     assert 39 not in reassigned(assignment_for(plan, 13), primary).anchored
     assert reassigned(assignment_for(plan, 39), primary) is None  # the failed FLS's own
     assert reassigned(assignment_for(plan, 0), primary) is None  # names neither
+    others = {int(p) for p in np.flatnonzero(plan.anchor == 13) if p != 39}  # primaries anchored on 13 too
+    assert others  # (the grid's swarm-tree is a star: 13 anchors swarm 2 as well)
     (anchor,) = pool.fail([13], lambda: next(seq))  # the anchor of swarm 1 (now held by s) and of swarm 2
-    assert set(anchor.anchored) == {s, 81}
+    assert set(anchor.anchored) == {s} | others
     rest = [f for f in plan.members(0) if not plan.standby[f] and f != 13][:3]
     own, crossing, _ = pool.fail(rest, lambda: next(seq))  # swarm 0 had 2 reserves: the third comes from swarm 1 or 2
     assert not own.members and crossing.members and crossing.sid == 0 and plan.swarm[crossing.standby] != 0
