@@ -69,12 +69,13 @@ def wait_for(log: Path, text: str, timeout_s: float) -> None:
         time.sleep(0.1)
 
 
-def plan_skateboard(work: Path, sensor: str = "none") -> Path:
+def plan_skateboard(work: Path, sensor: str = "none", swarm_tree: str = "shallow") -> Path:
     """The reference plan for the exact sensor; for the model sensor our line-of-sight plan of the raw cloud (on the
-    reference plan children cannot see their parents; bench_simulator.py uses the same two)."""
+    reference plan children cannot see their parents; bench_simulator.py uses the same two) with `swarm_tree`'s rule
+    (hub plan --swarm-tree)."""
     path = work / f"skateboard-{sensor}.npz"
     source = [str(SKATEBOARD)] if sensor == "none" else [str(RAW_SKATEBOARD), "--axes", "zxy", "--scale", "3.4",
-                                                          "--group", "50"]
+                                                          "--group", "50", "--swarm-tree", swarm_tree]
     subprocess.run([*HUB, "plan", *source, "-o", str(path)], cwd=REPO, check=True, capture_output=True)
     return path
 
@@ -183,10 +184,12 @@ def per_process(work: Path, duration_s: float) -> None:
 
 
 def skateboard(work: Path, duration_s: float, record: bool, dispatch_rate_hz: float, sensor: str,
-               core: tuple[str, ...], busy: int) -> None:
-    plan = plan_skateboard(work, sensor)
+               core: tuple[str, ...], busy: int, swarm_tree: str) -> None:
+    plan = plan_skateboard(work, sensor, swarm_tree)
     run = show(work, plan, by_swarm(plan, 2), duration_s, record=record, dispatch_rate_hz=dispatch_rate_hz,
                sensor=sensor, core=core, busy=busy)
+    if sensor == "model":
+        run["swarm_tree"] = swarm_tree
     print(json.dumps(run))
 
 
@@ -257,6 +260,9 @@ def main() -> int:
     parser.add_argument("--sensor", choices=("none", "model"), default="none",
                         help="skateboard: the cameras' sensor (hub serve --sensor): none, exact, on the reference plan "
                         "(default); model, on our plan of the raw cloud")
+    parser.add_argument("--swarm-tree", choices=("shallow", "mst"), default="shallow",
+                        help="skateboard with --sensor model: the plan's swarm-tree rule (hub plan --swarm-tree; "
+                        "default shallow)")
     parser.add_argument("--core", metavar="NAME=VALUE", action="append", default=[],
                         help="skateboard: a core option for the hub to serve (hub serve --core), e.g. "
                         "debounce_per_lateness=0; repeatable")
@@ -271,7 +277,7 @@ def main() -> int:
         per_process(work, args.duration)
     elif args.scenario == "skateboard":
         skateboard(work, args.duration, record=not args.no_record, dispatch_rate_hz=args.dispatch_rate,
-                   sensor=args.sensor, core=tuple(args.core), busy=args.busy)
+                   sensor=args.sensor, core=tuple(args.core), busy=args.busy, swarm_tree=args.swarm_tree)
     elif args.scenario == "traffic":
         traffic(work, args.duration)
     else:
