@@ -9,6 +9,7 @@ import subprocess
 
 from net_helpers import AGENT, HUB, REPO, endpoint, finish, reaped, spawn, wait_for_text
 
+from agent.id_ranges import parse_ids
 from agent.runtime.flight_log import FlightHeader, read_flight_records
 from swarical.mcap_log import read_messages
 
@@ -48,11 +49,11 @@ def test_a_networked_shows_flight_logs_redrive_to_the_same_answers_and_a_changed
     same = _redrive(logs)
     assert same["fls"] == 295 and same["events"] > 10_000 and same["outputs"] > 5_000
     assert same["differing"] == 0 and same["first_difference"] is None
-    redriven = [*range(30), *range(150, 180)]  # a few of each process: quicker
-    changed = _redrive(logs, "--core", "tick_s=0.4", "--ids", "0-29,150-179")
+    redriven = "0-29,150-179"  # a few of each process: quicker
+    changed = _redrive(logs, "--core", "tick_s=0.4", "--ids", redriven)
     assert changed["fls"] == 60 and changed["differing"] > 0 and changed["fls_differing"] > 0
     first = changed["first_difference"]
-    assert first["fls"] in redriven and any("0.4 s" in a for a in first["redriven"])
+    assert first["fls"] in parse_ids(redriven) and any("0.4 s" in a for a in first["redriven"])
 
 
 def test_redrive_of_a_missing_folder_is_a_one_line_error(tmp_path):

@@ -12,6 +12,7 @@ from planner import trees
 from planner.pipeline import PlanRequest, check_request, plan_from_input
 from planner.plan_file import load_plan
 from planner.shallow_tree import shallowest_tree
+from planner.stats import swarm_depths
 from swarical.errors import UserError
 
 
@@ -23,13 +24,6 @@ def _depths(n, rows, cols, root):
     for node in order[1:]:
         depth[node] = depth[pred[node]] + 1
     return depth
-
-
-def _plan_depth(plan):
-    depth = np.zeros(plan.swarm_count, dtype=int)
-    for s in range(plan.swarm_count):  # swarm ids are in swarm-tree BFS order: a parent comes first
-        depth[s] = 0 if plan.swarm_parent[s] < 0 else depth[plan.swarm_parent[s]] + 1
-    return int(depth.max())
 
 
 def test_a_chain_is_rooted_at_its_middle_swarm():
@@ -81,7 +75,7 @@ def test_default_plan_is_shallower_and_keeps_every_anchor_link_within_tmax(tmp_p
     assert (shallow.options["swarm_tree"], mst.options["swarm_tree"]) == ("shallow", "mst")
     lit = [plan.positions[~plan.dark] for plan in (shallow, mst)]
     assert np.array_equal(*(p[np.lexsort(p.T)] for p in lit))  # the same illuminating FLSs, renumbered
-    assert _plan_depth(shallow) < _plan_depth(mst)
+    assert swarm_depths(shallow.swarm_parent).max() < swarm_depths(mst.swarm_parent).max()
     for plan in (shallow, mst):
         primary = np.flatnonzero(plan.anchor >= 0)
         assert len(primary) == plan.swarm_count - 1
