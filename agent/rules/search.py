@@ -22,13 +22,19 @@ class HeightSearch:
         self.z = 0.0
         self.cycles = 0  # full zigzags flown without success
 
+    def due(self, now: float) -> bool:
+        """Has a search under way dwelt long enough at this height?"""
+        if self.step_m <= 0 or self.since is None:
+            return False
+        return now - self.since >= self.dwell_s * 2 ** min(self.cycles, 4)
+
     def step(self, now: float) -> np.ndarray | None:
         """The move to the next height if it is due, else None."""
         if self.step_m <= 0:
             return None
         if self.since is None:
             self.since = now
-        if now - self.since < self.dwell_s * 2 ** min(self.cycles, 4):
+        if not self.due(now):
             return None
         self.since = now
         self.k += 1

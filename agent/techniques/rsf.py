@@ -40,11 +40,14 @@ class RandomSwarmFollower(Technique):
 
     def round(self, core: FlsCore, now: float) -> list[Action]:
         """A notified primary localizes against its anchor (with `rsf_placed`, once every member took its turn since
-        the swarm last moved, as ISR's primaries wait for theirs); an FLS-tree root starts a round down its tree (and
+        the swarm last moved, as ISR's primaries wait for theirs); one searching for its anchor looks again, and moves
+        its swarm to the search's next height, whenever the search has dwelt long enough (seconds apart, rounds left a
+        swarm 21 cm off its anchor's height searching for a minute); an FLS-tree root starts a round down its tree (and
         notifies the primaries it anchors); an FLS whose parent's round came while it was busy takes part now."""
         placed = core.config.rsf_placed
         if core.is_primary:
-            if core.notified and core.has_anchor and (not placed or core._inter_due(now)):
+            searching = placed and core.looking_for >= 0 and core.swarm_search.due(now)
+            if core.has_anchor and (searching or (core.notified and (not placed or core._inter_due(now)))):
                 return core.measure(Look.INTER, (core.assignment.anchor,))
             astray = self._astray_mates(core)
             if astray:  # `rsf_placed`: where I see them, before my round starts

@@ -311,6 +311,28 @@ def test_rsf_primary_searching_for_its_anchor_says_so_at_every_round_of_its_swar
     assert [p.looking_for for p in published(out, Pose)] == [3] and _notes(out, "internal") == [(4, 5)]
 
 
+def test_rsf_primary_searching_for_its_anchor_steps_its_swarm_on_the_search_clock_not_on_rounds():
+    # Waiting for a notify and for every member's turn before each step, the search advanced one height per
+    # inter-swarm round (seconds apart), and a swarm landed 21 cm off its anchor's height was still searching at 60 s.
+    primary, _ = landed(PLAN, 4, RSF)
+    for fid in (5, 6, 7):
+        primary.handle(MessageReceived(1.2, Pose(fid, 1, 1, fid - 1, None, 0, 1e-4)))
+    answer_each(primary, 1.3, primary.handle(MessageReceived(1.3, Notify(3, 1, 4, "inter"))), {})  # search starts
+    out = answer_each(primary, 2.0, primary.handle(MessageReceived(2.0, Notify(3, 2, 4, "inter"))), {})
+    (first,) = published(out, Follow)
+    primary.handle(MoveFinished(2.2))
+    assert batches(primary.handle(TimerFired(2.5, "tick"))) == []  # dwelling at this height
+    out = primary.handle(TimerFired(2.7, "tick"))  # no notify since, no member's turn since
+    assert batches(out) == [(3,)]
+    (second,) = published(answer_each(primary, 2.7, out, {}), Follow)
+    assert first.vector[2] * second.vector[2] < 0  # the zigzag's next height, on the other side
+    primary.handle(MoveFinished(2.9))
+    out = primary.handle(TimerFired(3.6, "tick"))
+    assert batches(out) == [(3,)]
+    answer(primary, 3.6, out, {3: EDGE})  # found it at this height: back to rounds
+    assert primary.looking_for == -1 and batches(primary.handle(TimerFired(4.4, "tick"))) == []
+
+
 def test_the_techniques_package_imports_first_in_a_fresh_interpreter():
     # agent.techniques needs agent.core's states, and agent.core's FlsCore makes techniques: a cycle that only a
     # deferred lookup breaks (before, `import agent.techniques` alone raised ImportError)
