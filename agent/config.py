@@ -93,7 +93,9 @@ class CoreConfig:
     search_step_m             rule "search": an FLS astray for search_dwell_s flies a zigzag of heights around where
     search_dwell_s            it believes it is (+step, -step, +2 step, ...), dwelling search_dwell_s at each, until
     search_reach              it relates itself to a swarm-mate again (step 0: off); the zigzag reaches search_reach
-                              times the length of its deployment flight (tan 5°: as far as dead reckoning can err)
+                              times the length of its deployment flight (tan 5°: as far as dead reckoning can err);
+                              a member's zigzag starts again from the nearest heights when its parent, placed, comes
+                              to rest after a move longer than a step (a primary's, for its swarm, on its own clock)
     search_holds_at_parent    rule "hold at the parent": an astray member whose frame saw its parent flies the
                               correction that frame gives instead of its search's next step (the height it searched
                               to brought the parent into view; leaving it loses the parent again, and every search

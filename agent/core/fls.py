@@ -580,6 +580,10 @@ class FlsCore:
             v = v * gain  # rule "damp by latency"
         self._quiet_backoff(v, move, settled)
         searching = searches_on(self.astray, self.moving, bool(view.known[me]), c.search_holds_at_parent)
+        up = int(self.tree.parent[me])
+        if searching and up >= 0 and not view.astray_mates[up] and view.landing[up] <= now \
+                and vector_length(view.rows.motion[view.row, up]) > c.search_step_m:
+            self.search.restart_after(float(view.landing[up]), now)
         step = self.search.step(now) if searching else None
         if step is not None:
             v, move = step, True

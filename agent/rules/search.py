@@ -21,6 +21,14 @@ class HeightSearch:
         self.k = 0
         self.z = 0.0
         self.cycles = 0  # full zigzags flown without success
+        self.started: float | None = None  # when this zigzag started from its nearest heights
+
+    def restart_after(self, landed: float, now: float) -> None:
+        """Someone I look for came to rest at `landed`: if that was after my zigzag started, zigzag again from the
+        nearest heights around the same centre (a zigzag already out at ±25 cm visits the heights near its centre
+        only on its way back, a cycle later, with twice the dwell)."""
+        if self.started is not None and landed > self.started:
+            self.k, self.cycles, self.started, self.since = 0, 0, now, now
 
     def due(self, now: float) -> bool:
         """Has a search under way dwelt long enough at this height?"""
@@ -33,7 +41,7 @@ class HeightSearch:
         if self.step_m <= 0:
             return None
         if self.since is None:
-            self.since = now
+            self.since = self.started = now
         if not self.due(now):
             return None
         self.since = now

@@ -112,6 +112,36 @@ def test_height_search_moves_are_relative_and_the_dwell_doubles_up_to_sixteen_ti
     assert search.step(500.0) is None and search.step(501.0)[2] == 1.0  # found and lost again: from the start
 
 
+def test_height_search_starts_again_from_the_nearest_heights_only_after_a_landing_since_it_started():
+    search = HeightSearch(step_m=1.0, dwell_s=1.0, reach_m=5.0)
+    heights = [search.z for now in range(5) if search.step(float(now)) is not None]
+    assert heights == [1.0, -1.0, 2.0, -2.0]  # started at 0 s, out at two steps by 4 s
+    search.restart_after(landed=-1.0, now=4.5)  # a landing before the zigzag started: nothing new
+    assert search.step(5.0)[2] == 5.0  # on to +3
+    search.restart_after(landed=5.2, now=5.5)
+    assert search.step(6.0) is None  # a dwell where it is first
+    assert search.step(6.5)[2] == -2.0 and search.z == 1.0  # then the nearest height around the same centre
+
+
+def test_a_searching_member_zigzags_again_from_the_nearest_heights_once_its_placed_parent_lands_somewhere_new():
+    def step_after_parent_moves(parent_move_m: float) -> float:
+        lost, _ = landed(PLAN, 2, CoreConfig())  # sees nobody from t = 1 s: astray, its zigzag +3, -3, +6 cm
+        moves = []
+        for now in (1.3, 1.7, 2.4, 3.1, 3.8, 4.5):
+            out = answer(lost, now, lost.handle(TimerFired(now, "debounce")), {})
+            moves += [a.vector[2] for a in out if isinstance(a, Move)]
+            if lost.moving:
+                lost.handle(MoveFinished(now + 0.1))
+            if len(moves) == 3:
+                assert lost.search.z == pytest.approx(0.06)
+                pose = Pose(1, 1, 0, 0, None, 0, 0.0, motion=(0.0, 0.0, parent_move_m))
+                lost.handle(MessageReceived(now + 0.15, pose))  # its parent, placed, moves (and lands in time)
+        return float(moves[3])
+
+    assert step_after_parent_moves(-0.10) == pytest.approx(-0.03)  # back to +3 cm: the nearest heights first
+    assert step_after_parent_moves(-0.02) == pytest.approx(-0.12)  # a move within a step: on to -6 cm
+
+
 def test_switched_off_height_search_never_moves():
     search = HeightSearch(step_m=0.0, dwell_s=0.1, reach_m=1.0)
     assert all(search.step(t / 10) is None for t in range(100))
