@@ -115,11 +115,15 @@ def shape_error(sim: Simulation) -> tuple[float, float]:
 
 
 def run_one(plan: Plan, technique: str, sensor: str, seed: int, duration_s: float, sample_s: float = 0.25,
-            sight_m: float | None = None) -> RunResult:
-    """One simulated run of `technique` on `plan`, sampled every `sample_s` virtual seconds."""
-    show = ShowConfig(technique=technique, sensor=sensor, lens=plan.sensor.camera, seed=seed, sight_m=sight_m)
+            sight_m: float | None = None, core: tuple[str, ...] = (), hosts: int = 1,
+            host_cost_s: float = 0.0) -> RunResult:
+    """One simulated run of `technique` on `plan`, sampled every `sample_s` virtual seconds; `core` (`NAME=VALUE`),
+    `hosts` and `host_cost_s` as `hub simulate`'s --core, --hosts and --host-cost."""
+    show = ShowConfig(technique=technique, sensor=sensor, lens=plan.sensor.camera, seed=seed, sight_m=sight_m,
+                      core=core)
     log = CountingLog()
-    sim = Simulation(plan, show.core_config(), show.world(), SimConfig(duration_s=duration_s, seed=seed), log)
+    config = SimConfig(duration_s=duration_s, seed=seed, hosts=hosts, host_cost_s=host_cost_s)
+    sim = Simulation(plan, show.core_config(), show.world(), config, log)
     started = time.perf_counter()
     sim.start()
     steps = max(1, round(duration_s / sample_s))

@@ -25,6 +25,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--thresholds-mm", default="0.7,1",
                         help="HD thresholds for the time-to columns, mm, comma-separated (default 0.7,1)")
     parser.add_argument("--sight", metavar="M", type=float, help="cameras see nothing farther (as hub simulate)")
+    parser.add_argument("--core", metavar="NAME=VALUE", action="append", default=[],
+                        help="set one option of the FLS core, as hub simulate --core; repeatable")
+    parser.add_argument("--hosts", metavar="N", type=int, default=1,
+                        help="emulated agent processes, whole swarms each (as hub simulate --hosts; default 1)")
+    parser.add_argument("--host-cost", metavar="S", type=float, default=0.0,
+                        help="seconds of its process's time each kernel event costs (as hub simulate --host-cost; "
+                        "default 0: no load)")
+    parser.add_argument("--jobs", metavar="N", type=int, default=1,
+                        help="runs at once, one process each (default 1); the results do not depend on it")
     parser.add_argument("--quiet", action="store_true", help="no line per run on stderr")
 
 
@@ -50,9 +59,11 @@ def _positive(value: float, flag: str) -> None:
 def run(args: argparse.Namespace) -> int:
     import json
     import sys
+    from concurrent.futures import ProcessPoolExecutor
+    from contextlib import nullcontext
+    from functools import partial
 
     from agent.config import SENSORS, TECHNIQUES
-    from orchestrator.compare import run_one
     from orchestrator.compare_figure import hd_figure
     from planner.plan_file import load_plan
     from swarical.errors import UserError
@@ -71,23 +82,53 @@ def run(args: argparse.Namespace) -> int:
         thresholds = ()
     if not thresholds or not all(t > 0 for t in thresholds):
         raise UserError(f"--thresholds-mm {args.thresholds_mm!r}: expected positive millimetres, comma-separated")
+    _check_run_options(args, techniques)
     plan = load_plan(args.plan)
     out = Path(args.output)
+    runs = [(technique, sensor, seed) for sensor in sensors for technique in techniques
+            for seed in range(args.first_seed, args.first_seed + args.seeds)]
+    one = partial(_run, plan, args)
     results = []
-    for sensor in sensors:
-        for technique in techniques:
-            for seed in range(args.first_seed, args.first_seed + args.seeds):
-                r = run_one(plan, technique, sensor, seed, args.duration, args.sample, args.sight)
-                results.append(r)
-                report = _write_tables(out, args, thresholds, results)  # after every run: a long sweep cut short
-                if not args.quiet:                                       # still leaves what it measured
-                    print(f"{technique} sensor={sensor} seed={seed}: final HD {r.final_hd_m * 1e3:.4g} mm, "
-                          f"{r.wall_s:.1f} s wall", file=sys.stderr)
+    with ProcessPoolExecutor(args.jobs) if args.jobs > 1 else nullcontext() as pool:
+        for r in (pool.map(one, runs) if pool is not None else map(one, runs)):
+            results.append(r)
+            report = _write_tables(out, args, thresholds, results)  # after every run: a long sweep cut short
+            if not args.quiet:                                       # still leaves what it measured
+                print(f"{r.technique} sensor={r.sensor} seed={r.seed}: final HD {r.final_hd_m * 1e3:.4g} mm, "
+                      f"{r.wall_s:.1f} s wall", file=sys.stderr)
     hd_figure(results, out / "compare.png", Path(args.plan).stem)
     for line in report["summary"]:
         print(" ".join(f"{name.removesuffix('_median')}={_show(line[name])}" for name in SHOWN if name in line))
     print(json.dumps({"output": str(out), "runs": len(results)}))
     return 0
+
+
+def _check_run_options(args: argparse.Namespace, techniques: list[str]) -> None:
+    """--core, --hosts, --host-cost and --jobs checked before the first run, each error in one line."""
+    import math
+
+    from agent.config import CoreConfig, with_options
+    from swarical.errors import UserError
+
+    try:
+        with_options(CoreConfig(), args.core)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    if args.hosts < 1 or args.jobs < 1:
+        raise UserError(f"--hosts {args.hosts} --jobs {args.jobs}: expected at least 1 each")
+    if not (args.host_cost >= 0 and math.isfinite(args.host_cost)):
+        raise UserError(f"--host-cost {args.host_cost}: expected a non-negative number of seconds per event")
+    if args.host_cost > 0 and "swarmer" in techniques:
+        raise UserError("--host-cost: not for --techniques swarmer yet (its runner has a loop of its own)")
+
+
+def _run(plan, args: argparse.Namespace, run: tuple[str, str, int]) -> RunResult:
+    """One run of the sweep (a top-level function: a pool's worker process runs it)."""
+    from orchestrator.compare import run_one
+
+    technique, sensor, seed = run
+    return run_one(plan, technique, sensor, seed, args.duration, args.sample, args.sight, tuple(args.core),
+                   args.hosts, args.host_cost)
 
 
 def _write_tables(out: Path, args: argparse.Namespace, thresholds: tuple[float, ...],
@@ -105,6 +146,7 @@ def _write_tables(out: Path, args: argparse.Namespace, thresholds: tuple[float, 
         writer.writeheader()
         writer.writerows(rows)
     report = {"plan": str(args.plan), "duration_s": args.duration, "sample_s": args.sample, "sight_m": args.sight,
+              "core": list(args.core), "hosts": args.hosts, "host_cost_s": args.host_cost,
               "seeds": list(range(args.first_seed, args.first_seed + args.seeds)), "thresholds_mm": thresholds,
               "time_to": "first sample from which the HD stays at or below the threshold until the end",
               "summary": summary(results, thresholds), "runs": rows,
@@ -117,9 +159,11 @@ def _write_tables(out: Path, args: argparse.Namespace, thresholds: tuple[float, 
     return report
 
 
-SHOWN = ("technique", "sensor", "seeds", "final_hd_mm_median", "t_hd_le_0.7mm_s_median", "t_hd_le_2x_final_s_median",
-         "t_hd_le_final_plus_10pct_s_median", "distance_mean_m_median", "messages_median")
+SHOWN = ("technique", "sensor", "seeds", "final_hd_mm_median", "final_hd_mm_range", "t_hd_le_0.7mm_s_median",
+         "t_hd_le_2x_final_s_median", "t_hd_le_final_plus_10pct_s_median", "distance_mean_m_median", "messages_median")
 
 
 def _show(value: object) -> str:
+    if isinstance(value, list):  # a range over seeds: min, max
+        return "–".join(_show(v) for v in value)
     return f"{value:.4g}" if isinstance(value, float) else str(value)

@@ -88,8 +88,26 @@ def test_compare_writes_a_row_per_run_and_the_figure(grid_file, tmp_path, capsys
     assert (out / "compare.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_compare_runs_the_same_sweep_in_parallel_and_takes_simulates_core_and_load_options(grid_file, tmp_path):
+    def sweep(name: str, *flags: str) -> tuple[list[dict], dict]:
+        out = tmp_path / name
+        assert main(["compare", str(grid_file), "--techniques", "isr", "--duration", "4", "--seeds", "2",
+                     "-o", str(out), "--quiet", *flags]) == 0
+        rows = [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader((out / "compare.csv").open())]
+        return rows, json.loads((out / "compare.json").read_text())
+
+    one, report = sweep("one")
+    assert (report["core"], report["hosts"], report["host_cost_s"]) == ([], 1, 0.0)
+    assert sweep("two", "--jobs", "2")[0] == one  # the same runs, in the same order
+    loaded, report = sweep("loaded", "--hosts", "2", "--host-cost", "0.002", "--core", "tick_s=0.3")
+    assert (report["core"], report["hosts"], report["host_cost_s"]) == (["tick_s=0.3"], 2, 0.002)
+    assert [r["messages"] for r in loaded] != [r["messages"] for r in one]
+
+
 @pytest.mark.parametrize("flags", [["--techniques", "isr,nope"], ["--sensor", "perfect"], ["--seeds", "0"],
-                                   ["--duration", "-1"], ["--thresholds-mm", "a"]])
+                                   ["--duration", "-1"], ["--thresholds-mm", "a"], ["--core", "nope=1"],
+                                   ["--hosts", "0"], ["--host-cost", "-1"], ["--jobs", "0"],
+                                   ["--techniques", "swarmer", "--host-cost", "1e-5"]])
 def test_compare_refuses_bad_input_in_one_line(grid_file, tmp_path, capsys, flags):
     assert main(["compare", str(grid_file), "-o", str(tmp_path / "x"), *flags]) == 2
     err = capsys.readouterr().err.strip()
