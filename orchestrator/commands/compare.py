@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from orchestrator.compare import RunResult
+    from planner.plan import Plan
 
 HELP = "simulate several techniques on one plan with the same seeds and write a table (CSV, JSON) and an HD figure"
 
@@ -122,7 +123,7 @@ def _check_run_options(args: argparse.Namespace, techniques: list[str]) -> None:
         raise UserError("--host-cost: not for --techniques swarmer yet (its runner has a loop of its own)")
 
 
-def _run(plan, args: argparse.Namespace, run: tuple[str, str, int]) -> RunResult:
+def _run(plan: Plan, args: argparse.Namespace, run: tuple[str, str, int]) -> RunResult:
     """One run of the sweep (a top-level function: a pool's worker process runs it)."""
     from orchestrator.compare import run_one
 
