@@ -105,20 +105,19 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _check_run_options(args: argparse.Namespace, techniques: list[str]) -> None:
-    """--core, --hosts, --host-cost and --jobs checked before the first run, each error in one line."""
-    import math
-
+    """--core, --hosts, --host-cost and --jobs checked before the first run (by the same checks as hub simulate's:
+    the core's options, SimConfig's), each error in one line."""
     from agent.config import CoreConfig, with_options
+    from orchestrator.simulate import SimConfig
     from swarical.errors import UserError
 
     try:
         with_options(CoreConfig(), args.core)
+        SimConfig(duration_s=args.duration, hosts=args.hosts, host_cost_s=args.host_cost)
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    if args.hosts < 1 or args.jobs < 1:
-        raise UserError(f"--hosts {args.hosts} --jobs {args.jobs}: expected at least 1 each")
-    if not (args.host_cost >= 0 and math.isfinite(args.host_cost)):
-        raise UserError(f"--host-cost {args.host_cost}: expected a non-negative number of seconds per event")
+    if args.jobs < 1:
+        raise UserError(f"--jobs {args.jobs}: expected at least 1")
     if args.host_cost > 0 and "swarmer" in techniques:
         raise UserError("--host-cost: not for --techniques swarmer yet (its runner has a loop of its own)")
 

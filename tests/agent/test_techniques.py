@@ -296,13 +296,20 @@ def test_rsf_primary_that_cannot_see_its_anchor_asks_its_swarm_and_reaches_it_th
     np.testing.assert_allclose(follow.vector, (-0.003, 0.0, 0.0), atol=1e-12)
 
 
-def test_rsf_primary_searching_for_its_anchor_says_so_at_every_round_of_its_swarm():
+def _rsf_primary_searching_for_its_anchor() -> tuple[FlsCore, Follow]:
+    """Primary 4, its members heard, notified twice by an anchor it cannot see (nor a landmark): its search starts at
+    1.3 s, and at 2.0 s, 0.7 s on, its FOLLOW moves the swarm to the search's first height."""
     primary, _ = landed(PLAN, 4, RSF)
     for fid in (5, 6, 7):
         primary.handle(MessageReceived(1.2, Pose(fid, 1, 1, fid - 1, None, 0, 1e-4)))
-    answer_each(primary, 1.3, primary.handle(MessageReceived(1.3, Notify(3, 1, 4, "inter"))), {})  # search starts
+    answer_each(primary, 1.3, primary.handle(MessageReceived(1.3, Notify(3, 1, 4, "inter"))), {})
     out = answer_each(primary, 2.0, primary.handle(MessageReceived(2.0, Notify(3, 2, 4, "inter"))), {})
-    (follow,) = published(out, Follow)  # 0.7 s on, still unseen: the swarm's next height
+    (follow,) = published(out, Follow)
+    return primary, follow
+
+
+def test_rsf_primary_searching_for_its_anchor_says_so_at_every_round_of_its_swarm():
+    primary, follow = _rsf_primary_searching_for_its_anchor()  # 0.7 s on, still unseen: the swarm's next height
     assert follow.vector[2] != 0.0 and not primary.notified
     primary.handle(MoveFinished(2.2))
     for fid in (5, 6, 7):  # its members took their turns after the move
@@ -314,12 +321,7 @@ def test_rsf_primary_searching_for_its_anchor_says_so_at_every_round_of_its_swar
 def test_rsf_primary_searching_for_its_anchor_steps_its_swarm_on_the_search_clock_not_on_rounds():
     # Waiting for a notify and for every member's turn before each step, the search advanced one height per
     # inter-swarm round (seconds apart), and a swarm landed 21 cm off its anchor's height was still searching at 60 s.
-    primary, _ = landed(PLAN, 4, RSF)
-    for fid in (5, 6, 7):
-        primary.handle(MessageReceived(1.2, Pose(fid, 1, 1, fid - 1, None, 0, 1e-4)))
-    answer_each(primary, 1.3, primary.handle(MessageReceived(1.3, Notify(3, 1, 4, "inter"))), {})  # search starts
-    out = answer_each(primary, 2.0, primary.handle(MessageReceived(2.0, Notify(3, 2, 4, "inter"))), {})
-    (first,) = published(out, Follow)
+    primary, first = _rsf_primary_searching_for_its_anchor()
     primary.handle(MoveFinished(2.2))
     assert batches(primary.handle(TimerFired(2.5, "tick"))) == []  # dwelling at this height
     out = primary.handle(TimerFired(2.7, "tick"))  # no notify since, no member's turn since
