@@ -88,6 +88,15 @@ def test_compare_writes_a_row_per_run_and_the_figure(grid_file, tmp_path, capsys
     assert (out / "compare.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_compare_of_a_run_too_short_for_any_fls_to_land_still_writes_its_figure(grid_file, tmp_path):
+    out = tmp_path / "short"
+    assert main(["compare", str(grid_file), "--techniques", "isr", "--duration", "0.5", "--seeds", "1",
+                 "-o", str(out), "--quiet"]) == 0
+    (run,) = json.loads((out / "compare.json").read_text())["series"]
+    assert all(hd is None for hd in run["hd_mm"])  # (a log axis of nothing was an error)
+    assert (out / "compare.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
 def test_compare_runs_the_same_sweep_in_parallel_and_takes_simulates_core_and_load_options(grid_file, tmp_path):
     def sweep(name: str, *flags: str) -> tuple[list[dict], dict]:
         out = tmp_path / name
