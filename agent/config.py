@@ -96,6 +96,12 @@ class CoreConfig:
                               times the length of its deployment flight (tan 5°: as far as dead reckoning can err);
                               a member's zigzag starts again from the nearest heights when its parent, placed, comes
                               to rest after a move longer than a step (a primary's, for its swarm, on its own clock)
+    astray_excused_s          rule "long astray excused": a primary that relates itself to more than half of its
+                              swarm stops waiting, to move it against its anchor, for members astray this long or
+                              longer, and for their FLS-subtrees (0: off; agent.rules.astray_excused)
+    recentre_swarm            rule "recentre": members say in their poses how far they flew on their own since they
+                              landed, and a primary that cannot see its anchor first moves its swarm onto its
+                              members' mean dead-reckoned position (agent.rules.recentre)
     search_holds_at_parent    rule "hold at the parent": an astray member whose frame saw its parent flies the
                               correction that frame gives instead of its search's next step (the height it searched
                               to brought the parent into view; leaving it loses the parent again, and every search
@@ -163,6 +169,8 @@ class CoreConfig:
     search_dwell_s: float = 0.6
     search_reach: float = 0.0875
     search_holds_at_parent: bool = True
+    recentre_swarm: bool = False
+    astray_excused_s: float = 0.0
     landmarks: bool = True
     rsf_placed: bool = True
     parent_flight: bool = True
@@ -181,10 +189,10 @@ class CoreConfig:
         _one_of("convergence", self.convergence, CONVERGENCE_TESTS)
         if self.quiet_tick_max_s < self.tick_s:
             raise ValueError("quiet_tick_max_s must be ≥ tick_s")
-        if min(self.debounce_per_latency, self.debounce_per_lateness, self.latency_damping_s) < 0 or not (
-                0.0 < self.latency_gain <= 1.0):
-            raise ValueError("debounce_per_latency, debounce_per_lateness and latency_damping_s must be ≥ 0, "
-                             "latency_gain in (0, 1]")
+        if min(self.debounce_per_latency, self.debounce_per_lateness, self.latency_damping_s,
+               self.astray_excused_s) < 0 or not 0.0 < self.latency_gain <= 1.0:
+            raise ValueError("debounce_per_latency, debounce_per_lateness, latency_damping_s and astray_excused_s "
+                             "must be ≥ 0, latency_gain in (0, 1]")
         if self.tick_s <= 0 or self.debounce_s < 0 or self.hc_inter_rounds < 1 or self.converge_moves < 1:
             raise ValueError("tick_s must be > 0, debounce_s ≥ 0, hc_inter_rounds and converge_moves ≥ 1")
         if self.average_frames < 1 or self.settle_sigmas < 0 or not 0.0 < self.inter_min_related <= 1.0:

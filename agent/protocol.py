@@ -20,7 +20,8 @@ import msgspec
 
 SCHEMA_VERSION = 5  # 2: Pose says whether its sender is astray and carries sightings of astray mates; 3: Pose `at`;
 # 4: Pose `resent`; 5: Pose `nth`, World `flown`. A new kind (Takeover, Role: issue 11) needs none: an older receiver
-# counts it unknown and drops it
+# counts it unknown and drops it; nor does a field only sent when set (`OMITTED_WHEN_NONE`: Pose `own_moves`), which
+# an older receiver ignores
 HUB_ID = -1
 
 Vec3 = tuple[float, float, float]
@@ -66,7 +67,9 @@ class Pose(Message):
     how many times this same pose went out before (rule "retries": a copy is the pose unchanged but for this count),
     so that a receiver measuring how late poses arrive does not take a copy's back-off for latency. `nth`: how many
     poses the sender has sent, this one included (its copies too carry it; 0: not counted), so that a receiver tells
-    from the gaps how many of a swarm-mate's poses it missed (rule "heard loss", agent.rules.heard_loss).
+    from the gaps how many of a swarm-mate's poses it missed (rule "heard loss", agent.rules.heard_loss). `own_moves`:
+    the sum of the sender's own moves since it landed, the one it announces included (rule "recentre",
+    agent.rules.recentre; None, and then not on the wire at all, where the rule is off).
     """
 
     KIND: ClassVar[str] = "pose"
@@ -84,6 +87,7 @@ class Pose(Message):
     at: float | None = None
     resent: int = 0
     nth: int = 0
+    own_moves: Vec3 | None = None
 
 
 @dataclass(frozen=True)
@@ -335,6 +339,10 @@ def _float_subclass(value: Any) -> float:
     raise TypeError(f"can not serialize {type(value).__name__!r} object")
 
 
+# Fields added after schema version 5 that a message carries only when set: the payloads without them are those of
+# before, byte for byte (the pinned streams), and a receiver of before ignores them.
+OMITTED_WHEN_NONE: dict[type[Message], frozenset[str]] = {Pose: frozenset({"own_moves"})}
+
 _ENCODER = msgspec.msgpack.Encoder(enc_hook=_float_subclass)
 _DECODER = msgspec.msgpack.Decoder()
 _FIELD_NAMES: dict[type[Message], tuple[str, ...]] = {cls: tuple(f.name for f in fields(cls))
@@ -345,8 +353,11 @@ def encode(message: Message, at_shift_s: float = 0.0) -> bytes:
     """Serialise a message to msgpack bytes; a Pose's `at` goes out `at_shift_s` later (a node's clock to the wall
     clock, without copying the message)."""
     body: dict[str, Any] = {"v": SCHEMA_VERSION, "k": message.KIND}
+    omitted = OMITTED_WHEN_NONE.get(type(message), ())
     for name in _FIELD_NAMES[type(message)]:
-        body[name] = getattr(message, name)
+        value = getattr(message, name)
+        if value is not None or name not in omitted:
+            body[name] = value
     if at_shift_s and body.get("at") is not None:
         body["at"] += at_shift_s
     return _ENCODER.encode(body)
@@ -370,6 +381,8 @@ def decode(payload: bytes | bytearray | memoryview) -> Message:
     values = {}
     for name, check in _FIELD_CHECKS[cls]:
         if name not in body:
+            if name in OMITTED_WHEN_NONE.get(cls, ()):
+                continue
             raise ProtocolError(f"{cls.KIND}: missing field {name!r}")
         values[name] = check(body[name])
     message = cls(**values)

@@ -41,6 +41,7 @@ from agent.events import (
     TimerFired,
 )
 from agent.protocol import Assignment, Follow, Message, Notify, Pose, Role, Status, Takeover
+from agent.rules.astray_excused import AstrayTimes
 from agent.rules.blind_members import swarm_settled
 from agent.rules.dead_band import DeadBand
 from agent.rules.derived_edge import derived_parent_edge
@@ -53,6 +54,7 @@ from agent.rules.latency_damping import latency_gain
 from agent.rules.latency_debounce import LatencyWatch
 from agent.rules.lateness_debounce import TimerLateness
 from agent.rules.quiet_backoff import next_tick
+from agent.rules.recentre import Recentre
 from agent.rules.retries import Retry
 from agent.rules.search import HeightSearch
 from agent.rules.seen_by_others import Sighted, Sightings, same_sightings
@@ -127,6 +129,9 @@ class FlsCore:
         reach = config.search_reach * self.deploy_length_m
         self.search = HeightSearch(config.search_step_m, config.search_dwell_s, reach)
         self.swarm_search = HeightSearch(config.search_step_m, config.search_dwell_s, reach)  # primary: my swarm's
+        self.own_moves = np.zeros(3)  # rule "recentre": my own moves since I landed
+        self.recentre = Recentre()  # (a primary's)
+        self.astray_times = AstrayTimes()  # (a primary's) rule "long astray excused"
         self.band = DeadBand(config.deadband_moves)
         self.inter_band = DeadBand(config.deadband_moves)
         self.inter_settled = False  # (primary) my swarm has been placed against its anchor at least once
@@ -559,7 +564,11 @@ class FlsCore:
         # Astray: nothing I see relates me to my primary, so I (and whoever relates to me) cannot tell where the swarm
         # is (a primary: I relate myself to nobody, my children cannot see me and I see none of them).
         self.astray = related <= 1 if self.is_primary else not with_root
-        whole = related >= c.inter_min_related * (self.tree.size - cut_off(self.tree, self.vacated))
+        size = self.tree.size - cut_off(self.tree, self.vacated)
+        if c.astray_excused_s > 0 and self.is_primary and 2 * related > size:  # rule "long astray excused"
+            excused = self.astray_times.long_astray(view.astray_mates, now, c.astray_excused_s)
+            size = self.tree.size - cut_off(self.tree, self.vacated | excused)
+        whole = related >= c.inter_min_related * size
         noise = 0.0
         if v is not None and self.averager.active:
             averaged = self.averager.add(v)
@@ -591,6 +600,8 @@ class FlsCore:
             self.search.reset()
         rel_out, derived = self._edge_to_report(mates)
         motion = (float(v[0]), float(v[1]), float(v[2])) if move else None
+        if move and c.recentre_swarm:
+            self.own_moves = self.own_moves + v  # (the pose announcing the move says where it ends)
         out = self._pose(now, rel_out, motion=motion, sighted=sighted, derived=derived)
         if settled:
             out += self.technique.on_settled(self, now)
@@ -652,6 +663,12 @@ class FlsCore:
                 return (float(d[0]), float(d[1]), float(d[2])), True
         return None, False
 
+    def _recentring(self) -> np.ndarray | None:
+        """Rule "recentre": the move onto my swarm's mean dead-reckoned position, over the members heard and not
+        astray, if it is longer than a search step."""
+        view = self.view
+        return self.recentre.shift(self.me, self.own_moves, view.heard & ~view.astray_mates, self.config.search_step_m)
+
     def _inter_due(self, now: float) -> bool:
         """Paper HC/ISR: may this primary localize against its anchor now?"""
         c = self.config
@@ -677,9 +694,12 @@ class FlsCore:
                 return self.measure(Look.LANDMARKS, self.assignment.landmarks)
             if via is not None:
                 m = via
-            else:  # nobody sees my anchor: ask my swarm to look, and move the swarm to the next height of a search
+            else:  # nobody sees my anchor: ask my swarm to look, and move the swarm (onto its members' mean
+                # dead-reckoned position first, rule "recentre") to the next height of a search
                 self.looking_for = self.assignment.anchor
-                search = self.swarm_search.step(now)
+                search = self._recentring() if c.recentre_swarm else None
+                if search is None:
+                    search = self.swarm_search.step(now)
                 if search is None:
                     return self._pose(now, None, force=True) + self.technique.anchor_unseen(self, now)
         elif c.sight_astray_mates:
@@ -776,9 +796,10 @@ class FlsCore:
         fids = tuple(f for f, _ in sighted) if sighted else ()
         seen_at = tuple(m for _, m in sighted) if sighted else ()
         self.poses_sent += 1
+        own = tuple(self.own_moves.tolist()) if c.recentre_swarm else None
         pose = Pose(self.fid, self._next_seq(), self.sid, self.assignment.parent, rel, self.epoch,
                     self.last_correction, motion, derived, self.astray, self.looking_for, fids, seen_at, now,
-                    nth=self.poses_sent)
+                    nth=self.poses_sent, own_moves=own)
         return [Publish(pose), *self.pose_retry.arm(pose)]
 
     def arm_debounce(self, now: float, wait: float) -> StartTimer:

@@ -65,6 +65,10 @@ class PoseDelivery:
                 core.find_asked = core.find_asked or msg.looking_for >= 0
         if msg.sighted_fids:
             self._sightings(rows, k, taking, which)
+        if msg.own_moves is not None:  # rule "recentre": what k flew on its own, for my swarm's primary
+            for core in taking:
+                if core.is_primary:
+                    core.recentre.heard(k, msg.own_moves)
         landing, shift, landed = self.news
         up = int(first.tree.parent[k])
         at = now if msg.at is None else msg.at

@@ -5,16 +5,14 @@ swarm: swarm s's primary 4s hangs off FLS 4s - 1 of swarm s - 1."""
 from dataclasses import replace
 
 import numpy as np
-from tiny_plans import chain_plan, landed, published
+from tiny_plans import chain_plan, primary_with_anchor_unseen, published
 
 from agent.config import CoreConfig
-from agent.events import MeasureBatch, MeasuredBatch, MessageReceived, TimerFired
-from agent.protocol import HUB_ID, Follow, Notify, Pose, Takeover
+from agent.events import MeasureBatch, MeasuredBatch
+from agent.protocol import HUB_ID, Follow, Pose, Takeover
 from agent.standby_takeover import reassigned
 from orchestrator.assignments import assignment_for
 from orchestrator.landmarks import plan_landmarks
-
-EDGE = (-0.07, 0.0, 0.0)  # a child's vector to its parent, as planned
 
 
 def test_a_primarys_landmarks_are_the_fls_of_the_swarms_above_it_within_reach_nearest_first_its_anchor_left_out():
@@ -39,19 +37,8 @@ def test_only_a_primary_is_assigned_landmarks_with_their_targets():
     assert primary.landmark_targets == tuple(tuple(plan.positions[f]) for f in (6, 5, 4))
 
 
-def _primary_with_anchor_unseen(config: CoreConfig) -> tuple:
-    """Swarm 1's primary (FLS 4), its swarm settled and its anchor's notify in: it measures its anchor, unseen."""
-    primary, _ = landed(chain_plan(2), 4, config)
-    primary.handle(MessageReceived(1.1, Notify(3, 1, 4, "inter")))
-    for fid in (5, 6, 7):
-        primary.handle(MessageReceived(1.1, Pose(fid, 1, 1, fid - 1, EDGE, 0, 1e-5)))
-    out = primary.handle(TimerFired(1.2, "debounce"))
-    assert [a.targets for a in out if isinstance(a, MeasureBatch)] == [(3,)]
-    return primary, primary.handle(MeasuredBatch(1.2, (3,), np.full((1, 3), np.nan)))
-
-
 def test_a_primary_blind_to_its_anchor_localizes_its_swarm_against_the_nearest_landmark_it_sees():
-    primary, out = _primary_with_anchor_unseen(CoreConfig())
+    primary, out = primary_with_anchor_unseen(CoreConfig())
     (frame,) = [a.targets for a in out if isinstance(a, MeasureBatch)]
     assert frame == (2, 1, 0) and not published(out, Follow)
     # FLS 2 (planned 14 cm behind) is seen 25 cm behind, FLS 1 (21 cm) 22 cm, FLS 0 not at all: the shorter sight
@@ -62,7 +49,7 @@ def test_a_primary_blind_to_its_anchor_localizes_its_swarm_against_the_nearest_l
 
 
 def test_a_primary_that_sees_no_landmark_either_asks_its_swarm_to_look_for_its_anchor():
-    primary, out = _primary_with_anchor_unseen(CoreConfig())
+    primary, out = primary_with_anchor_unseen(CoreConfig())
     (frame,) = [a.targets for a in out if isinstance(a, MeasureBatch)]
     out = primary.handle(MeasuredBatch(1.2, frame, np.full((3, 3), np.nan)))
     assert published(out, Pose)[-1].looking_for == 3 and not published(out, Follow)
@@ -70,7 +57,7 @@ def test_a_primary_that_sees_no_landmark_either_asks_its_swarm_to_look_for_its_a
 
 
 def test_without_the_rule_a_primary_blind_to_its_anchor_looks_at_no_landmark():
-    _, out = _primary_with_anchor_unseen(CoreConfig(landmarks=False))
+    _, out = primary_with_anchor_unseen(CoreConfig(landmarks=False))
     assert not [a for a in out if isinstance(a, MeasureBatch)]
     assert published(out, Pose)[-1].looking_for == 3
 

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from agent.protocol import (
+    OMITTED_WHEN_NONE,
     SCHEMA_VERSION,
     Assignment,
     Control,
@@ -55,7 +56,10 @@ def test_every_message_kind_round_trips_through_msgpack(message):
 
 
 def _body(message) -> dict:
-    return {"v": SCHEMA_VERSION, "k": message.KIND, **{f.name: getattr(message, f.name) for f in fields(message)}}
+    omitted = OMITTED_WHEN_NONE.get(type(message), ())
+    values = {f.name: getattr(message, f.name) for f in fields(message)}
+    return {"v": SCHEMA_VERSION, "k": message.KIND,
+            **{name: value for name, value in values.items() if value is not None or name not in omitted}}
 
 
 _TAKEOVER = Takeover(src=-1, seq=3, failed=4, standby=6, sid=1, anchor=2, anchor_target=(0.0, 0.1, 0.3), anchored=(),
@@ -122,7 +126,8 @@ def _fuzzed_messages(count: int) -> list:
     makers = [
         lambda: Pose(src=i(), seq=i(), sid=i(), parent=i(), rel=rng.choice([None, v()]), epoch=i(), correction_m=f(),
                      motion=rng.choice([None, v()]), derived=rng.random() < 0.5, astray=rng.random() < 0.5,
-                     looking_for=i(), sighted_fids=(i(), i()), sighted_vectors=(v(), v())),
+                     looking_for=i(), sighted_fids=(i(), i()), sighted_vectors=(v(), v()),
+                     own_moves=rng.choice([None, v()])),
         lambda: Notify(src=i(), seq=i(), dest=i(), scope=rng.choice(["inter", "internal"])),
         lambda: RoundNotify(src=i(), seq=i(), dest=i(), scope="internal", unplaced=(i(), i())),
         lambda: Follow(src=i(), seq=i(), sid=i(), vector=v(), stop=rng.random() < 0.5, epoch=i()),
