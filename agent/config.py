@@ -15,6 +15,7 @@ TECHNIQUES = ("hc", "isr", "rsf", "swarmer")  # swarmer: its own core (agent.swa
 INTRA_RULES = ("tree_path", "visible_neighbours")
 CONVERGENCE_TESTS = ("length", "count")
 SENSORS = ("none", "reference", "model")
+ASTRAY_EXCUSED_S = 10.0  # rule "long astray excused" with the model sensor: about one full zigzag of rule "search"
 NOISY_SENSORS = ("model",)  # a camera whose every frame differs: a settled FLS's measured pose wanders within the noise
 
 REFERENCE_LENGTH_THRESHOLD_M = 1e-8  # the reference's 1e-6 cm, used without sensor error
@@ -98,10 +99,12 @@ class CoreConfig:
                               to rest after a move longer than a step (a primary's, for its swarm, on its own clock)
     astray_excused_s          rule "long astray excused": a primary that relates itself to more than half of its
                               swarm stops waiting, to move it against its anchor, for members astray this long or
-                              longer, and for their FLS-subtrees (0: off; agent.rules.astray_excused)
+                              longer, and for their FLS-subtrees (0: off, the default; 10 s with the model sensor,
+                              `for_sensor`; agent.rules.astray_excused)
     recentre_swarm            rule "recentre": members say in their poses how far they flew on their own since they
                               landed, and a primary that cannot see its anchor first moves its swarm onto its
-                              members' mean dead-reckoned position (agent.rules.recentre)
+                              members' mean dead-reckoned position (agent.rules.recentre; on with the model sensor,
+                              `for_sensor`)
     search_holds_at_parent    rule "hold at the parent": an astray member whose frame saw its parent flies the
                               correction that frame gives instead of its search's next step (the height it searched
                               to brought the parent into view; leaving it loses the parent again, and every search
@@ -205,11 +208,15 @@ class CoreConfig:
         """Our rules for `technique` with cameras of `sensor` (agent.config.SENSORS): rule "quiet poses" where the
         camera is noisy (docs/BENCHMARKS.md "The model sensor's pose storm", docs/REPRODUCTION.md section 4), and
         rule "debounce by lateness" only where it is exact: with the model sensor a loaded show ended 1-5 mm worse with
-        it (docs/BENCHMARKS.md "A loaded process")."""
+        it (docs/BENCHMARKS.md "A loaded process"). With the noisy camera, whose field of view leaves small swarms
+        apart after deployment, also rules "recentre" and "long astray excused" (docs/REPRODUCTION.md section 4,
+        "Small swarms", session 20: skateboard G = 10 within twice the sensor floor for 6 of seeds 0-9 instead of 4,
+        G = 50, 150 and 200 the same runs)."""
         config = cls(technique=technique)
         if sensor not in NOISY_SENSORS:
             return config
-        return replace(config, pose_change_m=config.settled_deadband_m, debounce_per_lateness=0.0)
+        return replace(config, pose_change_m=config.settled_deadband_m, debounce_per_lateness=0.0,
+                       recentre_swarm=True, astray_excused_s=ASTRAY_EXCUSED_S)
 
     @classmethod
     def reference(cls, technique: str, sensor_error: bool) -> CoreConfig:
