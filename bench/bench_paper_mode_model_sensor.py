@@ -28,6 +28,8 @@ ABLATIONS = {
     "no 'dead band'": {"settled_deadband_m": 0.0, "inter_deadband_m": 0.0},
     "no 'landmarks'": {"landmarks": False},
     "no 'hold at the parent'": {"search_holds_at_parent": False},
+    "no 'recentre'": {"recentre_swarm": False},
+    "no 'long astray excused'": {"astray_excused_s": 0.0},
 }
 
 
