@@ -13,7 +13,8 @@ of the plan, it judges one received message and answers why it must be dropped, 
 - Sums along the FLS-tree: a `Pose`'s `motion` (the sender's own correction) and a derived `rel` (planned offsets to
   swarm-mates plus a measured vector) are not bounded by the range (a networked chess show had honest moves of 0.95 m
   while swarm-mates were still settling, and derived edges of 0.86 m); they must be at most the diagonal of the show's
-  box (`max_tree_m`).
+  box (`max_tree_m`). So must its `own_moves` (rule "recentre": the sum of the sender's own moves, which stay in the
+  box), from which a primary would move its swarm.
 - Destination: a `Follow` moves every receiving member of the swarm by its vector; where each would end
   (`position + vector`) must lie in the show's box (all planned targets, anchors and dispatchers the FLS knows of)
   grown by `max_vector_m`, so a stream of small follows cannot walk a swarm away. The runtime also asks
@@ -87,7 +88,7 @@ class Envelope:
                 reason = self.judge_vector(vector)
                 if reason is not None:
                     return reason
-            for vector in (message.motion, message.rel if message.derived else None):
+            for vector in (message.motion, message.rel if message.derived else None, message.own_moves):
                 reason = self.judge_vector(vector, self.max_tree_m, TREE_TOO_LONG)
                 if reason is not None:
                     return reason

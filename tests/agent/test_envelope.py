@@ -61,6 +61,8 @@ def test_follows_and_poses_with_long_vectors_are_dropped_short_ones_pass():
     assert env.max_tree_m == pytest.approx(float(np.linalg.norm(np.subtract(env.high, env.low))))
     assert env.judge(Pose(**{**pose.__dict__, "motion": (0.0, -0.9, 0.0)})) is None
     assert env.judge(Pose(**{**pose.__dict__, "motion": (0.0, -10.0, 0.0)})) == TREE_TOO_LONG
+    assert env.judge(Pose(**{**pose.__dict__, "own_moves": (0.0, 0.9, -0.1)})) is None  # rule "recentre"'s sums
+    assert env.judge(Pose(**{**pose.__dict__, "own_moves": (0.0, 10.0, 0.0)})) == TREE_TOO_LONG
     assert env.judge(Pose(**{**pose.__dict__, "rel": (0.0, 0.9, 0.0), "derived": True})) is None
     assert env.judge(Pose(**{**pose.__dict__, "rel": (0.0, 0.9, 0.0)})) == TOO_LONG  # measured: within the range
     assert env.judge(Pose(**{**pose.__dict__, "rel": (0.0, 10.0, 0.0), "derived": True})) == TREE_TOO_LONG
