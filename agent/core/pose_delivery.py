@@ -65,10 +65,9 @@ class PoseDelivery:
                 core.find_asked = core.find_asked or msg.looking_for >= 0
         if msg.sighted_fids:
             self._sightings(rows, k, taking, which)
-        if msg.own_moves is not None:  # rule "recentre": what k flew on its own, for my swarm's primary
-            for core in taking:
-                if core.is_primary:
-                    core.recentre.heard(k, msg.own_moves)
+        if msg.own_moves is not None:  # rule "recentre": k's own moves, for my swarm's primary (the taker at its root)
+            for i in np.flatnonzero(rows.member[which] == first.tree.root).tolist():
+                taking[i].recentre.heard(k, msg.own_moves)
         landing, shift, landed = self.news
         up = int(first.tree.parent[k])
         at = now if msg.at is None else msg.at

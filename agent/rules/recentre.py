@@ -17,26 +17,28 @@ from __future__ import annotations
 
 import numpy as np
 
+from swarical.portable import length
+
 
 class Recentre:
-    """A primary's record of what its members have flown on their own, and of the shift it already gave its swarm."""
+    """A primary's record of its members' own moves, and of the shift it already gave its swarm."""
 
     def __init__(self) -> None:
-        self.flown: dict[int, np.ndarray] = {}  # member slot -> what it says it has flown on its own
+        self.own_moves: dict[int, np.ndarray] = {}  # member slot -> the sum of its own moves, as it says
         self.shifted = np.zeros(3)  # the recentring FOLLOWs sent so far (their sum)
 
-    def heard(self, k: int, flown: tuple[float, float, float]) -> None:
-        self.flown[k] = np.array(flown, dtype=float)
+    def heard(self, k: int, own_moves: tuple[float, float, float]) -> None:
+        self.own_moves[k] = np.array(own_moves, dtype=float)
 
     def shift(self, me: int, own: np.ndarray, counted: np.ndarray, least_m: float) -> np.ndarray | None:
         """The move that puts my swarm on its members' mean dead-reckoned position, not yet given, over the members
-        `counted` (bool by slot: heard and not astray) that said what they flew, and me (`own`); None if shorter than
-        `least_m`."""
-        flown = [own] + [v for k, v in self.flown.items() if k != me and counted[k]]
-        if len(flown) < 2:  # alone, my centroid is where I landed, and going back there undoes my own search
+        `counted` (bool by slot: heard and not astray) that said what their own moves sum to, and me (`own`); None if
+        shorter than `least_m`."""
+        sums = [own] + [v for k, v in self.own_moves.items() if k != me and counted[k]]
+        if len(sums) < 2:  # alone, my centroid is where I landed, and going back there undoes my own search
             return None
-        v = -np.mean(flown, axis=0) - self.shifted
-        if float(np.sqrt(v @ v)) <= least_m:
+        v = -np.mean(sums, axis=0) - self.shifted
+        if length(v) <= least_m:  # (not `v @ v`: BLAS rounds by CPU, swarical.portable)
             return None
         self.shifted = self.shifted + v
         return v

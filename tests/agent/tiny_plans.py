@@ -45,9 +45,9 @@ def landed(plan: Plan, fid: int, config):
     return core, core.handle(MoveFinished(1.0))
 
 
-def primary_with_anchor_unseen(config, flown: dict[int, tuple[float, float, float]] | None = None) -> tuple:
+def primary_with_anchor_unseen(config, own_moves: dict[int, tuple[float, float, float]] | None = None) -> tuple:
     """Swarm 1's primary (FLS 4) of `chain_plan(2)`, its swarm settled (FLSs 5, 6, 7 each at its planned edge; those
-    in `flown` saying they flew that far on their own) and its anchor's notify
+    in `own_moves` saying their own moves sum to that) and its anchor's notify
     in: it measures its anchor (FLS 3), unseen. Returns the core and what it did then."""
     from agent.events import MeasureBatch, MeasuredBatch, MessageReceived, TimerFired
     from agent.protocol import Notify, Pose
@@ -56,7 +56,7 @@ def primary_with_anchor_unseen(config, flown: dict[int, tuple[float, float, floa
     primary.handle(MessageReceived(1.1, Notify(3, 1, 4, "inter")))
     for fid in (5, 6, 7):
         primary.handle(MessageReceived(1.1, Pose(fid, 1, 1, fid - 1, (-0.07, 0.0, 0.0), 0, 1e-5,
-                                                 own_moves=(flown or {}).get(fid))))
+                                                 own_moves=(own_moves or {}).get(fid))))
     out = primary.handle(TimerFired(1.2, "debounce"))
     assert [a.targets for a in out if isinstance(a, MeasureBatch)] == [(3,)]
     return primary, primary.handle(MeasuredBatch(1.2, (3,), np.full((1, 3), np.nan)))
