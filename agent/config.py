@@ -16,6 +16,7 @@ INTRA_RULES = ("tree_path", "visible_neighbours")
 CONVERGENCE_TESTS = ("length", "count")
 SENSORS = ("none", "reference", "model")
 ASTRAY_EXCUSED_S = 10.0  # rule "long astray excused" with the model sensor: about one full zigzag of rule "search"
+LEASH_REACH = 1.5  # rule "leash" with the model sensor: converged members' own moves end below 1.32 L tan 5°
 NOISY_SENSORS = ("model",)  # a camera whose every frame differs: a settled FLS's measured pose wanders within the noise
 
 REFERENCE_LENGTH_THRESHOLD_M = 1e-8  # the reference's 1e-6 cm, used without sensor error
@@ -105,6 +106,10 @@ class CoreConfig:
                               landed, and a primary that cannot see its anchor first moves its swarm onto its
                               members' mean dead-reckoned position (agent.rules.recentre; on with the model sensor,
                               `for_sensor`)
+    leash_reach               rule "leash": an astray member's own moves since it landed (corrections and search
+                              steps, not FOLLOWs) may sum to at most this many times the dead-reckoning bound of its
+                              deployment flight (L tan 5°); a move beyond is cut short (agent.rules.leash; 0: off, the
+                              default; 1.5 with the model sensor, `for_sensor`)
     search_holds_at_parent    rule "hold at the parent": an astray member whose frame saw its parent flies the
                               correction that frame gives instead of its search's next step (the height it searched
                               to brought the parent into view; leaving it loses the parent again, and every search
@@ -174,6 +179,7 @@ class CoreConfig:
     search_holds_at_parent: bool = True
     recentre_swarm: bool = False
     astray_excused_s: float = 0.0
+    leash_reach: float = 0.0
     landmarks: bool = True
     rsf_placed: bool = True
     parent_flight: bool = True
@@ -193,9 +199,9 @@ class CoreConfig:
         if self.quiet_tick_max_s < self.tick_s:
             raise ValueError("quiet_tick_max_s must be ≥ tick_s")
         if min(self.debounce_per_latency, self.debounce_per_lateness, self.latency_damping_s,
-               self.astray_excused_s) < 0 or not 0.0 < self.latency_gain <= 1.0:
-            raise ValueError("debounce_per_latency, debounce_per_lateness, latency_damping_s and astray_excused_s "
-                             "must be ≥ 0, latency_gain in (0, 1]")
+               self.astray_excused_s, self.leash_reach) < 0 or not 0.0 < self.latency_gain <= 1.0:
+            raise ValueError("debounce_per_latency, debounce_per_lateness, latency_damping_s, astray_excused_s and "
+                             "leash_reach must be ≥ 0, latency_gain in (0, 1]")
         if self.tick_s <= 0 or self.debounce_s < 0 or self.hc_inter_rounds < 1 or self.converge_moves < 1:
             raise ValueError("tick_s must be > 0, debounce_s ≥ 0, hc_inter_rounds and converge_moves ≥ 1")
         if self.average_frames < 1 or self.settle_sigmas < 0 or not 0.0 < self.inter_min_related <= 1.0:
@@ -211,12 +217,12 @@ class CoreConfig:
         it (docs/BENCHMARKS.md "A loaded process"). With the noisy camera, whose field of view leaves small swarms
         apart after deployment, also rules "recentre" and "long astray excused" (docs/REPRODUCTION.md section 4,
         "Small swarms", session 20: skateboard G = 10 within twice the sensor floor for 6 of seeds 0-9 instead of 4,
-        G = 50, 150 and 200 the same runs)."""
+        G = 50, 150 and 200 the same runs), and rule "leash" (session 21: 7 of seeds 0-9)."""
         config = cls(technique=technique)
         if sensor not in NOISY_SENSORS:
             return config
         return replace(config, pose_change_m=config.settled_deadband_m, debounce_per_lateness=0.0,
-                       recentre_swarm=True, astray_excused_s=ASTRAY_EXCUSED_S)
+                       recentre_swarm=True, astray_excused_s=ASTRAY_EXCUSED_S, leash_reach=LEASH_REACH)
 
     @classmethod
     def reference(cls, technique: str, sensor_error: bool) -> CoreConfig:

@@ -30,6 +30,7 @@ ABLATIONS = {
     "no 'hold at the parent'": {"search_holds_at_parent": False},
     "no 'recentre'": {"recentre_swarm": False},
     "no 'long astray excused'": {"astray_excused_s": 0.0},
+    "no 'leash'": {"leash_reach": 0.0},
 }
 
 

@@ -20,7 +20,7 @@ from dataclasses import replace
 import numpy as np
 
 from agent import techniques  # (the module: agent.techniques imports agent.core for its states)
-from agent.body import flight_time
+from agent.body import DEAD_RECKONING_DEG, flight_time
 from agent.compiled import frame_rows
 from agent.config import CoreConfig
 from agent.core.pose_delivery import DEBOUNCE, LANDING_MARGIN_S, PoseDelivery
@@ -53,6 +53,7 @@ from agent.rules.landmarks import landmark_correction
 from agent.rules.latency_damping import latency_gain
 from agent.rules.latency_debounce import LatencyWatch
 from agent.rules.lateness_debounce import TimerLateness
+from agent.rules.leash import leashed
 from agent.rules.quiet_backoff import next_tick
 from agent.rules.recentre import Recentre
 from agent.rules.retries import Retry
@@ -129,7 +130,8 @@ class FlsCore:
         reach = config.search_reach * self.deploy_length_m
         self.search = HeightSearch(config.search_step_m, config.search_dwell_s, reach)
         self.swarm_search = HeightSearch(config.search_step_m, config.search_dwell_s, reach)  # primary: my swarm's
-        self.own_moves = np.zeros(3)  # rule "recentre": my own moves since I landed
+        self.own_moves = np.zeros(3)  # rules "recentre" and "leash": my own moves since I landed
+        self.leash_m = config.leash_reach * math.tan(math.radians(DEAD_RECKONING_DEG)) * self.deploy_length_m
         self.recentre = Recentre()  # (a primary's)
         self.astray_times = AstrayTimes()  # (a primary's) rule "long astray excused"
         self.band = DeadBand(config.deadband_moves)
@@ -598,9 +600,11 @@ class FlsCore:
             v, move = step, True
         elif not self.astray:
             self.search.reset()
+        if move and self.leash_m > 0.0 and self.astray and not self.is_primary:  # rule "leash"
+            v = leashed(self.own_moves, v, self.leash_m)
         rel_out, derived = self._edge_to_report(mates)
         motion = (float(v[0]), float(v[1]), float(v[2])) if move else None
-        if move and c.recentre_swarm:
+        if move and (c.recentre_swarm or self.leash_m > 0.0):
             self.own_moves = self.own_moves + v  # (the pose announcing the move says where it ends)
         out = self._pose(now, rel_out, motion=motion, sighted=sighted, derived=derived)
         if settled:

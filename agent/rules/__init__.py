@@ -22,6 +22,7 @@ RULES: dict[str, tuple[tuple[str, ...], dict[str, object]]] = {
     "heard loss": (("lossy_above", "lossy_retries", "lossy_gain"), {"lossy_above": 0.0}),
     "hold at the parent": (("search_holds_at_parent",), {"search_holds_at_parent": False}),
     "landmarks": (("landmarks",), {"landmarks": False}),
+    "leash": (("leash_reach",), {"leash_reach": 0.0}),
     "long astray excused": (("astray_excused_s",), {"astray_excused_s": 0.0}),
     "quiet back-off": (("quiet_tick_max_s",), {"quiet_tick_max_s": 0.5}),
     "recentre": (("recentre_swarm",), {"recentre_swarm": False}),

@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 from tiny_plans import two_swarm_plan
 
-from agent.config import ASTRAY_EXCUSED_S, CoreConfig
+from agent.config import ASTRAY_EXCUSED_S, LEASH_REACH, CoreConfig
 from agent.core import UNKNOWN_CORRECTION, FlsCore
 from agent.events import (
     MeasureBatch,
@@ -129,5 +129,6 @@ def test_with_a_noisy_camera_a_pose_that_wobbles_within_the_dead_band_is_not_new
     assert ShowConfig(sensor="none").core_config() == ShowConfig(sensor="reference").core_config() == CoreConfig()
     # --core wins (and rule "debounce by lateness" stays off for the noisy camera)
     assert ShowConfig(sensor="model", core=("pose_change_m=1e-4",)).core_config() == replace(
-        CoreConfig(), debounce_per_lateness=0.0, recentre_swarm=True, astray_excused_s=ASTRAY_EXCUSED_S)
+        CoreConfig(), debounce_per_lateness=0.0, recentre_swarm=True, astray_excused_s=ASTRAY_EXCUSED_S,
+        leash_reach=LEASH_REACH)
     assert ShowConfig(sensor="model", reference_mode=True).core_config().pose_change_m == 0.0  # the reference's
