@@ -16,7 +16,7 @@ INTRA_RULES = ("tree_path", "visible_neighbours")
 CONVERGENCE_TESTS = ("length", "count")
 SENSORS = ("none", "reference", "model")
 ASTRAY_EXCUSED_S = 10.0  # rule "long astray excused" with the model sensor: about one full zigzag of rule "search"
-LEASH_REACH = 1.5  # rule "leash" with the model sensor: converged members' own moves end below 1.32 L tan 5°
+LEASH_REACH = 1.5  # rule "leash" with the model sensor: converged members' own moves end under 1.33 L tan 5°
 NOISY_SENSORS = ("model",)  # a camera whose every frame differs: a settled FLS's measured pose wanders within the noise
 
 REFERENCE_LENGTH_THRESHOLD_M = 1e-8  # the reference's 1e-6 cm, used without sensor error

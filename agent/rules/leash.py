@@ -5,7 +5,7 @@ and so did each of its swarm-mates; localizing inside the swarm moves it into th
 over those it relates itself to), so once settled the sum of its own moves (`FlsCore.own_moves`: its intra-swarm
 corrections and search steps, not the swarm's FOLLOWs) is the swarm's mean landing error minus its own, at most about
 that bound (landing errors spread evenly out to it: a swarm's mean minus one member's stays under 1.5 bounds in 2
-million draws, swarms of 3 to 50); in converged skateboard runs the sum ended below 1.32 L tan 5° for every member (G =
+million draws, swarms of 3 to 50); in converged skateboard runs the sum ended under 1.33 L tan 5° for every member (G =
 10 and G = 50, docs/REPRODUCTION.md section 4). Own moves far beyond it are wrong by construction: two astray FLSs that
 can see only each other place themselves against each other, half the discrepancy each, and search in turn, and their
 heights walk off by up to a metre (G = 10 seed 4, FLSs 338 and 339), out of every swarm-mate's sight for good. An astray
