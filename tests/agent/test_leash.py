@@ -5,11 +5,9 @@ import math
 
 import numpy as np
 import pytest
-from tiny_plans import answer, landed, two_swarm_plan
+from tiny_plans import landed, member_ticking, moved, two_swarm_plan
 
-from agent.config import CoreConfig, WorldConfig
-from agent.events import MessageReceived, Move, MoveFinished, TimerFired
-from agent.protocol import Pose
+from agent.config import CoreConfig
 from agent.rules.leash import leashed
 
 TAN_5 = math.tan(math.radians(5.0))
@@ -27,19 +25,10 @@ def test_a_move_within_the_bound_is_flown_as_it_is_and_one_beyond_ends_on_the_bo
 
 
 def _flown(config: CoreConfig, seen: dict, frames: int = 40) -> tuple[list[np.ndarray], float]:
-    """The running sums of member 1's own moves (a chain's second FLS) over `frames` frames, 0.5 s apart, each seeing
-    `seen` (fid -> vector), and the dead-reckoning bound of its deployment flight."""
-    member, _ = landed(two_swarm_plan(4), 1, config)
-    member.handle(MessageReceived(1.1, Pose(0, 1, 0, -1, None, 0, 0.0)))
-    sums, flew, now = [], np.zeros(3), 1.5
-    for _ in range(frames):
-        out = answer(member, now, member.handle(TimerFired(now, "tick")), seen)
-        flew = flew + sum((a.vector for a in out if isinstance(a, Move)), np.zeros(3))
-        sums.append(flew)
-        if member.moving:
-            member.handle(MoveFinished(now + 0.2))
-        now += 0.5
-    return sums, member.deploy_length_m * TAN_5
+    """The running sums of a chain member's own moves over `frames` frames each seeing `seen` (`member_ticking`), and
+    the dead-reckoning bound of its deployment flight (from the origin)."""
+    sums = np.cumsum([moved(out) for out in member_ticking(config, seen, frames)], axis=0)
+    return list(sums), float(np.linalg.norm(two_swarm_plan(4).positions[1])) * TAN_5
 
 
 def test_an_astray_member_on_a_leash_searches_no_farther_than_the_bound_and_without_it_as_far_as_its_reach():
@@ -59,7 +48,7 @@ def test_a_member_that_relates_itself_to_its_swarm_is_not_leashed():
 def test_the_bound_is_of_the_deployment_flight_and_the_model_sensor_puts_members_on_a_leash():
     member, _ = landed(two_swarm_plan(4), 1, CoreConfig(leash_reach=1.5))  # (flown from the origin)
     assert member.leash_m == pytest.approx(1.5 * TAN_5 * np.linalg.norm(two_swarm_plan(4).positions[1]))
-    assert CoreConfig.for_sensor(WorldConfig(sensor="model").sensor).leash_reach == 1.5
-    assert CoreConfig.for_sensor("exact").leash_reach == 0.0
+    assert CoreConfig.for_sensor("model").leash_reach == 1.5
+    assert CoreConfig.for_sensor("reference").leash_reach == CoreConfig.for_sensor("none").leash_reach == 0.0
     with pytest.raises(ValueError, match="leash_reach"):
         CoreConfig(leash_reach=-1.0)

@@ -3,10 +3,9 @@ dead-reckoned position, from what each member says its own moves sum to (`Pose.o
 
 import numpy as np
 import pytest
-from tiny_plans import answer, landed, primary_with_anchor_unseen, published, two_swarm_plan
+from tiny_plans import member_ticking, moved, primary_with_anchor_unseen, published
 
 from agent.config import CoreConfig
-from agent.events import MessageReceived, Move, MoveFinished, TimerFired
 from agent.protocol import Follow, Pose, decode, encode
 from agent.rules.recentre import Recentre
 
@@ -41,16 +40,9 @@ def test_a_primary_blind_to_its_anchor_first_moves_its_swarm_onto_the_mean_of_wh
 
 def test_a_member_says_in_its_poses_what_it_flew_on_its_own_only_while_the_rule_is_on():
     def own_moves_said(config: CoreConfig) -> tuple[list, np.ndarray]:
-        member, _ = landed(two_swarm_plan(4), 1, config)
-        member.handle(MessageReceived(1.1, Pose(0, 1, 0, -1, None, 0, 0.0)))
-        said, flew = [], np.zeros(3)
-        for now in (1.5, 2.0, 2.5):  # sees its parent 2 cm nearer than planned: flies away from it
-            out = answer(member, now, member.handle(TimerFired(now, "tick")), {0: (-0.05, 0.0, 0.0)})
-            said += [pose.own_moves for pose in published(out, Pose)]
-            flew += sum((a.vector for a in out if isinstance(a, Move)), np.zeros(3))
-            if member.moving:
-                member.handle(MoveFinished(now + 0.2))
-        return said, flew
+        ticks = member_ticking(config, {0: (-0.05, 0.0, 0.0)}, 3)  # sees its parent 2 cm nearer than planned: flies
+        # away from it
+        return [pose.own_moves for out in ticks for pose in published(out, Pose)], sum(map(moved, ticks))
 
     said, flew = own_moves_said(CoreConfig(recentre_swarm=True))
     assert flew[0] > 0.005 and said[-1] == pytest.approx(tuple(flew))  # every move, the last one included

@@ -88,6 +88,30 @@ def answer(core, now: float, actions: list, seen: dict) -> list:
     return actions + core.handle(MeasuredBatch(now, frames[-1], vectors))
 
 
+def member_ticking(config, seen: dict, frames: int) -> list[list]:
+    """Member 1 of `two_swarm_plan(4)`, landed and having heard its parent's pose, through `frames` ticks 0.5 s apart
+    from t = 1.5 s, each frame seeing `seen` (`answer`) and each move landing 0.2 s later; what each tick did."""
+    from agent.events import MessageReceived, MoveFinished, TimerFired
+    from agent.protocol import Pose
+
+    member, _ = landed(two_swarm_plan(4), 1, config)
+    member.handle(MessageReceived(1.1, Pose(0, 1, 0, -1, None, 0, 0.0)))
+    ticks = []
+    for i in range(frames):
+        now = 1.5 + 0.5 * i
+        ticks.append(answer(member, now, member.handle(TimerFired(now, "tick")), seen))
+        if member.moving:
+            member.handle(MoveFinished(now + 0.2))
+    return ticks
+
+
+def moved(actions: list) -> np.ndarray:
+    """The sum of the moves `actions` fly."""
+    from agent.events import Move
+
+    return sum((a.vector for a in actions if isinstance(a, Move)), np.zeros(3))
+
+
 def answer_each(core, now: float, actions: list, seen: dict, frames: int = 3) -> list:
     """`answer`, then the same for each further frame the answer asks for (a primary that cannot see its anchor
     looks at its landmarks next), up to `frames` frames in all."""
