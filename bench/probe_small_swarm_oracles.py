@@ -19,7 +19,7 @@ The `landmarks` frames draw from the cameras' noise streams, so those runs part 
 one JSON line per run (final HD in mm as `hub compare` samples it, how many times each oracle acted). One run at a
 time, about a minute each for the 1412-FLS skateboard plans at 60 virtual s on this machine:
 
-    .venv/bin/python bench/probe_small_swarm_oracles.py PLAN [--seeds 0 1] [--duration 60]
+    .venv/bin/python bench/probe_small_swarm_oracles.py PLAN [--seeds 0 1] [--duration 60] [--technique isr|hc]
         [--oracles none anchor members anchor+members anchor+landmarks]
 """
 
@@ -44,8 +44,8 @@ ORACLES = ("anchor", "members", "landmarks")
 NEAREST = 16  # other swarms' FLSs a member may take as landmarks, nearest first (as a primary's rule "landmarks")
 
 
-def run(plan: Plan, seed: int, duration_s: float, oracles: frozenset[str]) -> dict:
-    show = ShowConfig(technique="isr", sensor="model", lens=plan.sensor.camera, seed=seed)
+def run(plan: Plan, seed: int, duration_s: float, oracles: frozenset[str], technique: str = "isr") -> dict:
+    show = ShowConfig(technique=technique, sensor="model", lens=plan.sensor.camera, seed=seed)
     sim = Simulation(plan, show.core_config(), show.world(), SimConfig(duration_s=duration_s, seed=seed),
                      CountingLog())
     sim.start()
@@ -57,8 +57,8 @@ def run(plan: Plan, seed: int, duration_s: float, oracles: frozenset[str]) -> di
         elif not core.is_primary and oracles & {"members", "landmarks"}:
             _tell_place(core, sim, acted, near)
     sim.advance(duration_s)
-    return {"seed": seed, "oracles": "+".join(sorted(oracles)) or "none", "duration_s": duration_s,
-            "hd_mm": round(shape_error(sim)[0] * 1e3, 2), "acted": acted}
+    return {"technique": technique, "seed": seed, "oracles": "+".join(sorted(oracles)) or "none",
+            "duration_s": duration_s, "hd_mm": round(shape_error(sim)[0] * 1e3, 2), "acted": acted}
 
 
 def _where(sim: Simulation, fid: int, now: float) -> np.ndarray:
@@ -118,6 +118,7 @@ def main() -> None:
     parser.add_argument("plan")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--duration", type=float, default=60.0)
+    parser.add_argument("--technique", choices=("isr", "hc"), default="isr")
     parser.add_argument("--oracles", nargs="+", default=["none", "anchor", "members", "anchor+members"],
                         help="runs, each 'none' or oracles joined by '+': " + ", ".join(ORACLES))
     args = parser.parse_args()
@@ -129,7 +130,8 @@ def main() -> None:
     plan = load_plan(args.plan)
     for seed in args.seeds:
         for oracles in runs:
-            print(json.dumps({"plan": args.plan, **run(plan, seed, args.duration, oracles)}), flush=True)
+            result = run(plan, seed, args.duration, oracles, args.technique)
+            print(json.dumps({"plan": args.plan, **result}), flush=True)
 
 
 if __name__ == "__main__":
