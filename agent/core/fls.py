@@ -565,8 +565,8 @@ class FlsCore:
         self.need_fallback = own_part < self.tree.size
         # Astray: nothing I see relates me to my primary, so I (and whoever relates to me) cannot tell where the swarm
         # is (a primary: I relate myself to nobody, my children cannot see me and I see none of them).
-        self.astray = related <= 1 if self.is_primary else not with_root
         size = self.tree.size - cut_off(self.tree, self.vacated)
+        self.astray = related <= 1 < size if self.is_primary else not with_root  # (a swarm of one is never astray)
         if c.astray_excused_s > 0 and self.is_primary and 2 * related > size:  # rule "long astray excused"
             excused = self.astray_times.long_astray(view.astray_mates, now, c.astray_excused_s)
             size = self.tree.size - cut_off(self.tree, self.vacated | excused)
