@@ -2,23 +2,16 @@
 itself to all of its swarm, so it is never astray. Were it, it would search by height for swarm-mates it does not have
 for the whole show (docs/REPRODUCTION.md section 4, session 22: 12–16 m flown, and 120–480 mm off its parent swarm)."""
 
-from tiny_plans import answer, chain_plan, landed, moved
+from tiny_plans import chain_plan, landed, moved, ticking
 
 from agent.config import CoreConfig
-from agent.events import MoveFinished, TimerFired
 
 
 def _primary_seeing_nobody(per_swarm: int) -> tuple[bool, float]:
     """Swarm 1's primary of `chain_plan(2, per_swarm)` with the model sensor's rules, landed, through 20 s of ticks
-    0.5 s apart, its camera seeing nobody (each move landing 0.2 s later): whether it ends astray, and how far its own
-    moves took it."""
+    (`ticking`), its camera seeing nobody: whether it ends astray, and how far its own moves took it."""
     primary, _ = landed(chain_plan(2, per_swarm), per_swarm, CoreConfig.for_sensor("model"))
-    flown = 0.0
-    for i in range(40):
-        now = 1.5 + 0.5 * i
-        flown += float(abs(moved(answer(primary, now, primary.handle(TimerFired(now, "tick")), {}))).sum())
-        if primary.moving:
-            primary.handle(MoveFinished(now + 0.2))
+    flown = sum(float(abs(moved(tick)).sum()) for tick in ticking(primary, {}, 40))
     return primary.astray, flown
 
 

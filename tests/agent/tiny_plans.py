@@ -88,21 +88,29 @@ def answer(core, now: float, actions: list, seen: dict) -> list:
     return actions + core.handle(MeasuredBatch(now, frames[-1], vectors))
 
 
+def ticking(core, seen: dict, frames: int) -> list[list]:
+    """`core` (landed at t = 1 s) through `frames` ticks 0.5 s apart from t = 1.5 s, each frame seeing `seen`
+    (`answer`) and each move landing 0.2 s later; what each tick did."""
+    from agent.events import MoveFinished, TimerFired
+
+    ticks = []
+    for i in range(frames):
+        now = 1.5 + 0.5 * i
+        ticks.append(answer(core, now, core.handle(TimerFired(now, "tick")), seen))
+        if core.moving:
+            core.handle(MoveFinished(now + 0.2))
+    return ticks
+
+
 def member_ticking(config, seen: dict, frames: int) -> list[list]:
-    """Member 1 of `two_swarm_plan(4)`, landed and having heard its parent's pose, through `frames` ticks 0.5 s apart
-    from t = 1.5 s, each frame seeing `seen` (`answer`) and each move landing 0.2 s later; what each tick did."""
-    from agent.events import MessageReceived, MoveFinished, TimerFired
+    """Member 1 of `two_swarm_plan(4)`, landed and having heard its parent's pose, through `frames` ticks (`ticking`);
+    what each tick did."""
+    from agent.events import MessageReceived
     from agent.protocol import Pose
 
     member, _ = landed(two_swarm_plan(4), 1, config)
     member.handle(MessageReceived(1.1, Pose(0, 1, 0, -1, None, 0, 0.0)))
-    ticks = []
-    for i in range(frames):
-        now = 1.5 + 0.5 * i
-        ticks.append(answer(member, now, member.handle(TimerFired(now, "tick")), seen))
-        if member.moving:
-            member.handle(MoveFinished(now + 0.2))
-    return ticks
+    return ticking(member, seen, frames)
 
 
 def moved(actions: list) -> np.ndarray:
